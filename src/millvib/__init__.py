@@ -1,0 +1,27 @@
+"""millvib: vertical vibration of a four-high strip mill with a compound work-roll bearing
+fault (inner elliptical pit + outer rectangular pit)."""
+
+__version__ = "0.1.0"
+
+from millvib.parameters import (  # noqa: E402
+    BearingGeometry,
+    CompoundFault,
+    MillStructure,
+    Operation,
+    Parameters,
+    SolverSettings,
+)
+from millvib.simulate import SimulationResult, plan_run, simulate  # noqa: E402
+
+__all__ = [
+    "BearingGeometry",
+    "CompoundFault",
+    "MillStructure",
+    "Operation",
+    "Parameters",
+    "SimulationResult",
+    "SolverSettings",
+    "__version__",
+    "plan_run",
+    "simulate",
+]

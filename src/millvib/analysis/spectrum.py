@@ -1,0 +1,34 @@
+"""Single-sided amplitude spectrum."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft
+import scipy.signal
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+def amplitude_spectrum(
+    signal: ArrayLike, dt: float, max_frequency_hz: float | None = None
+) -> tuple[Array, Array]:
+    """Single-sided peak-amplitude spectrum of ``signal`` sampled every ``dt`` seconds.
+
+    The mean is removed, a periodic Hann window applied and the result scaled by 2/sum(w), so a
+    sine of amplitude A whose frequency falls on a bin reads A there (the DC bin is not
+    doubled). Taken at the full sampling rate, so nothing aliases. Returns (frequency [Hz],
+    amplitude [unit of signal]); ``max_frequency_hz`` keeps only bins up to that frequency.
+    """
+    x = np.asarray(signal, dtype=float)
+    n = x.size
+    if n < 4:
+        raise ValueError(f"signal has {n} samples; a spectrum needs at least 4")
+    window = scipy.signal.windows.hann(n, sym=False)
+    spec = np.abs(scipy.fft.rfft((x - x.mean()) * window)) * (2.0 / window.sum())
+    spec[0] *= 0.5
+    freq = scipy.fft.rfftfreq(n, dt)
+    if max_frequency_hz is not None:
+        keep = freq <= max_frequency_hz
+        freq, spec = freq[keep], spec[keep]
+    return freq, spec

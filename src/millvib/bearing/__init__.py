@@ -1,0 +1,1 @@
+"""Tapered roller bearing: kinematics, raceway faults, contact stiffness and force."""

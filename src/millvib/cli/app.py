@@ -1,0 +1,121 @@
+"""The typer application, its error handling and helpers shared by the commands.
+
+Every user error ends as one line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+import typer
+from pydantic import ValidationError
+from rich.console import Console
+
+from millvib.errors import MillvibError, format_validation_error
+
+app = typer.Typer(
+    name="millvib",
+    help="Vertical vibration of a four-high strip mill with a compound work-roll bearing fault.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+config_app = typer.Typer(help="Write or check TOML configuration files.", no_args_is_help=True)
+app.add_typer(config_app, name="config")
+
+out = Console(highlight=False, soft_wrap=True)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+T = TypeVar("T")
+
+
+def build(cls: Callable[..., T], flags: dict[str, str], **values: Any) -> T:
+    """Construct a parameter object; a validation error names the CLI flag (``flags`` maps
+    field name to flag) instead of the field."""
+    try:
+        return cls(**values)
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        field = str(first["loc"][0]) if first.get("loc") else ""
+        prefix = ""
+        if field in flags:
+            # Report the flag in place of the field name.
+            msg = format_validation_error(exc)
+            raise MillvibError(flags[field] + msg[len(field):]) from None
+        raise MillvibError(format_validation_error(exc, prefix)) from None
+
+
+def replace(obj: T, flags: dict[str, str], **changes: Any) -> T:
+    """``dataclasses.replace`` with flag-named validation errors."""
+    fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}  # type: ignore[arg-type]
+    fields.update({k: v for k, v in changes.items() if v is not None})
+    return build(type(obj), flags, **fields)
+
+
+def emit_json(data: Any) -> None:
+    sys.stdout.write(json.dumps(data, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+@contextmanager
+def one_line_warnings() -> Iterator[None]:
+    """Show Python warnings raised inside as one ``warning:`` line each."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        err_console.print(f"warning: {w.message}")
+
+
+def check_writable(path: Path | None, option: str) -> None:
+    from millvib.io import check_output_path
+
+    if path is not None:
+        check_output_path(path, option)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``millvib`` console script."""
+    try:
+        app(args=list(argv) if argv is not None else None, prog_name="millvib",
+            standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.exceptions.UsageError as exc:
+        hint = f" (see 'millvib {exc.ctx.info_name if exc.ctx else ''} --help')"
+        err_console.print(f"error: {exc.format_message()}{hint}")
+        return 2
+    except click.exceptions.Abort:
+        err_console.print("error: interrupted")
+        return 130
+    except KeyboardInterrupt:
+        err_console.print("error: interrupted; finished work was kept")
+        return 130
+    except MillvibError as exc:
+        err_console.print(f"error: {exc}")
+        return 2
+    except ValidationError as exc:
+        err_console.print(f"error: {format_validation_error(exc)}")
+        return 2
+    except OSError as exc:
+        err_console.print(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
+        return 2
+    return 0

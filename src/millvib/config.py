@@ -1,0 +1,236 @@
+"""TOML configuration <-> parameter objects.
+
+A config has four sections, all optional: ``[mill]`` (Table 1), ``[bearing]`` (Table 2),
+``[fault]`` (a preset and/or explicit pit sizes) and ``[run]`` (operating point, formulation
+and solver settings). Keys are the parameter field names, which carry their unit where it is
+not SI, so no unit conversion happens anywhere. Unknown sections and keys, wrong types and
+out-of-range values are refused with one line naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from millvib.errors import ConfigError, MillvibError, format_validation_error
+from millvib.parameters import (
+    PRESETS,
+    BearingGeometry,
+    CompoundFault,
+    MillStructure,
+    Operation,
+    Parameters,
+    SolverSettings,
+)
+
+#: One line of documentation for every key of the config, in template order.
+KEY_DOCS: dict[str, dict[str, str]] = {
+    "mill": {
+        "m1": "back-up roll equivalent mass [kg]",
+        "m2": "work roll + bearing inner ring equivalent mass [kg]",
+        "m3": "bearing outer ring + chock equivalent mass [kg]",
+        "k0": "work roll - strip stiffness [N/m]",
+        "k1": "back-up roll - frame stiffness [N/m]",
+        "k2": "back-up roll - work roll stiffness [N/m]",
+        "k3": "chock - frame stiffness [N/m]",
+        "c1": "back-up roll - frame damping [N*s/m]",
+        "c2": "back-up roll - work roll damping [N*s/m]",
+        "c3": "chock - frame damping [N*s/m]",
+    },
+    "bearing": {
+        "outer_diameter_mm": "bearing outer diameter do [mm]",
+        "bore_diameter_mm": "bearing bore di [mm]",
+        "outer_race_diameter_mm": "outer raceway mean diameter D0 [mm]",
+        "roller_diameter_mm": "roller mean diameter Db [mm]",
+        "roller_length_mm": "effective roller length Le [mm]",
+        "rollers": "number of rollers Z per row (integer >= 3)",
+        "contact_angle_deg": "contact angle alpha [deg], 0 <= alpha < 45 (13 deg 8' 21\")",
+        "pitch_diameter_mm": "pitch diameter dm [mm]; leave out for (do + di)/2",
+        "rows": "roller rows acting in parallel (the factor 8 of eq. 21)",
+        "stiffness_coefficient": "line-contact stiffness constant of eq. (9)",
+    },
+    "fault": {
+        "severity": f"preset: {', '.join(PRESETS)}; keys below override it",
+        "outer_width_mm": "outer pit width b [mm] (0: no outer pit)",
+        "inner_axial_mm": "inner pit semi-axis a along the roller [mm]",
+        "inner_circumferential_mm": "inner pit semi-axis b along the raceway [mm]",
+        "inner_area_mm2": "inner pit area S [mm^2], instead of the two semi-axes",
+        "inner_aspect": "a/b used with inner_area_mm2 (default 2.5/3.5)",
+    },
+    "run": {
+        "speed_rpm": "roll speed n [r/min]",
+        "preload_y0_mm": "initial horizontal contact deformation y0 of eq. (20) [mm]",
+        "preload_z0_mm": "initial axial contact deformation z0 of eq. (20) [mm]",
+        "inner_fault_start_deg": "inner pit angle at t = 0 from 3 o'clock [deg]",
+        "formulation": "contact model of eq. (20): \"paper\" (as printed) or \"consistent\"",
+        "backend": "\"reference\" (readable numpy) or \"fast\" (compiled)",
+        "dt_s": "time step [s]; leave out for the resolution rule",
+        "duration_s": "total simulated time from rest [s]; leave out for settle + window",
+        "settle_s": "initial time discarded before analysis [s] (default 0.3)",
+        "steps_per_event": "resolution rule: steps per fault passage",
+        "steps_per_period": "resolution rule: steps per highest natural period",
+        "min_window_s": "shortest steady window when duration_s is not given [s]",
+        "min_window_revolutions": "... and at least this many roll revolutions",
+    },
+}
+
+#: Example values shown (commented out) for keys whose default is "not set".
+_EXAMPLES = {"pitch_diameter_mm": "805.0", "dt_s": "2e-5", "duration_s": "1.3",
+             "settle_s": "0.3"}
+
+_OPERATION_KEYS = {f.name for f in dataclasses.fields(Operation)}
+_SETTINGS_KEYS = {f.name for f in dataclasses.fields(SolverSettings)}
+_FAULT_SIZE_KEYS = ("outer_width_mm", "inner_axial_mm", "inner_circumferential_mm")
+
+
+def _build(cls: Any, section: str, values: dict[str, Any]) -> Any:
+    try:
+        return cls(**values)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, prefix=section)) from None
+    except TypeError as exc:  # pragma: no cover - pydantic reports unknown keys itself
+        raise ConfigError(f"{section}: {exc}") from None
+
+
+def fault_from_section(values: dict[str, Any], section: str = "fault") -> CompoundFault:
+    """Resolve a ``[fault]`` section: a preset, explicit sizes, or a preset with overrides."""
+    values = dict(values)
+    unknown = set(values) - set(KEY_DOCS["fault"])
+    if unknown:
+        key = sorted(unknown)[0]
+        raise ConfigError(f"{section}.{key}: unknown key; allowed: "
+                          f"{', '.join(KEY_DOCS['fault'])}")
+    severity = values.pop("severity", None)
+    if severity is not None and not isinstance(severity, str):
+        raise ConfigError(f"{section}.severity = {severity!r}: must be a string, one of "
+                          f"{', '.join(PRESETS)}")
+    try:
+        base = CompoundFault.preset(severity) if severity is not None else CompoundFault()
+    except MillvibError as exc:
+        raise ConfigError(f"{section}.{exc}") from None
+    area = values.pop("inner_area_mm2", None)
+    aspect = values.pop("inner_aspect", None)
+    if area is not None:
+        if "inner_axial_mm" in values or "inner_circumferential_mm" in values:
+            raise ConfigError(f"{section}.inner_area_mm2: give either the area or the two "
+                              "semi-axes, not both")
+        for key, v in (("inner_area_mm2", area), ("inner_aspect", aspect)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
+                raise ConfigError(f"{section}.{key} = {v!r}: must be a number")
+        outer = values.get("outer_width_mm", base.outer_width_mm)
+        try:
+            kwargs = {} if aspect is None else {"aspect": float(aspect)}
+            fault = CompoundFault.from_area(outer, float(area), label="custom", **kwargs)
+        except ValidationError as exc:
+            raise ConfigError(format_validation_error(exc, prefix=section)) from None
+        except MillvibError as exc:
+            raise ConfigError(f"{section}.{exc}") from None
+        return fault
+    if aspect is not None:
+        raise ConfigError(f"{section}.inner_aspect: only used together with inner_area_mm2")
+    if not values:
+        return base
+    label = "custom" if severity is None else f"{base.label} (modified)"
+    fields = {k: getattr(base, k) for k in _FAULT_SIZE_KEYS}
+    fields.update(values)
+    return _build(CompoundFault, section, {**fields, "label": label})
+
+
+def parse_config(data: dict[str, Any], source: str = "config") -> tuple[Parameters, SolverSettings]:
+    """Build parameters and settings from a parsed TOML document."""
+    unknown = set(data) - set(KEY_DOCS)
+    if unknown:
+        name = sorted(unknown)[0]
+        raise ConfigError(f"{source}: unknown section [{name}]; allowed: "
+                          f"{', '.join('[' + s + ']' for s in KEY_DOCS)}")
+    for name, section in data.items():
+        if not isinstance(section, dict):
+            raise ConfigError(f"{source}: {name} must be a [{name}] table")
+    mill = _build(MillStructure, "mill", data.get("mill", {}))
+    bearing = _build(BearingGeometry, "bearing", data.get("bearing", {}))
+    fault = fault_from_section(data.get("fault", {}))
+    run = dict(data.get("run", {}))
+    formulation = run.pop("formulation", "paper")
+    if formulation not in ("paper", "consistent"):
+        raise ConfigError(f"run.formulation = {formulation!r}: allowed \"paper\" or "
+                          "\"consistent\"")
+    op_values = {k: v for k, v in run.items() if k in _OPERATION_KEYS}
+    set_values = {k: v for k, v in run.items() if k in _SETTINGS_KEYS}
+    unknown_run = set(run) - _OPERATION_KEYS - _SETTINGS_KEYS
+    if unknown_run:
+        key = sorted(unknown_run)[0]
+        raise ConfigError(f"run.{key}: unknown key; allowed: {', '.join(KEY_DOCS['run'])}")
+    operation = _build(Operation, "run", op_values)
+    settings = _build(SolverSettings, "run", set_values)
+    params = _build(
+        Parameters, "",
+        {"mill": mill, "bearing": bearing, "fault": fault, "operation": operation,
+         "formulation": formulation},
+    )
+    return params, settings
+
+
+def load_config(path: str | Path) -> tuple[Parameters, SolverSettings]:
+    """Read and validate a TOML config file."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"config file {str(p)!r} does not exist")
+    if not p.is_file():
+        raise ConfigError(f"config file {str(p)!r} is not a file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {str(p)!r} cannot be read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: malformed TOML: {exc}") from None
+    return parse_config(data, source=str(p))
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        text = f"{value:.12g}"
+        return text if any(ch in text for ch in ".en") else text + ".0"
+    return str(value)
+
+
+def config_template() -> str:
+    """The complete default config (the paper's mill, de1 at 100 r/min), commented."""
+    defaults: dict[str, dict[str, Any]] = {
+        "mill": dataclasses.asdict(MillStructure()),
+        "bearing": dataclasses.asdict(BearingGeometry()),
+        "fault": {"severity": "de1"},
+        "run": {**dataclasses.asdict(Operation()), "formulation": "paper",
+                **dataclasses.asdict(SolverSettings())},
+    }
+    lines = [
+        "# millvib configuration. Every key is optional; the defaults are the paper's mill",
+        "# (Table 1), bearing (Table 2) and compound fault de1 (Table 3) at 100 r/min.",
+        "# Units are SI unless the key name says otherwise (_mm, _deg, _rpm).",
+    ]
+    for section, docs in KEY_DOCS.items():
+        lines += ["", f"[{section}]"]
+        for key, doc in docs.items():
+            value = defaults[section].get(key)
+            if section == "fault" and key != "severity":
+                example = getattr(CompoundFault.preset("de1"), key, None)
+                if key == "inner_area_mm2":
+                    example = round(CompoundFault.preset("de1").inner_area_mm2, 4)
+                if key == "inner_aspect":
+                    example = round(2.5 / 3.5, 6)
+                lines.append(f"# {key} = {_toml_value(example)}  # {doc}")
+            elif value is None:
+                example = _EXAMPLES.get(key, "")
+                lines.append(f"# {key} = {example}  # {doc}")
+            else:
+                lines.append(f"{key} = {_toml_value(value)}  # {doc}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""Fixed-step integrators: the readable reference RK4 and its compiled twin."""

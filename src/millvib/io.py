@@ -1,0 +1,187 @@
+"""Result files: runs and sweeps as xarray Datasets in NetCDF (h5netcdf) or zarr, written
+atomically, with a schema version checked on reading; figures saved atomically too."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from millvib import __version__
+from millvib.errors import MillvibError
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
+
+    from millvib.parameters import Parameters, SolverSettings
+    from millvib.simulate import SimulationResult
+
+#: Version of the layout of millvib's result files; bumped on incompatible changes.
+SCHEMA_VERSION = 1
+SUFFIXES = (".nc", ".zarr")
+
+
+def flat_attrs(prefix: str, obj: Any) -> dict[str, Any]:
+    """Flatten a (nested) dataclass into netCDF-safe attributes ``prefix.field``; None
+    becomes the string "none", booleans become 0/1."""
+    out: dict[str, Any] = {}
+    data = dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else obj
+    for key, value in data.items():
+        name = f"{prefix}.{key}" if prefix else key
+        if isinstance(value, dict):
+            out.update(flat_attrs(name, value))
+        elif value is None:
+            out[name] = "none"
+        elif isinstance(value, bool):
+            out[name] = int(value)
+        else:
+            out[name] = value
+    return out
+
+
+def provenance_attrs(params: Parameters, settings: SolverSettings) -> dict[str, Any]:
+    """Attributes every result file carries: schema, version, backend and every parameter."""
+    attrs: dict[str, Any] = {
+        "millvib_schema_version": SCHEMA_VERSION,
+        "millvib_version": __version__,
+        "backend": settings.backend,
+        "parameters_json": json.dumps(dataclasses.asdict(params)),
+        "settings_json": json.dumps(dataclasses.asdict(settings)),
+    }
+    attrs.update(flat_attrs("", params))
+    attrs.update(flat_attrs("settings", settings))
+    return attrs
+
+
+_VARIABLES = {
+    "x1": ("m", "back-up roll displacement"),
+    "x2": ("m", "work roll displacement"),
+    "x3": ("m", "bearing chock displacement"),
+    "v1": ("m/s", "back-up roll velocity"),
+    "v2": ("m/s", "work roll velocity"),
+    "v3": ("m/s", "bearing chock velocity"),
+    "a2": ("m/s^2", "work roll acceleration (from the equations of motion)"),
+    "bearing_force": ("N", "vertical bearing force F_b"),
+}
+
+
+def result_to_dataset(result: SimulationResult) -> xr.Dataset:
+    """A run as a Dataset: the whole time series from t = 0, the x2 spectrum of the steady
+    window, the indicators, and every parameter in the attributes."""
+    import xarray as xr
+
+    t = result.time
+    data_vars: dict[str, Any] = {}
+    for name, (units, long_name) in _VARIABLES.items():
+        data_vars[name] = ("time", result.signal(name), {"units": units, "long_name": long_name})
+    f, amp = result.spectrum("x2")
+    data_vars["amplitude"] = (
+        "frequency", amp,
+        {"units": "m", "long_name": "work roll displacement amplitude spectrum (steady window, "
+         "Hann, single-sided peak)"},
+    )
+    ds = xr.Dataset(
+        data_vars,
+        coords={
+            "time": ("time", t, {"units": "s", "long_name": "time from rest"}),
+            "frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"}),
+        },
+    )
+    attrs = provenance_attrs(result.params, result.settings)
+    plan = result.plan
+    attrs.update({
+        "dt_s": plan.dt_s, "n_steps": plan.n_steps, "settle_s": plan.settle_s,
+        "duration_s": plan.duration_s, "window_s": plan.window_s, "dt_rule_s": plan.dt_rule_s,
+        "dt_rule": plan.rule, "elapsed_s": result.elapsed_s,
+    })
+    for key, value in result.indicators().as_dict().items():
+        attrs[f"a2_{key}"] = value
+    disp = result.displacement()
+    attrs["x2_mean_m"], attrs["x2_p2p_m"] = disp["mean_m"], disp["p2p_m"]
+    fr = result.frequencies.as_dict()
+    for key, value in fr.items():
+        attrs[f"{key}_hz"] = value
+    attrs["natural_frequencies_hz"] = np.asarray(result.natural_frequencies_hz)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def check_output_path(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Refuse, before any computing, an output path millvib cannot write."""
+    p = Path(path)
+    if p.suffix not in SUFFIXES and option == "--out":
+        raise MillvibError(f"{option} = {str(p)!r}: unknown format; allowed suffixes: "
+                           f"{', '.join(SUFFIXES)}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} is not writable")
+    return p
+
+
+def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
+    """Write ``ds`` to NetCDF (.nc, h5netcdf) or zarr (.zarr) atomically: into a temporary
+    file beside the target, then renamed over it."""
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.suffix == ".zarr":
+        tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", dir=parent))
+        try:
+            ds.to_zarr(tmp, mode="w")
+            if p.exists():
+                shutil.rmtree(p)
+            os.replace(tmp, p)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return p
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp_name, engine="h5netcdf", invalid_netcdf=True)
+        os.replace(tmp_name, p)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return p
+
+
+def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
+    """Open a millvib result file, refusing one of another schema version."""
+    import xarray as xr
+
+    p = Path(path)
+    if not p.exists():
+        raise MillvibError(f"file {str(p)!r} does not exist")
+    ds = xr.open_zarr(p) if p.suffix == ".zarr" else xr.open_dataset(p, engine="h5netcdf")
+    version = ds.attrs.get("millvib_schema_version")
+    if version != SCHEMA_VERSION:
+        ds.close()
+        raise MillvibError(
+            f"{str(p)!r}: result schema version {version!r} is not supported by millvib "
+            f"{__version__} (expects {SCHEMA_VERSION})"
+        )
+    return ds
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> Path:
+    """Save a figure atomically; the format follows the suffix (.png, .pdf, .svg)."""
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=p.suffix, dir=parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp_name, dpi=dpi, bbox_inches="tight")
+        os.replace(tmp_name, p)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return p

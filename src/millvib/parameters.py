@@ -1,0 +1,283 @@
+"""Immutable, validated model parameters.
+
+Every parameter object is a frozen (pydantic) dataclass: construction validates, so an object
+that exists is a valid one, and :func:`dataclasses.replace` builds validated variants.
+Units follow one rule: SI unless the field name says otherwise (``_mm``, ``_deg``, ``_rpm``).
+The defaults are the paper's mill (Table 1), bearing (Table 2) and severity de1 (Table 3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Annotated, Literal
+
+from pydantic import ConfigDict, Field, model_validator
+from pydantic.dataclasses import dataclass
+
+from millvib.errors import MillvibError
+
+_CONFIG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+#: Contact angle of the paper's bearing, 13 deg 8' 21" (Table 2) [deg].
+PAPER_CONTACT_ANGLE_DEG = 13.0 + 8.0 / 60.0 + 21.0 / 3600.0
+
+Formulation = Literal["paper", "consistent"]
+Backend = Literal["reference", "fast"]
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class MillStructure:
+    """Lumped vertical model of the four-high mill, Table 1 (R1 roughing mill, 1780 HSM).
+
+    m1 back-up roll [kg], m2 work roll with bearing inner ring [kg], m3 bearing outer ring with
+    chock [kg]; k0 work roll to strip, k1 back-up roll to frame, k2 back-up to work roll,
+    k3 chock to frame [N/m]; c1, c2, c3 the matching dampings [N*s/m].
+    """
+
+    m1: Positive = 7.59e4
+    m2: Positive = 1.596e4
+    m3: Positive = 6.34e3
+    k0: Positive = 2.566e10
+    k1: Positive = 3.241e10
+    k2: Positive = 5.948e10
+    k3: Positive = 1.184e11
+    c1: NonNegative = 3e6
+    c2: NonNegative = 5e5
+    c3: NonNegative = 3e5
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class BearingGeometry:
+    """Work-roll tapered roller bearing, Table 2.
+
+    ``pitch_diameter_mm`` defaults to (do + di)/2 as in eq. (23). ``rows`` is the number of
+    roller rows acting in parallel (the printed eq. (21) carries the factor 8).
+    ``stiffness_coefficient`` is the constant of the line-contact law eq. (9)
+    [N/mm^(10/9) per mm^(8/9) of contact length].
+    """
+
+    outer_diameter_mm: Positive = 900.0
+    bore_diameter_mm: Positive = 710.0
+    outer_race_diameter_mm: Positive = 845.0
+    roller_diameter_mm: Positive = 49.8
+    roller_length_mm: Positive = 53.64
+    rollers: Annotated[int, Field(ge=3, le=1000)] = 42
+    contact_angle_deg: Annotated[float, Field(ge=0, lt=45, allow_inf_nan=False)] = (
+        PAPER_CONTACT_ANGLE_DEG
+    )
+    pitch_diameter_mm: Positive | None = None
+    rows: Annotated[int, Field(ge=1, le=64)] = 8
+    stiffness_coefficient: Positive = 8.06e4
+
+    @model_validator(mode="after")
+    def _check_geometry(self) -> BearingGeometry:
+        if self.bore_diameter_mm >= self.outer_diameter_mm:
+            raise ValueError(
+                f"bore_diameter_mm = {self.bore_diameter_mm} must be smaller than "
+                f"outer_diameter_mm = {self.outer_diameter_mm}"
+            )
+        if self.roller_diameter_mm >= self.pitch_mm:
+            raise ValueError(
+                f"roller_diameter_mm = {self.roller_diameter_mm} must be smaller than the "
+                f"pitch diameter {self.pitch_mm:g} mm"
+            )
+        if self.roller_diameter_mm >= self.outer_race_diameter_mm / 2:
+            raise ValueError(
+                f"roller_diameter_mm = {self.roller_diameter_mm} must be smaller than the "
+                f"outer raceway radius {self.outer_race_diameter_mm / 2:g} mm"
+            )
+        return self
+
+    @property
+    def pitch_mm(self) -> float:
+        """Pitch diameter dm [mm]: the given one, or (do + di)/2 (eq. 23)."""
+        if self.pitch_diameter_mm is not None:
+            return self.pitch_diameter_mm
+        return 0.5 * (self.outer_diameter_mm + self.bore_diameter_mm)
+
+    @property
+    def alpha_rad(self) -> float:
+        """Contact angle alpha [rad]."""
+        return math.radians(self.contact_angle_deg)
+
+    @property
+    def outer_race_radius_mm(self) -> float:
+        """Outer raceway mean radius r0 = D0/2 [mm]."""
+        return 0.5 * self.outer_race_diameter_mm
+
+
+#: Axial and circumferential semi-axes of the inner pit per unit of the severity factor k
+#: (model spec: a = 2.5 k mm, b_i = 3.5 k mm, so S = 8.75 pi k^2 mm^2).
+INNER_AXIAL_PER_K_MM = 2.5
+INNER_CIRCUMFERENTIAL_PER_K_MM = 3.5
+#: Severity factors k of Table 3 (S = 8.75 pi k^2).
+SEVERITY_K = (1, 2, 4, 6, 8, 10)
+SEVERITIES = tuple(f"de{i}" for i in range(1, 7))
+INNER_SERIES = tuple(f"in{i}" for i in range(1, 7))
+PRESETS = SEVERITIES + INNER_SERIES + ("healthy",)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class CompoundFault:
+    """Compound raceway fault: a rectangular outer pit and an elliptical inner pit.
+
+    ``outer_width_mm`` is the circumferential width b of the outer pit (eq. 13), 0 for none.
+    The inner pit is an ellipse with semi-axis ``inner_axial_mm`` (a, along the roller, eq. 8)
+    and ``inner_circumferential_mm`` (b, along the raceway, eq. 7); either 0 means no inner pit.
+    ``label`` names the preset the fault came from, if any (for result files and figures).
+    """
+
+    outer_width_mm: NonNegative = 1.0
+    inner_axial_mm: NonNegative = INNER_AXIAL_PER_K_MM
+    inner_circumferential_mm: NonNegative = INNER_CIRCUMFERENTIAL_PER_K_MM
+    label: str | None = "de1"
+
+    @property
+    def inner_area_mm2(self) -> float:
+        """Area of the inner pit S = pi*a*b [mm^2]."""
+        return math.pi * self.inner_axial_mm * self.inner_circumferential_mm
+
+    @property
+    def has_inner(self) -> bool:
+        return self.inner_axial_mm > 0 and self.inner_circumferential_mm > 0
+
+    @property
+    def has_outer(self) -> bool:
+        return self.outer_width_mm > 0
+
+    @classmethod
+    def preset(cls, name: str) -> CompoundFault:
+        """A named fault: ``de1``..``de6`` (Table 3), ``in1``..``in6`` (outer width fixed at
+        2 mm, inner area of Table 3 level i: the series of Figs. 8-13) or ``healthy``."""
+        key = name.strip().lower()
+        if key == "healthy":
+            return cls(outer_width_mm=0.0, inner_axial_mm=0.0, inner_circumferential_mm=0.0,
+                       label="healthy")
+        if key in SEVERITIES or key in INNER_SERIES:
+            level = int(key[2:])
+            k = SEVERITY_K[level - 1]
+            outer = float(level) if key.startswith("de") else 2.0
+            return cls(
+                outer_width_mm=outer,
+                inner_axial_mm=INNER_AXIAL_PER_K_MM * k,
+                inner_circumferential_mm=INNER_CIRCUMFERENTIAL_PER_K_MM * k,
+                label=key,
+            )
+        raise MillvibError(
+            f"severity = {name!r}: unknown preset; allowed: {', '.join(PRESETS)}"
+        )
+
+    @classmethod
+    def from_area(
+        cls,
+        outer_width_mm: float,
+        inner_area_mm2: float,
+        aspect: float = INNER_AXIAL_PER_K_MM / INNER_CIRCUMFERENTIAL_PER_K_MM,
+        label: str | None = None,
+    ) -> CompoundFault:
+        """Inner pit from its area S [mm^2] and the axis ratio a/b (default 2.5/3.5)."""
+        if not (math.isfinite(inner_area_mm2) and inner_area_mm2 >= 0):
+            raise MillvibError(f"inner_area_mm2 = {inner_area_mm2}: must be a finite number >= 0")
+        if not (math.isfinite(aspect) and aspect > 0):
+            raise MillvibError(f"inner_aspect = {aspect}: must be a finite number > 0")
+        b = math.sqrt(inner_area_mm2 / (math.pi * aspect))
+        return cls(outer_width_mm=outer_width_mm, inner_axial_mm=aspect * b,
+                   inner_circumferential_mm=b, label=label)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Operation:
+    """Operating point: roll speed n [r/min] (eq. 5), the initial contact deformations
+    y0 (horizontal) and z0 (axial) of eq. (20) [mm], and the angle of the inner pit centre at
+    t = 0, measured from 3 o'clock [deg]."""
+
+    speed_rpm: Positive = 100.0
+    preload_y0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.0
+    preload_z0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.02
+    inner_fault_start_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Parameters:
+    """Everything that defines the physical problem.
+
+    ``formulation`` selects the contact deformation of eq. (20): ``"paper"`` as printed
+    (relative displacement projected with cos(phi_j), force with sin(phi_j)), or
+    ``"consistent"`` (both with sin(phi_j), release gamma along the contact normal).
+    """
+
+    mill: MillStructure = dataclasses.field(default_factory=MillStructure)
+    bearing: BearingGeometry = dataclasses.field(default_factory=BearingGeometry)
+    fault: CompoundFault = dataclasses.field(default_factory=CompoundFault)
+    operation: Operation = dataclasses.field(default_factory=Operation)
+    formulation: Formulation = "paper"
+
+    @model_validator(mode="after")
+    def _check_fault_fits(self) -> Parameters:
+        b, f = self.bearing, self.fault
+        if 2.0 * f.inner_axial_mm > b.roller_length_mm:
+            raise ValueError(
+                f"fault.inner_axial_mm = {f.inner_axial_mm:g}: the inner pit (2a = "
+                f"{2 * f.inner_axial_mm:g} mm) must not be longer than the roller "
+                f"(roller_length_mm = {b.roller_length_mm:g}); allowed: <= "
+                f"{b.roller_length_mm / 2:g}"
+            )
+        if f.outer_width_mm >= b.roller_diameter_mm:
+            raise ValueError(
+                f"fault.outer_width_mm = {f.outer_width_mm:g}: the outer pit must be narrower "
+                f"than the roller (roller_diameter_mm = {b.roller_diameter_mm:g})"
+            )
+        if 2.0 * f.inner_circumferential_mm >= b.outer_race_diameter_mm:
+            raise ValueError(
+                f"fault.inner_circumferential_mm = {f.inner_circumferential_mm:g}: must be "
+                f"smaller than the outer raceway radius {b.outer_race_radius_mm:g} mm"
+            )
+        return self
+
+    def with_speed(self, speed_rpm: float) -> Parameters:
+        """A copy at another roll speed [r/min]."""
+        return dataclasses.replace(
+            self, operation=dataclasses.replace(self.operation, speed_rpm=speed_rpm)
+        )
+
+    def with_fault(self, fault: CompoundFault) -> Parameters:
+        return dataclasses.replace(self, fault=fault)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class SolverSettings:
+    """How to integrate and what to analyse.
+
+    ``dt_s`` None picks the step from the resolution rule (see
+    :func:`millvib.simulate.plan_run`): each fault passage spans ``steps_per_event`` steps and
+    the highest natural period ``steps_per_period`` steps. ``duration_s`` is the total
+    simulated time from rest, ``settle_s`` the initial part discarded before any spectrum or
+    statistic. None picks ``settle_s`` = 0.25 s and a steady window of at least
+    ``min_window_s`` seconds and ``min_window_revolutions`` roll revolutions.
+    """
+
+    dt_s: Positive | None = None
+    duration_s: Positive | None = None
+    settle_s: NonNegative | None = None
+    steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 20
+    steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 40
+    min_window_s: Positive = 1.0
+    min_window_revolutions: NonNegative = 2.0
+    backend: Backend = "reference"
+
+    @model_validator(mode="after")
+    def _check_times(self) -> SolverSettings:
+        if (
+            self.duration_s is not None
+            and self.settle_s is not None
+            and self.settle_s >= self.duration_s
+        ):
+            raise ValueError(
+                f"settle_s = {self.settle_s:g} must be shorter than duration_s = "
+                f"{self.duration_s:g} (duration is the total simulated time)"
+            )
+        return self

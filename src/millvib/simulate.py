@@ -1,0 +1,310 @@
+"""One simulation run: plan the time grid, integrate, and wrap the result.
+
+``simulate(params, settings)`` is the one orchestrator; every command and sweep goes
+through it (or through its batched twin in :mod:`millvib.sweep`).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib.analysis import Indicators, Peak, amplitude_spectrum, fault_lines, indicators
+from millvib.analysis import labelled_peaks as _labelled_peaks
+from millvib.bearing import faults, kinematics
+from millvib.errors import MillvibError
+from millvib.integrate import rk4
+from millvib.mill import model, structure
+from millvib.parameters import Parameters, SolverSettings
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
+
+Array = NDArray[np.float64]
+
+#: Settling time discarded when the settings give none [s]: about 5 decay times of the
+#: slowest mode (0.057 s for Table 1).
+DEFAULT_SETTLE_S = 0.3
+#: Upper end of the stored spectrum [Hz] (well above f3 = 688 Hz).
+SPECTRUM_MAX_HZ = 5000.0
+#: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
+RK4_STABILITY = 2.0 * math.sqrt(2.0)
+
+
+class ResolutionWarning(UserWarning):
+    """A user time step coarser than the resolution rule asks for."""
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """The time grid of one run.
+
+    Samples are at t_k = k*dt_s for k = 0..n_steps; the steady window is the ``n_window``
+    samples from index ``n_settle`` on, so its length is exactly ``window_s`` = n_window*dt_s
+    and its spectrum has bins every 1/window_s Hz.
+    """
+
+    dt_s: float
+    n_steps: int
+    n_settle: int
+    n_window: int
+    dt_rule_s: float  #: the largest step the resolution rule allows
+    rule: str  #: which event set dt_rule_s
+
+    @property
+    def settle_s(self) -> float:
+        return self.n_settle * self.dt_s
+
+    @property
+    def window_s(self) -> float:
+        return self.n_window * self.dt_s
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_steps * self.dt_s
+
+
+def event_times(params: Parameters) -> dict[str, float]:
+    """Durations of the shortest events [s]: a roller's passage over the outer pit, over
+    the inner pit, and the highest natural period (with the linearised bearing)."""
+    b, f = params.bearing, params.fault
+    n = params.operation.speed_rpm
+    omega_s = kinematics.shaft_angular_speed(n)
+    omega_c = kinematics.cage_angular_speed(b, n)
+    out: dict[str, float] = {}
+    if f.has_outer:
+        out["outer pit passage"] = (
+            faults.outer_fault_angular_width(f.outer_width_mm, b.outer_race_radius_mm) / omega_c
+        )
+    if f.has_inner:
+        out["inner pit passage"] = faults.inner_fault_angular_width(
+            f.inner_circumferential_mm, b.outer_race_diameter_mm
+        ) / (omega_s - omega_c)
+    kb = model.linear_bearing_stiffness(model.prepare(params))
+    fmax = float(structure.modal_analysis(params.mill, max(kb, 0.0)).natural_frequencies_hz[-1])
+    out["highest natural period"] = 1.0 / fmax
+    return out
+
+
+def plan_run(params: Parameters, settings: SolverSettings) -> RunPlan:
+    """Choose the time grid.
+
+    Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
+    highest natural period at least ``steps_per_period`` steps. Without a user ``dt_s`` the step
+    is the largest that meets the rule and divides the steady window into whole steps. A user
+    step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
+    stability limit of the stiffest mode is refused.
+    """
+    events = event_times(params)
+    limits = {
+        name: (T / settings.steps_per_period if name == "highest natural period"
+               else T / settings.steps_per_event)
+        for name, T in events.items()
+    }
+    rule = min(limits, key=lambda k: limits[k])
+    dt_rule = limits[rule]
+    settle = DEFAULT_SETTLE_S if settings.settle_s is None else settings.settle_s
+    if settings.duration_s is not None:
+        window = settings.duration_s - settle
+        if window <= 0:
+            raise MillvibError(
+                f"duration_s = {settings.duration_s:g}: must exceed the settling time "
+                f"settle_s = {settle:g} (duration is the total simulated time)"
+            )
+    else:
+        revolution = 60.0 / params.operation.speed_rpm
+        window = max(settings.min_window_s, settings.min_window_revolutions * revolution)
+    if settings.dt_s is None:
+        n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
+        dt = window / n_window
+    else:
+        dt = settings.dt_s
+        stable = RK4_STABILITY / (2 * math.pi / events["highest natural period"])
+        if dt > stable:
+            raise MillvibError(
+                f"dt_s = {dt:g}: beyond the RK4 stability limit {stable:.3g} s of the "
+                f"highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
+            )
+        if dt > dt_rule * (1 + 1e-9):
+            warnings.warn(
+                f"dt_s = {dt:g} is coarser than the resolution rule ({dt_rule:.3g} s for the "
+                f"{rule}); results may not be converged",
+                ResolutionWarning,
+                stacklevel=2,
+            )
+        n_window = max(4, round(window / dt))
+    n_settle = round(settle / dt)
+    return RunPlan(dt_s=dt, n_steps=n_settle + n_window, n_settle=n_settle,
+                   n_window=n_window, dt_rule_s=dt_rule, rule=rule)
+
+
+def _force_chunked(t: Array, u: Array, c: model.ModelConstants, chunk: int = 20000) -> Array:
+    out = np.empty_like(t)
+    for i in range(0, t.size, chunk):
+        out[i : i + chunk] = model.bearing_force_at(t[i : i + chunk], u[i : i + chunk], c)
+    return out
+
+
+def integrate_reference(
+    c: model.ModelConstants, plan: RunPlan, progress: Callable[[int], None] | None = None
+) -> tuple[Array, Array]:
+    """Reference path: readable RK4 on the numpy right-hand side. Returns the states
+    (n_steps + 1, 6) and the bearing force at each sample."""
+    states = rk4.integrate(
+        lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
+        progress=progress,
+    )
+    t = np.arange(plan.n_steps + 1) * plan.dt_s
+    force = _force_chunked(t, states[:, 1] - states[:, 2], c)
+    return states, force
+
+
+def simulate(
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulationResult:
+    """Simulate the mill from rest and return the whole run.
+
+    ``progress(done_steps, total_steps)`` is called now and then during integration.
+    """
+    params = Parameters() if params is None else params
+    settings = SolverSettings() if settings is None else settings
+    plan = plan_run(params, settings)
+    c = model.prepare(params)
+    start = _time.perf_counter()
+    cb = None if progress is None else (lambda k: progress(k, plan.n_steps))
+    if settings.backend == "reference":
+        states, force = integrate_reference(c, plan, cb)
+    else:
+        from millvib.integrate import kernels
+
+        states, force = kernels.integrate_one(c, plan)
+    elapsed = _time.perf_counter() - start
+    if progress is not None:
+        progress(plan.n_steps, plan.n_steps)
+    return SimulationResult(params=params, settings=settings, plan=plan, states=states,
+                            bearing_force=force, elapsed_s=elapsed)
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """A whole run: states at t_k = k*dt from rest, bearing force, and derived views.
+
+    Spectra and statistics always use the steady window (the settling part is dropped).
+    """
+
+    params: Parameters
+    settings: SolverSettings
+    plan: RunPlan
+    states: Array  #: (n_steps + 1, 6), columns ``STATE_LABELS`` [m, m/s]
+    bearing_force: Array  #: F_b at each sample [N]
+    elapsed_s: float = float("nan")  #: wall time of the integration [s]
+
+    @property
+    def time(self) -> Array:
+        """Sample times [s]."""
+        return np.arange(self.states.shape[0]) * self.plan.dt_s
+
+    def state(self, name: str) -> Array:
+        """One column of the state by its label (x1, x2, x3, v1, v2, v3)."""
+        return self.states[:, model.STATE_LABELS.index(name)]
+
+    @cached_property
+    def accelerations(self) -> Array:
+        """(x1'', x2'', x3'') at each sample from eq. (25), shape (3, n) [m/s^2]."""
+        c = model.prepare(self.params)
+        a = model.accelerations(self.states[:, :3].T, self.states[:, 3:].T,
+                                self.bearing_force, c)
+        return np.vstack(a)
+
+    def signal(self, name: str) -> Array:
+        """A whole signal: x1..x3, v1..v3, a1..a3 or bearing_force."""
+        if name in model.STATE_LABELS:
+            return self.state(name)
+        if name in ("a1", "a2", "a3"):
+            return self.accelerations[int(name[1]) - 1]
+        if name == "bearing_force":
+            return self.bearing_force
+        raise MillvibError(f"signal = {name!r}: allowed x1..x3, v1..v3, a1..a3, bearing_force")
+
+    def steady(self, name: str = "x2") -> Array:
+        """The steady-window part of a signal."""
+        p = self.plan
+        return self.signal(name)[p.n_settle : p.n_settle + p.n_window]
+
+    @property
+    def frequencies(self) -> kinematics.CharacteristicFrequencies:
+        return kinematics.characteristic_frequencies(
+            self.params.bearing, self.params.operation.speed_rpm
+        )
+
+    @cached_property
+    def natural_frequencies_hz(self) -> Array:
+        return structure.modal_analysis(self.params.mill).natural_frequencies_hz
+
+    def spectrum(self, name: str = "x2", max_frequency_hz: float | None = SPECTRUM_MAX_HZ
+                 ) -> tuple[Array, Array]:
+        """Amplitude spectrum of the steady part of a signal: (frequency [Hz], amplitude)."""
+        return amplitude_spectrum(self.steady(name), self.plan.dt_s, max_frequency_hz)
+
+    def indicators(self, name: str = "a2") -> Indicators:
+        """Peak, RMS, crest factor, kurtosis of the steady part (default work-roll
+        acceleration)."""
+        return indicators(self.steady(name))
+
+    def lines(self) -> dict[str, float]:
+        fr = self.frequencies
+        return fault_lines(fr.f_axis, fr.bpfo, fr.bpfi, self.natural_frequencies_hz)
+
+    def peaks(self, count: int = 10, name: str = "x2") -> list[Peak]:
+        """The largest labelled peaks of the spectrum of a steady signal."""
+        f, a = self.spectrum(name)
+        return _labelled_peaks(f, a, self.lines(), count=count)
+
+    def displacement(self, name: str = "x2") -> dict[str, float]:
+        """Mean and peak-to-peak of a steady displacement [m]."""
+        x = self.steady(name)
+        return {"mean_m": float(x.mean()), "p2p_m": float(x.max() - x.min())}
+
+    def summary(self, peaks: int = 10) -> dict[str, Any]:
+        """The run's headline numbers (the JSON of ``millvib simulate``)."""
+        return {
+            "speed_rpm": self.params.operation.speed_rpm,
+            "severity": self.params.fault.label,
+            "dt_s": self.plan.dt_s,
+            "duration_s": self.plan.duration_s,
+            "settle_s": self.plan.settle_s,
+            "backend": self.settings.backend,
+            "elapsed_s": self.elapsed_s,
+            "displacement": self.displacement(),
+            "acceleration": self.indicators().as_dict(),
+            "peaks": [p.as_dict("amplitude_m") for p in self.peaks(peaks)],
+        }
+
+    def to_xarray(self) -> xr.Dataset:
+        """The whole run as an xarray Dataset (see :mod:`millvib.io`)."""
+        from millvib.io import result_to_dataset
+
+        return result_to_dataset(self)
+
+    def plot(self, path: str | None = None, max_frequency_hz: float = 1000.0) -> Figure:
+        """Fig. 5 pair: work-roll displacement against time and its labelled spectrum."""
+        from millvib.plotting.run import plot_run
+
+        fig = plot_run(self, max_frequency_hz=max_frequency_hz)
+        if path is not None:
+            from millvib.io import save_figure
+
+            save_figure(fig, path)
+        return fig
+

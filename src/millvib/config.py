@@ -198,7 +198,10 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, str):
         return f'"{value}"'
     if isinstance(value, float):
-        text = f"{value:.12g}"
+        if value != 0 and (abs(value) >= 1e6 or abs(value) < 1e-3):
+            mantissa, exponent = f"{value:.15e}".split("e")
+            return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+        text = repr(value)
         return text if any(ch in text for ch in ".en") else text + ".0"
     return str(value)
 

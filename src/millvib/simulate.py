@@ -308,3 +308,51 @@ class SimulationResult:
             save_figure(fig, path)
         return fig
 
+
+
+@dataclass(frozen=True, eq=False)
+class PointResult:
+    """What a sweep keeps of one run: the x2 spectrum of the steady window up to
+    ``max_frequency_hz``, the steady x2 mean and peak-to-peak, and the a2 indicators."""
+
+    frequency_hz: Array
+    amplitude: Array  #: x2 amplitude spectrum [m]
+    x2_mean: float  #: [m]
+    p2p: float  #: steady x2 peak-to-peak [m]
+    indicators: Indicators  #: of steady a2 [m/s^2]
+    dt_s: float
+    n_steps: int
+
+
+def summarise_window(x2: Array, a2: Array, plan: RunPlan, max_frequency_hz: float
+                     ) -> PointResult:
+    """Reduce the steady-window x2 and a2 of a run to a :class:`PointResult`."""
+    f, amp = amplitude_spectrum(x2, plan.dt_s, max_frequency_hz)
+    return PointResult(frequency_hz=f, amplitude=amp, x2_mean=float(np.mean(x2)),
+                       p2p=float(np.max(x2) - np.min(x2)), indicators=indicators(a2),
+                       dt_s=plan.dt_s, n_steps=plan.n_steps)
+
+
+def run_many(
+    points: list[Parameters],
+    settings: SolverSettings,
+    max_frequency_hz: float = SPECTRUM_MAX_HZ,
+) -> list[PointResult]:
+    """Run every parameter set with the same settings and reduce each to a
+    :class:`PointResult`. The fast backend integrates the runs as one batch, in parallel."""
+    plans = [plan_run(p, settings) for p in points]
+    if settings.backend == "fast":
+        from millvib.integrate import kernels
+
+        windows = kernels.run_batch([model.prepare(p) for p in points], plans)
+        return [summarise_window(x2, a2, plan, max_frequency_hz)
+                for (x2, a2), plan in zip(windows, plans, strict=True)]
+    out = []
+    for p, plan in zip(points, plans, strict=True):
+        c = model.prepare(p)
+        states, force = integrate_reference(c, plan)
+        window = slice(plan.n_settle, plan.n_settle + plan.n_window)
+        _, a2, _ = model.accelerations(states[window, :3].T, states[window, 3:].T,
+                                       force[window], c)
+        out.append(summarise_window(states[window, 1], a2, plan, max_frequency_hz))
+    return out

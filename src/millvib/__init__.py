@@ -3,7 +3,7 @@ fault (inner elliptical pit + outer rectangular pit)."""
 
 __version__ = "0.1.0"
 
-from millvib.parameters import (  # noqa: E402
+from millvib.parameters import (
     BearingGeometry,
     CompoundFault,
     MillStructure,
@@ -11,7 +11,7 @@ from millvib.parameters import (  # noqa: E402
     Parameters,
     SolverSettings,
 )
-from millvib.simulate import SimulationResult, plan_run, simulate  # noqa: E402
+from millvib.simulate import SimulationResult, plan_run, simulate
 
 __all__ = [
     "BearingGeometry",

@@ -32,7 +32,8 @@ def flat_attrs(prefix: str, obj: Any) -> dict[str, Any]:
     """Flatten a (nested) dataclass into netCDF-safe attributes ``prefix.field``; None
     becomes the string "none", booleans become 0/1."""
     out: dict[str, Any] = {}
-    data = dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else obj
+    data = (dataclasses.asdict(obj)
+            if dataclasses.is_dataclass(obj) and not isinstance(obj, type) else obj)
     for key, value in data.items():
         name = f"{prefix}.{key}" if prefix else key
         if isinstance(value, dict):
@@ -146,7 +147,7 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp_name, engine="h5netcdf", invalid_netcdf=True)
+        ds.to_netcdf(tmp_name, engine="h5netcdf")
         os.replace(tmp_name, p)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)

@@ -163,7 +163,7 @@ def integrate_reference(
         lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
         progress=progress,
     )
-    t = np.arange(plan.n_steps + 1) * plan.dt_s
+    t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     force = _force_chunked(t, states[:, 1] - states[:, 2], c)
     return states, force
 
@@ -213,7 +213,7 @@ class SimulationResult:
     @property
     def time(self) -> Array:
         """Sample times [s]."""
-        return np.arange(self.states.shape[0]) * self.plan.dt_s
+        return np.arange(self.states.shape[0], dtype=np.float64) * self.plan.dt_s
 
     def state(self, name: str) -> Array:
         """One column of the state by its label (x1, x2, x3, v1, v2, v3)."""

@@ -10,7 +10,7 @@ within 3 % of a natural frequency is marked "(near fN)".
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -42,7 +42,7 @@ class Peak:
 
 
 def fault_lines(
-    f_axis: float, bpfo: float, bpfi: float, natural_hz: Sequence[float] = ()
+    f_axis: float, bpfo: float, bpfi: float, natural_hz: Iterable[float] = ()
 ) -> dict[str, float]:
     """The base lines the labeller combines: f_axis, BPFO, BPFI and natural frequencies."""
     lines = {"f_axis": f_axis, "BPFO": bpfo, "BPFI": bpfi}

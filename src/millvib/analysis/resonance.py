@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 
 from millvib.bearing.kinematics import characteristic_frequencies
@@ -28,7 +28,7 @@ class ResonanceSpeed:
 
 def resonance_speeds(
     bearing: BearingGeometry,
-    natural_hz: Sequence[float],
+    natural_hz: Iterable[float],
     speed_range_rpm: tuple[float, float] = SPEED_RANGE_RPM,
     harmonics: int = 20,
     modes: int = 2,

@@ -16,7 +16,9 @@ CONTACT_EXPONENT = 10.0 / 9.0
 PALMGREN_COEFFICIENT = 8.06e4
 
 
-def line_contact_stiffness(length_mm: ArrayLike, coefficient: float = PALMGREN_COEFFICIENT) -> Array:
+def line_contact_stiffness(
+    length_mm: ArrayLike, coefficient: float = PALMGREN_COEFFICIENT
+) -> Array:
     """Stiffness of one roller-raceway line contact K_l = 8.06e4 * l^(8/9), eq. (9).
     [N/mm^(10/9)]"""
     return coefficient * np.asarray(length_mm, dtype=float) ** (8.0 / 9.0)
@@ -60,10 +62,12 @@ def contact_deformation(
     p = np.asarray(phi, dtype=float)
     u = np.asarray(u_mm, dtype=float)
     ca, sa = np.cos(alpha_rad), np.sin(alpha_rad)
+    tx = np.asarray(tau_x, dtype=float)
+    tz = np.asarray(tau_z, dtype=float)
     if formulation == "paper":
-        return y0_mm * np.sin(p) * ca + (u - tau_x) * np.cos(p) * ca + (z0_mm - tau_z) * sa
+        return y0_mm * np.sin(p) * ca + (u - tx) * np.cos(p) * ca + (z0_mm - tz) * sa
     if formulation == "consistent":
-        gamma = np.asarray(tau_x) * ca + np.asarray(tau_z) * sa
+        gamma = tx * ca + tz * sa
         return (y0_mm * np.cos(p) - u * np.sin(p)) * ca + z0_mm * sa - gamma
     raise ValueError(f"formulation = {formulation!r}: allowed 'paper' or 'consistent'")
 

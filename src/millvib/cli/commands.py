@@ -12,7 +12,6 @@ from rich.table import Table
 
 from millvib.cli.app import (
     app,
-    build,
     check_writable,
     config_app,
     emit_json,

@@ -8,6 +8,8 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -128,6 +130,25 @@ def check_output_path(path: str | os.PathLike[str], option: str = "--out") -> Pa
     return p
 
 
+@contextmanager
+def atomic_file(path: Path, suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it is renamed over ``path``, on
+    any error (or interruption) it is removed, so ``path`` is never half-written."""
+    parent = path.parent if str(path.parent) else Path(".")
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     """Write ``ds`` to NetCDF (.nc, h5netcdf) or zarr (.zarr) atomically: into a temporary
     file beside the target, then renamed over it."""
@@ -144,14 +165,8 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         return p
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp_name, engine="h5netcdf")
-        os.replace(tmp_name, p)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
+    with atomic_file(p) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
     return p
 
 
@@ -176,13 +191,14 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> Path:
     """Save a figure atomically; the format follows the suffix (.png, .pdf, .svg)."""
     p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=p.suffix, dir=parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp_name, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp_name, p)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
+    with atomic_file(p, suffix=p.suffix) as tmp:
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+    return p
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write a text file atomically (temporary file beside it, then rename)."""
+    p = Path(path)
+    with atomic_file(p) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     return p

@@ -101,15 +101,14 @@ def outer_release(
     if width_mm <= 0.0:
         return np.zeros_like(theta)
     half = 0.5 * outer_fault_angular_width(width_mm, outer_race_radius_mm)
-    p1 = theta - (OUTER_FAULT_CENTRE - half)
-    p2 = half - (theta - OUTER_FAULT_CENTRE)
-    entry = (p1 > 0.0) & (p1 <= half)  # up to and including the centre
-    leave = (p2 > 0.0) & (p2 < half)
-    p = np.where(entry, p1, np.where(leave, p2, 0.0))
+    # p1 (entry half, theta before the centre) and p2 (exit half) of eqs. (16), (17) are both
+    # half - |theta - 3*pi/2|; computing them from the offset keeps the centre exact.
+    p = half - np.abs(theta - OUTER_FAULT_CENTRE)
+    on_pit = p > 0.0
     r = 0.5 * roller_diameter_mm
-    c = 0.5 * outer_race_radius_mm * np.sin(p)
+    c = 0.5 * outer_race_radius_mm * np.sin(np.where(on_pit, p, 0.0))
     gamma = r - np.sqrt(r * r - c * c)
-    return np.where(entry | leave, gamma, 0.0)
+    return np.where(on_pit, gamma, 0.0)
 
 
 def release_components(gamma: ArrayLike, alpha_rad: float) -> tuple[Array, Array]:

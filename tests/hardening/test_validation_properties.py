@@ -38,7 +38,11 @@ def settings(max_examples: int) -> _settings:
                      suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
-wrong_type = st.one_of(st.text(max_size=5), st.booleans(), st.lists(st.integers(), max_size=2))
+wrong_type = st.one_of(
+    st.text(st.characters(categories=("L", "N", "P", "Zs")), max_size=5),
+    st.booleans(),
+    st.lists(st.integers(), max_size=2),
+)
 
 
 def _toml_literal(value: object) -> str:

@@ -71,6 +71,14 @@ def config_template_cmd() -> None:
     out.print(config_template(), end="", markup=False)
 
 
+@config_app.command("ranges")
+def config_ranges_cmd() -> None:
+    """Print every config key with its default and valid range (Markdown)."""
+    from millvib.config import ranges_markdown
+
+    out.print(ranges_markdown(), end="", markup=False)
+
+
 @config_app.command("check")
 def config_check_cmd(file: Annotated[Path, typer.Argument(help="TOML config to validate.")]
                      ) -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -62,7 +63,19 @@ def replace(obj: T, flags: dict[str, str], **changes: Any) -> T:
 
 
 def emit_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2, default=_json_default) + "\n")
+    """Print ``data`` as standard JSON; NaN and infinities (undefined indicators) become null."""
+    sys.stdout.write(json.dumps(_finite(data), indent=2, default=_json_default,
+                                allow_nan=False) + "\n")
+
+
+def _finite(data: Any) -> Any:
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: _finite(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite(v) for v in data]
+    return data
 
 
 def _json_default(obj: Any) -> Any:

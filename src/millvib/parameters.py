@@ -256,7 +256,7 @@ class SolverSettings:
     :func:`millvib.simulate.plan_run`): each fault passage spans ``steps_per_event`` steps and
     the highest natural period ``steps_per_period`` steps. ``duration_s`` is the total
     simulated time from rest, ``settle_s`` the initial part discarded before any spectrum or
-    statistic. None picks ``settle_s`` = 0.25 s and a steady window of at least
+    statistic. None picks ``settle_s`` = 0.3 s and a steady window of at least
     ``min_window_s`` seconds and ``min_window_revolutions`` roll revolutions.
     """
 

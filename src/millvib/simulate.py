@@ -73,6 +73,14 @@ class RunPlan:
         return self.n_steps * self.dt_s
 
 
+def natural_frequencies(params: Parameters) -> Array:
+    """Undamped natural frequencies of the mill with the linearised bearing [Hz]. The paper
+    formulation's bearing has no mean stiffness, so these are Table 1's 122.7, 388.2 and
+    687.8 Hz; the consistent formulation adds a real bearing spring."""
+    kb = model.linear_bearing_stiffness(model.prepare(params))
+    return structure.modal_analysis(params.mill, max(kb, 0.0)).natural_frequencies_hz
+
+
 def event_times(params: Parameters) -> dict[str, float]:
     """Durations of the shortest events [s]: a roller's passage over the outer pit, over
     the inner pit, and the highest natural period (with the linearised bearing)."""
@@ -89,9 +97,7 @@ def event_times(params: Parameters) -> dict[str, float]:
         out["inner pit passage"] = faults.inner_fault_angular_width(
             f.inner_circumferential_mm, b.outer_race_diameter_mm
         ) / (omega_s - omega_c)
-    kb = model.linear_bearing_stiffness(model.prepare(params))
-    fmax = float(structure.modal_analysis(params.mill, max(kb, 0.0)).natural_frequencies_hz[-1])
-    out["highest natural period"] = 1.0 / fmax
+    out["highest natural period"] = 1.0 / float(natural_frequencies(params)[-1])
     return out
 
 
@@ -250,7 +256,7 @@ class SimulationResult:
 
     @cached_property
     def natural_frequencies_hz(self) -> Array:
-        return structure.modal_analysis(self.params.mill).natural_frequencies_hz
+        return natural_frequencies(self.params)
 
     def spectrum(self, name: str = "x2", max_frequency_hz: float | None = SPECTRUM_MAX_HZ
                  ) -> tuple[Array, Array]:

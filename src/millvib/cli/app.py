@@ -15,12 +15,24 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TypeVar
 
-import click
 import typer
 from pydantic import ValidationError
 from rich.console import Console
 
 from millvib.errors import MillvibError, format_validation_error
+
+# Recent typer releases carry their own copy of click; older ones use click itself.
+try:
+    from typer._click.exceptions import NoArgsIsHelpError as _NoArgsIsHelp
+    from typer._click.exceptions import UsageError as _UsageError
+
+    _Abort: type[BaseException] = typer.Abort
+    _Exit: type[BaseException] = typer.Exit
+except ImportError:  # pragma: no cover - depends on the installed typer
+    from click.exceptions import Abort as _Abort  # type: ignore[assignment]
+    from click.exceptions import Exit as _Exit  # type: ignore[assignment]
+    from click.exceptions import NoArgsIsHelpError as _NoArgsIsHelp
+    from click.exceptions import UsageError as _UsageError
 
 app = typer.Typer(
     name="millvib",
@@ -33,8 +45,9 @@ app = typer.Typer(
 config_app = typer.Typer(help="Write or check TOML configuration files.", no_args_is_help=True)
 app.add_typer(config_app, name="config")
 
-out = Console(highlight=False, soft_wrap=True)
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+# Markup off: messages and table headers carry brackets ("[r/min]", "[mill]").
+out = Console(highlight=False, soft_wrap=True, markup=False)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False)
 
 T = TypeVar("T")
 
@@ -106,22 +119,23 @@ def check_writable(path: Path | None, option: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``millvib`` console script."""
+    """Entry point of the ``millvib`` console script; returns the exit status."""
     try:
-        app(args=list(argv) if argv is not None else None, prog_name="millvib",
-            standalone_mode=False)
-    except click.exceptions.Exit as exc:
-        return exc.exit_code
-    except click.exceptions.UsageError as exc:
-        hint = f" (see 'millvib {exc.ctx.info_name if exc.ctx else ''} --help')"
-        err_console.print(f"error: {exc.format_message()}{hint}")
+        rv = app(args=list(argv) if argv is not None else None, prog_name="millvib",
+                 standalone_mode=False)
+    except _NoArgsIsHelp as exc:
+        out.print(exc.format_message(), markup=False)
+        return 0
+    except _UsageError as exc:
+        name = exc.ctx.command_path if exc.ctx is not None else "millvib"
+        message = " ".join(exc.format_message().split())
+        err_console.print(f"error: {message} (see '{name} --help')")
         return 2
-    except click.exceptions.Abort:
-        err_console.print("error: interrupted")
-        return 130
-    except KeyboardInterrupt:
+    except (typer.Abort, _Abort, KeyboardInterrupt):
         err_console.print("error: interrupted; finished work was kept")
         return 130
+    except (typer.Exit, _Exit) as exc:
+        return int(exc.exit_code)
     except MillvibError as exc:
         err_console.print(f"error: {exc}")
         return 2
@@ -131,4 +145,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         err_console.print(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
         return 2
-    return 0
+    return rv if isinstance(rv, int) else 0

@@ -103,13 +103,15 @@ def frequencies(
     """Bearing characteristic frequencies, natural frequencies and resonance-risk speeds."""
     from millvib.analysis.resonance import resonance_speeds
     from millvib.bearing.kinematics import characteristic_frequencies
+    from millvib.mill.model import linear_bearing_stiffness, prepare
     from millvib.mill.structure import modal_analysis
 
     params, _ = load(config)
     params = with_speed(params, speed)
     n = params.operation.speed_rpm
     fr = characteristic_frequencies(params.bearing, n)
-    modal = modal_analysis(params.mill)
+    kb = linear_bearing_stiffness(prepare(params))
+    modal = modal_analysis(params.mill, max(kb, 0.0))
     risks = resonance_speeds(params.bearing, modal.natural_frequencies_hz)
     if json:
         emit_json({

@@ -157,7 +157,7 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     if p.suffix == ".zarr":
         tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", dir=parent))
         try:
-            ds.to_zarr(tmp, mode="w")
+            ds.to_zarr(tmp, mode="w", consolidated=False)
             if p.exists():
                 shutil.rmtree(p)
             os.replace(tmp, p)
@@ -177,7 +177,8 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     p = Path(path)
     if not p.exists():
         raise MillvibError(f"file {str(p)!r} does not exist")
-    ds = xr.open_zarr(p) if p.suffix == ".zarr" else xr.open_dataset(p, engine="h5netcdf")
+    ds = (xr.open_zarr(p, consolidated=False) if p.suffix == ".zarr"
+          else xr.open_dataset(p, engine="h5netcdf"))
     version = ds.attrs.get("millvib_schema_version")
     if version != SCHEMA_VERSION:
         ds.close()

@@ -267,7 +267,7 @@ class SolverSettings:
     steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 40
     min_window_s: Positive = 1.0
     min_window_revolutions: NonNegative = 2.0
-    backend: Backend = "reference"
+    backend: Backend = "fast"
 
     @model_validator(mode="after")
     def _check_times(self) -> SolverSettings:

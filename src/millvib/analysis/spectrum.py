@@ -29,6 +29,6 @@ def amplitude_spectrum(
     spec[0] *= 0.5
     freq = scipy.fft.rfftfreq(n, dt)
     if max_frequency_hz is not None:
-        keep = freq <= max_frequency_hz
+        keep = freq <= max_frequency_hz * (1 + 1e-9)  # a bin on the limit stays
         freq, spec = freq[keep], spec[keep]
     return freq, spec

@@ -23,16 +23,14 @@ from millvib.errors import MillvibError, format_validation_error
 
 # Recent typer releases carry their own copy of click; older ones use click itself.
 try:
-    from typer._click.exceptions import NoArgsIsHelpError as _NoArgsIsHelp
-    from typer._click.exceptions import UsageError as _UsageError
-
-    _Abort: type[BaseException] = typer.Abort
-    _Exit: type[BaseException] = typer.Exit
+    from typer._click import exceptions as _click_exceptions
 except ImportError:  # pragma: no cover - depends on the installed typer
-    from click.exceptions import Abort as _Abort  # type: ignore[assignment]
-    from click.exceptions import Exit as _Exit  # type: ignore[assignment]
-    from click.exceptions import NoArgsIsHelpError as _NoArgsIsHelp
-    from click.exceptions import UsageError as _UsageError
+    from click import exceptions as _click_exceptions  # type: ignore[no-redef]
+
+_UsageError: type[Exception] = _click_exceptions.UsageError
+_NoArgsIsHelp: type[Exception] = _click_exceptions.NoArgsIsHelpError
+_Abort: type[BaseException] = getattr(_click_exceptions, "Abort", typer.Abort)
+_Exit: type[BaseException] = getattr(_click_exceptions, "Exit", typer.Exit)
 
 app = typer.Typer(
     name="millvib",
@@ -45,9 +43,10 @@ app = typer.Typer(
 config_app = typer.Typer(help="Write or check TOML configuration files.", no_args_is_help=True)
 app.add_typer(config_app, name="config")
 
-# Markup off: messages and table headers carry brackets ("[r/min]", "[mill]").
-out = Console(highlight=False, soft_wrap=True, markup=False)
-err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False)
+# Markup and emoji codes off: messages carry brackets ("[r/min]", "[mill]") and ranges
+# such as "2300:100:10" that rich would otherwise turn into emoji.
+out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
 
 T = TypeVar("T")
 
@@ -124,18 +123,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         rv = app(args=list(argv) if argv is not None else None, prog_name="millvib",
                  standalone_mode=False)
     except _NoArgsIsHelp as exc:
-        out.print(exc.format_message(), markup=False)
+        out.print(exc.format_message(), markup=False)  # type: ignore[attr-defined]
         return 0
     except _UsageError as exc:
-        name = exc.ctx.command_path if exc.ctx is not None else "millvib"
-        message = " ".join(exc.format_message().split())
+        ctx = getattr(exc, "ctx", None)
+        name = ctx.command_path if ctx is not None else "millvib"
+        message = " ".join(exc.format_message().split())  # type: ignore[attr-defined]
         err_console.print(f"error: {message} (see '{name} --help')")
         return 2
     except (typer.Abort, _Abort, KeyboardInterrupt):
         err_console.print("error: interrupted; finished work was kept")
         return 130
     except (typer.Exit, _Exit) as exc:
-        return int(exc.exit_code)
+        return int(getattr(exc, "exit_code", 1))
     except MillvibError as exc:
         err_console.print(f"error: {exc}")
         return 2

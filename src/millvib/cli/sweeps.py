@@ -1,0 +1,389 @@
+"""``millvib waterfall``, ``millvib indicators`` and ``millvib design``: the paper's sweeps.
+
+Each command validates everything (flags, ranges, every point, the output paths, the
+cluster) before it computes, runs the sweep with a progress bar on stderr, keeps finished runs
+in ``<out>.parts`` so the same command resumes after an interruption, writes the result
+atomically and prints a short summary.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+from rich.progress import (
+    BarColumn,
+    Progress,
+    TaskID,
+    TaskProgressColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+from rich.text import Text
+
+from millvib.cli.app import app, check_writable, err_console, one_line_warnings, out, replace
+from millvib.cli.commands import ConfigOption, load, with_speed
+from millvib.errors import MillvibError
+from millvib.parameters import CompoundFault, Parameters, SolverSettings
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
+
+    from millvib.sweep import Axis, SweepProgress, SweepSpec
+
+_FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+OutOption = Annotated[Path, typer.Option(
+    "--out", help="Result file: NetCDF (.nc) or zarr (.zarr). Finished runs are kept in "
+    "<out>.parts until it is written; the same command resumes from them.")]
+PlotOption = Annotated[Path | None, typer.Option(
+    "--plot", help="Also write the figure (.png, .pdf, .svg).")]
+BackendOption = Annotated[str | None, typer.Option(
+    "--backend", help="reference or fast (default: the config's, else reference).")]
+MaxFrequencyOption = Annotated[float, typer.Option(
+    "--max-frequency", help="Upper end of the stored spectra [Hz].")]
+SchedulerOption = Annotated[str | None, typer.Option(
+    "--scheduler", help="Run on an existing dask.distributed cluster at this address "
+    "(e.g. tcp://10.0.0.5:8786).")]
+SchedulerFileOption = Annotated[Path | None, typer.Option(
+    "--scheduler-file", help="Run on the dask.distributed cluster described by this file "
+    "(dask scheduler --scheduler-file FILE).")]
+DurationOption = Annotated[float | None, typer.Option(
+    "--duration", help="Total simulated time of every run from rest [s] (default: settle "
+    "+ 1.0 s, which gives 1 Hz bins).")]
+SettleOption = Annotated[float | None, typer.Option(
+    "--settle", help="Settling time discarded before analysis [s] (default 0.3).")]
+WorkersOption = Annotated[int | None, typer.Option(
+    "--workers", help="Local worker processes for the reference backend (default: all "
+    "cores).")]
+ChunkOption = Annotated[int | None, typer.Option(
+    "--chunk-size", help="Runs per task handed to run_many (default: 1 for the reference "
+    "backend, a batch for the fast one).")]
+
+
+# --------------------------------------------------------------------------- shared steps
+
+
+def _settings(settings: SolverSettings, backend: str | None, duration: float | None,
+              settle: float | None) -> SolverSettings:
+    """Settings with the backend and one fixed duration/settle for every point."""
+    from millvib.simulate import DEFAULT_SETTLE_S
+    from millvib.sweep import DEFAULT_WINDOW_S
+
+    settings = replace(settings, {"backend": "--backend"}, backend=backend)
+    for flag, value in (("--duration", duration), ("--settle", settle)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise MillvibError(f"{flag} = {value:g}: must be a finite time >= 0 in seconds")
+    settle_s = settle if settle is not None else settings.settle_s
+    settle_s = DEFAULT_SETTLE_S if settle_s is None else settle_s
+    duration_s = duration if duration is not None else settings.duration_s
+    duration_s = settle_s + DEFAULT_WINDOW_S if duration_s is None else duration_s
+    if duration_s <= settle_s:
+        raise MillvibError(f"--duration = {duration_s:g}: must exceed the settling time "
+                           f"--settle = {settle_s:g} (duration is the total simulated time, "
+                           "in seconds)")
+    settings = replace(settings, {"duration_s": "--duration", "settle_s": "--settle"},
+                       duration_s=float(duration_s), settle_s=float(settle_s))
+    if settings.backend == "fast":
+        try:
+            from millvib.integrate import kernels  # noqa: F401
+        except ImportError as exc:
+            raise MillvibError(f"--backend = 'fast': the compiled backend is not available "
+                               f"({exc}); use --backend reference") from None
+    return settings
+
+
+def _single_fault(text: str | None, base: CompoundFault, flag: str = "--severity"
+                  ) -> CompoundFault:
+    from millvib.sweep import parse_severities
+
+    if text is None:
+        return base
+    faults = parse_severities(text, flag)
+    if len(faults) != 1:
+        raise MillvibError(f"{flag} = {text!r}: give one severity here (a preset such as de3 "
+                           "or sizes OUTER/A/B in mm)")
+    return faults[0]
+
+
+def _check_paths(out_file: Path, plot: Path | None) -> None:
+    from millvib.sweep import parts_folder
+
+    check_writable(out_file, "--out")
+    parts = parts_folder(out_file)
+    if parts.exists() and not parts.is_dir():
+        raise MillvibError(f"--out = {str(out_file)!r}: {str(parts)!r} (where finished runs "
+                           "are kept) exists and is not a folder")
+    if plot is not None:
+        check_writable(plot, "--plot")
+        if plot.suffix.lower() not in _FIGURE_SUFFIXES:
+            raise MillvibError(f"--plot = {str(plot)!r}: unknown figure format; allowed "
+                               f"suffixes: {', '.join(_FIGURE_SUFFIXES)}")
+        if plot.resolve() == out_file.resolve():
+            raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
+
+
+def _positive_int(value: int | None, flag: str) -> None:
+    if value is not None and value < 1:
+        raise MillvibError(f"{flag} = {value}: must be an integer >= 1")
+
+
+def _spec(base: Parameters, settings: SolverSettings, axes: list[Axis], max_frequency: float,
+          kind: str) -> SweepSpec:
+    from millvib.sweep import SweepSpec
+
+    return SweepSpec(base=base, settings=settings, axes=tuple(axes),
+                     max_frequency_hz=max_frequency, kind=kind)
+
+
+def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str | None,
+             scheduler_file: Path | None, workers: int | None, chunk_size: int | None
+             ) -> tuple[xr.Dataset, float]:
+    """Validate, run with a progress bar, write; returns the Dataset and the wall time [s]."""
+    from millvib import sweep
+
+    _check_paths(out_file, plot)
+    _positive_int(workers, "--workers")
+    _positive_int(chunk_size, "--chunk-size")
+    if scheduler is not None and scheduler_file is not None:
+        raise MillvibError("give either --scheduler or --scheduler-file, not both")
+    with one_line_warnings():
+        plan = sweep.plan_sweep(spec)
+    client = None
+    if scheduler is not None or scheduler_file is not None:
+        client = sweep.connect_dask(scheduler, scheduler_file)
+    start = time.perf_counter()
+    try:
+        columns = (TextColumn(f"{spec.kind} ({spec.settings.backend})"), BarColumn(),
+                   TaskProgressColumn(), TextColumn("{task.fields[runs]}"),
+                   TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
+        with one_line_warnings(), Progress(*columns, console=err_console,
+                                           transient=True) as bar:
+            task: list[TaskID] = []
+
+            def progress(p: SweepProgress) -> None:
+                runs = f"{p.done}/{p.total} runs"
+                if not task:  # created here so that resumed runs do not skew the ETA
+                    task.append(bar.add_task("sweep", total=p.total_steps,
+                                             completed=p.done_steps, runs=runs))
+                else:
+                    bar.update(task[0], completed=p.done_steps, runs=runs)
+
+            def notify(message: str) -> None:
+                err_console.print(message, markup=False)
+
+            try:
+                ds, _ = sweep.run_to_file(spec, out_file, plan=plan, workers=workers,
+                                          chunk_size=chunk_size, client=client,
+                                          progress=progress, notify=notify)
+            except sweep.SweepInterrupted as exc:
+                bar.stop()
+                where = f" in {exc.folder}" if exc.folder is not None else ""
+                err_console.print(f"interrupted: {exc.kept} of {exc.total} runs kept{where}; "
+                                  "run the same command again to resume", markup=False)
+                raise SystemExit(130) from None
+    finally:
+        if client is not None:
+            client.close()
+    elapsed = time.perf_counter() - start
+    return ds, elapsed
+
+
+def _save_plot(fig: Figure, plot: Path | None) -> None:
+    if plot is None:
+        return
+    from millvib.io import save_figure
+
+    save_figure(fig, plot)
+
+
+def _wrote(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float) -> None:
+    n = int(ds["p2p"].size)
+    out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "
+              f"{ds.attrs['settings.duration_s']:g} s simulated each (first "
+              f"{ds.attrs['settings.settle_s']:g} s discarded, {1 / ds.attrs['window_s']:.3g} Hz "
+              f"bins to {ds.attrs['max_frequency_hz']:g} Hz), {elapsed:.1f} s wall",
+              markup=False)
+    if plot is not None:
+        out.print(f"wrote {plot}", markup=False)
+
+
+def _where(ds: xr.Dataset, name: str, index: tuple[int, ...]) -> str:
+    parts = []
+    for dim, k in zip(ds[name].dims, index, strict=True):
+        value = ds[dim].values[k]
+        if dim == "contact_angle_deg":
+            parts.append(f"alpha = {float(value):g} deg")
+        elif dim == "rollers":
+            parts.append(f"Z = {int(value)}")
+        elif dim == "speed_rpm":
+            parts.append(f"{float(value):g} r/min")
+        else:
+            parts.append(f"{dim} = {value}")
+    return ", ".join(parts)
+
+
+# --------------------------------------------------------------------------- commands
+
+
+@app.command()
+def waterfall(
+    out_file: OutOption,
+    severity: Annotated[str | None, typer.Option(
+        "--severity", help="Fault: de1..de6 (Figs. 14-19), in1..in6 (Figs. 8-13), healthy, "
+        "or sizes OUTER/A/B [mm] (default: the config's, else de1).")] = None,
+    speeds: Annotated[str, typer.Option(
+        "--speeds", help="Roll speeds [r/min] as START:STOP:STEP (stop included).")
+    ] = "100:2300:10",
+    plot: PlotOption = None,
+    config: ConfigOption = None,
+    backend: BackendOption = None,
+    max_frequency: MaxFrequencyOption = 1000.0,
+    scheduler: SchedulerOption = None,
+    scheduler_file: SchedulerFileOption = None,
+    duration: DurationOption = None,
+    settle: SettleOption = None,
+    workers: WorkersOption = None,
+    chunk_size: ChunkOption = None,
+) -> None:
+    """Spectra of the work roll displacement against roll speed (Figs. 8-19)."""
+    from millvib.sweep import Axis, largest_near, parse_range, reference_lines
+
+    params, settings = load(config)
+    params = replace(params, {}, fault=_single_fault(severity, params.fault))
+    settings = _settings(settings, backend, duration, settle)
+    axis = Axis("speed_rpm", parse_range(speeds, "--speeds", example="100:2300:10"), "--speeds")
+    spec = _spec(params, settings, [axis], max_frequency, "waterfall")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    lines = reference_lines(params)
+    if plot is not None:
+        from millvib.plotting.waterfall import plot_waterfall
+
+        _save_plot(plot_waterfall(ds, lines["slopes_hz_per_rpm"],
+                                  lines["natural_frequencies_hz"]), plot)
+    _wrote(ds, out_file, plot, elapsed)
+    t = Table(title=f"Largest amplitudes, fault {params.fault.label or 'custom'}")
+    for col in ("near", "amplitude [m]", "speed [r/min]", "frequency [Hz]"):
+        t.add_column(Text(col), justify="right" if col != "near" else "left")
+    for i, fn in enumerate(lines["natural_frequencies_hz"][:2], start=1):
+        hit = largest_near(ds, fn)
+        if hit is None:
+            t.add_row(f"f{i} = {fn:.1f} Hz", "beyond --max-frequency", "", "")
+        else:
+            t.add_row(f"f{i} = {fn:.1f} Hz", f"{hit['amplitude_m']:.3e}",
+                      f"{hit['speed_rpm']:g}", f"{hit['frequency_hz']:.1f}")
+    overall = ds["amplitude"].where(ds["frequency_hz"] > 0)
+    k = _unravel(overall.values)
+    t.add_row("anywhere (> 0 Hz)", f"{float(overall.values[k]):.3e}",
+              f"{float(ds['speed_rpm'].values[k[0]]):g}",
+              f"{float(ds['frequency_hz'].values[k[1]]):.1f}")
+    out.print(t)
+
+
+def _unravel(values: Any) -> tuple[int, ...]:
+    import numpy as np
+
+    return tuple(int(v) for v in np.unravel_index(int(np.nanargmax(values)), values.shape))
+
+
+@app.command()
+def indicators(
+    out_file: OutOption,
+    speed: Annotated[float | None, typer.Option(
+        "--speed", help="Roll speed [r/min] (default: the config's, else 100).")] = None,
+    severities: Annotated[str, typer.Option(
+        "--severities", help="Faults: a range such as de1:de6 or in1:in6, presets, or sizes "
+        "OUTER/A/B [mm], comma-separated.")] = "de1:de6",
+    plot: PlotOption = None,
+    config: ConfigOption = None,
+    backend: BackendOption = None,
+    max_frequency: MaxFrequencyOption = 1000.0,
+    scheduler: SchedulerOption = None,
+    scheduler_file: SchedulerFileOption = None,
+    duration: DurationOption = None,
+    settle: SettleOption = None,
+    workers: WorkersOption = None,
+    chunk_size: ChunkOption = None,
+) -> None:
+    """Peak, RMS, crest factor and kurtosis of the work roll acceleration against fault
+    severity (Fig. 20)."""
+    from millvib.sweep import Axis, parse_severities
+
+    params, settings = load(config)
+    params = with_speed(params, speed)
+    settings = _settings(settings, backend, duration, settle)
+    axis = Axis("severity", parse_severities(severities, "--severities"), "--severities")
+    spec = _spec(params, settings, [axis], max_frequency, "indicators")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    if plot is not None:
+        from millvib.plotting.indicators import plot_indicators
+
+        _save_plot(plot_indicators(ds), plot)
+    _wrote(ds, out_file, plot, elapsed)
+    t = Table(title=f"Work roll acceleration at {params.operation.speed_rpm:g} r/min "
+                    "(steady window)")
+    for col in ("severity", "peak [m/s^2]", "RMS [m/s^2]", "crest", "kurtosis", "x2 p2p [m]"):
+        t.add_column(Text(col), justify="right" if col != "severity" else "left")
+    for i, label in enumerate(ds["severity"].values):
+        row = [float(ds[v].values[i]) for v in ("peak", "rms", "crest", "kurtosis", "p2p")]
+        t.add_row(Text(str(label)), f"{row[0]:.4g}", f"{row[1]:.4g}", f"{row[2]:.4g}",
+                  f"{row[3]:.4g}", f"{row[4]:.3e}")
+    out.print(t)
+
+
+@app.command()
+def design(
+    out_file: OutOption,
+    rollers: Annotated[str, typer.Option(
+        "--rollers", help="Roller counts Z as START:STOP[:STEP] (integers).")] = "34:46",
+    angles: Annotated[str, typer.Option(
+        "--angles", help="Contact angles [deg] as START:STOP:STEP.")] = "10:14:0.5",
+    speed: Annotated[float | None, typer.Option(
+        "--speed", help="Roll speed [r/min] (default: the config's, else 100).")] = None,
+    severity: Annotated[str | None, typer.Option(
+        "--severity", help="Fault: a preset or sizes OUTER/A/B [mm] (default: the config's, "
+        "else de1).")] = None,
+    plot: PlotOption = None,
+    config: ConfigOption = None,
+    backend: BackendOption = None,
+    max_frequency: MaxFrequencyOption = 1000.0,
+    scheduler: SchedulerOption = None,
+    scheduler_file: SchedulerFileOption = None,
+    duration: DurationOption = None,
+    settle: SettleOption = None,
+    workers: WorkersOption = None,
+    chunk_size: ChunkOption = None,
+) -> None:
+    """Work roll displacement fluctuation (peak-to-peak) over roller count and contact angle
+    (Fig. 21)."""
+    import numpy as np
+
+    from millvib.sweep import Axis, parse_range
+
+    params, settings = load(config)
+    params = with_speed(params, speed)
+    params = replace(params, {}, fault=_single_fault(severity, params.fault))
+    settings = _settings(settings, backend, duration, settle)
+    axes = [Axis("rollers", parse_range(rollers, "--rollers", integer=True, example="34:46"),
+                 "--rollers"),
+            Axis("contact_angle_deg", parse_range(angles, "--angles", example="10:14:0.5"),
+                 "--angles")]
+    spec = _spec(params, settings, axes, max_frequency, "design")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    if plot is not None:
+        from millvib.plotting.design import plot_design
+
+        _save_plot(plot_design(ds), plot)
+    _wrote(ds, out_file, plot, elapsed)
+    p2p = ds["p2p"].values
+    lo = np.unravel_index(int(np.nanargmin(p2p)), p2p.shape)
+    hi = np.unravel_index(int(np.nanargmax(p2p)), p2p.shape)
+    out.print(f"x2 peak-to-peak: min {float(p2p[lo]):.3e} m at "
+              f"{_where(ds, 'p2p', tuple(int(v) for v in lo))}; max {float(p2p[hi]):.3e} m "
+              f"at {_where(ds, 'p2p', tuple(int(v) for v in hi))}", markup=False)

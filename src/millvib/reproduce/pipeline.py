@@ -1,0 +1,303 @@
+"""``millvib reproduce``: run everything the paper's figures need, draw them, judge each claim.
+
+Every sweep goes to ``DIR/data/<name>.nc`` through :func:`millvib.sweep.run_to_file`, so an
+interrupted reproduction resumes: a finished file whose sweep digest matches is reused, and a
+half-finished sweep resumes from its parts folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from millvib.parameters import CompoundFault, Parameters, SolverSettings
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from millvib.simulate import SimulationResult
+    from millvib.sweep import SweepProgress, SweepSpec
+
+
+@dataclass(frozen=True)
+class Profile:
+    """How finely to reproduce: the speed grid of the waterfalls, the steady window and
+    settling time of the sweeps, and the design grid."""
+
+    name: str
+    speed_step_rpm: float
+    window_s: float
+    settle_s: float
+    design_rollers: tuple[int, ...]
+    design_angles_deg: tuple[float, ...]
+    add_crossings: bool  #: add the exact resonance-crossing speeds to the waterfall grid
+    preloads: tuple[tuple[float, float], ...]  #: (y0, z0) of the sensitivity study [mm]
+
+
+FULL = Profile(
+    name="full", speed_step_rpm=10.0, window_s=1.0, settle_s=0.3,
+    design_rollers=tuple(range(34, 47)),
+    design_angles_deg=tuple(float(a) for a in np.arange(10.0, 14.01, 0.5)),
+    add_crossings=False,
+    preloads=((0.0, 0.01), (0.0, 0.02), (0.0, 0.04), (0.01, 0.02), (0.02, 0.02)),
+)
+QUICK = Profile(
+    name="quick", speed_step_rpm=100.0, window_s=0.5, settle_s=0.2,
+    design_rollers=tuple(range(34, 47)), design_angles_deg=(10.0, 12.0, 14.0),
+    add_crossings=True,
+    preloads=((0.0, 0.01), (0.0, 0.04), (0.01, 0.02)),
+)
+
+SPEED_RANGE = (100.0, 2300.0)
+WATERFALL_MAX_HZ = 1000.0
+
+
+def crossing_speeds(params: Parameters) -> list[float]:
+    """Speeds in the paper's range where BPFO or BPFI (1x) meets f1 or f2, where 5x and 6x
+    f_axis meet f1, and where 10x-18x f_axis meet f2, rounded to 1 r/min."""
+    from millvib.analysis.resonance import resonance_speeds
+    from millvib.simulate import natural_frequencies
+
+    fn = natural_frequencies(params)
+    keep = []
+    for r in resonance_speeds(params.bearing, fn, SPEED_RANGE, harmonics=18):
+        if (r.source != "f_axis" and r.harmonic == 1) or (
+            r.source == "f_axis" and ((r.mode == "f1" and r.harmonic in (5, 6))
+                                      or (r.mode == "f2" and 10 <= r.harmonic <= 18))):
+            keep.append(float(round(r.speed_rpm)))
+    return keep
+
+
+def waterfall_speeds(params: Parameters, profile: Profile) -> list[float]:
+    lo, hi = SPEED_RANGE
+    grid = list(np.arange(lo, hi + 0.5 * profile.speed_step_rpm, profile.speed_step_rpm))
+    if profile.add_crossings:
+        grid += crossing_speeds(params)
+    return sorted({float(round(s, 6)) for s in grid if lo <= s <= hi})
+
+
+@dataclass
+class Reproduction:
+    """Everything a reproduction made: runs, sweeps, figure files, timings."""
+
+    out_dir: Path
+    profile: Profile
+    base: Parameters
+    settings: SolverSettings
+    runs: dict[str, SimulationResult] = field(default_factory=dict)
+    sweeps: dict[str, xr.Dataset] = field(default_factory=dict)
+    figures: list[tuple[str, str]] = field(default_factory=list)  #: (relative path, caption)
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+Notify = Callable[[str], None]
+ProgressFactory = Callable[[str], Callable[["SweepProgress"], None]]
+
+
+class Reproducer:
+    """Runs the reproduction step by step; see :func:`reproduce`."""
+
+    def __init__(self, out_dir: Path, profile: Profile, backend: str = "fast",
+                 notify: Notify | None = None, progress: ProgressFactory | None = None,
+                 base: Parameters | None = None) -> None:
+        self.out = Path(out_dir)
+        self.profile = profile
+        self.notify = notify or (lambda message: None)
+        self.progress = progress
+        base = Parameters() if base is None else base
+        settings = SolverSettings(backend=backend)  # type: ignore[arg-type]
+        self.r = Reproduction(out_dir=self.out, profile=profile, base=base, settings=settings)
+        (self.out / "data").mkdir(parents=True, exist_ok=True)
+        (self.out / "figures").mkdir(parents=True, exist_ok=True)
+
+    # -- helpers ----------------------------------------------------------------------
+
+    def _save(self, fig: Any, name: str, caption: str) -> None:
+        from millvib.io import save_figure
+
+        save_figure(fig, self.out / "figures" / name)
+        self.r.figures.append((f"figures/{name}", caption))
+
+    def _run(self, key: str, params: Parameters) -> SimulationResult:
+        from millvib.simulate import simulate
+
+        start = time.perf_counter()
+        result = simulate(params, self.r.settings)
+        self.r.timings[key] = time.perf_counter() - start
+        self.r.runs[key] = result
+        return result
+
+    def _sweep(self, key: str, spec: SweepSpec) -> xr.Dataset:
+        """Run (or reuse) one sweep stored as ``data/<key>.nc``."""
+        from millvib import sweep
+        from millvib.io import read_dataset
+
+        path = self.out / "data" / f"{key}.nc"
+        start = time.perf_counter()
+        if path.exists():
+            try:
+                old = read_dataset(path)
+                if old.attrs.get("sweep_digest") == spec.digest:
+                    ds = old.load()
+                    old.close()
+                    self.notify(f"{key}: reusing {path}")
+                    self.r.sweeps[key] = ds
+                    self.r.timings[key] = 0.0
+                    return ds
+                old.close()
+            except Exception:  # an unreadable or foreign file is simply recomputed
+                pass
+        callback = None if self.progress is None else self.progress(key)
+        ds, _ = sweep.run_to_file(spec, path, progress=callback, notify=self.notify)
+        self.r.timings[key] = time.perf_counter() - start
+        self.r.sweeps[key] = ds
+        return ds
+
+    def _spec(self, base: Parameters, grid: dict[str, Any], kind: str,
+              max_frequency_hz: float = WATERFALL_MAX_HZ) -> SweepSpec:
+        from millvib.sweep import make_spec
+
+        p = self.profile
+        return make_spec(base, self.r.settings, grid, max_frequency_hz, kind=kind,
+                         duration_s=p.settle_s + p.window_s, settle_s=p.settle_s)
+
+    # -- the steps --------------------------------------------------------------------
+
+    def fig02(self) -> None:
+        from millvib.plotting.release import plot_release
+        from millvib.reproduce.release import release_curve
+
+        c = release_curve(self.r.base.bearing, width_mm=2.0, speed_rpm=3.0)
+        self._save(plot_release(c.time_s, c.release_mm, c.sine_mm, c.width_mm, c.speed_rpm),
+                   "fig02_release.png",
+                   "Fig. 2: deformation release over the outer pit (b = 2 mm, n = 3 r/min)")
+
+    def single_runs(self) -> None:
+        cases = [
+            ("fig05", "de1", 100.0, "Fig. 5: de1 at 100 r/min (S = 8.75 pi mm^2)"),
+            ("fig06", "in5", 1225.0, "Fig. 6: S = 560 pi mm^2, b = 2 mm at 1225 r/min"),
+            ("fig07", "in5", 1470.0, "Fig. 7: S = 560 pi mm^2, b = 2 mm at 1470 r/min"),
+        ]
+        for key, preset, speed, caption in cases:
+            self.notify(f"{key}: {preset} at {speed:g} r/min")
+            params = self.r.base.with_fault(CompoundFault.preset(preset)).with_speed(speed)
+            result = self._run(key, params)
+            self._save(result.plot(max_frequency_hz=1000.0), f"{key}_{preset}_{speed:g}rpm.png",
+                       caption)
+
+    def waterfalls(self) -> None:
+        from millvib.plotting.waterfall import plot_waterfall
+        from millvib.sweep import reference_lines
+
+        lines = reference_lines(self.r.base)
+        series = [(f"fig{8 + i:02d}", f"in{i + 1}") for i in range(6)]
+        series += [(f"fig{14 + i:02d}", f"de{i + 1}") for i in range(6)]
+        for key, preset in series:
+            fault = CompoundFault.preset(preset)
+            base = self.r.base.with_fault(fault)
+            speeds = waterfall_speeds(base, self.profile)
+            self.notify(f"{key}: waterfall {preset}, {len(speeds)} speeds")
+            ds = self._sweep(f"waterfall_{preset}", self._spec(
+                base, {"speed_rpm": speeds}, kind="waterfall"))
+            fig = plot_waterfall(ds, lines["slopes_hz_per_rpm"], lines["natural_frequencies_hz"])
+            caption = (f"Fig. {int(key[3:])}: waterfall, {preset} (outer {fault.outer_width_mm:g}"
+                       f" mm, S = {fault.inner_area_mm2 / np.pi:g} pi mm^2)")
+            self._save(fig, f"{key}_waterfall_{preset}.png", caption)
+
+    def indicators(self) -> None:
+        from millvib.plotting.indicators import plot_indicators
+
+        faults = [CompoundFault.preset(f"de{i}") for i in range(1, 7)]
+        base = self.r.base.with_speed(100.0)
+        ds = self._sweep("indicators", self._indicator_spec(base, faults))
+        self._save(plot_indicators(ds), "fig20_indicators.png",
+                   "Fig. 20: acceleration indicators against severity (100 r/min)")
+
+    def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
+        from millvib.sweep import make_spec
+
+        # The paper's 100 r/min statistics: the single-run default window (2 revolutions).
+        return make_spec(base, self.r.settings, {"severity": faults}, WATERFALL_MAX_HZ,
+                         kind="indicators", duration_s=0.3 + 1.2, settle_s=0.3)
+
+    def design(self) -> None:
+        from millvib.plotting.design import plot_design
+        from millvib.sweep import make_spec
+
+        p = self.profile
+        base = self.r.base.with_speed(100.0).with_fault(CompoundFault.preset("de1"))
+        spec = make_spec(base, self.r.settings,
+                         {"rollers": list(p.design_rollers),
+                          "contact_angle_deg": list(p.design_angles_deg)},
+                         WATERFALL_MAX_HZ, kind="design", duration_s=0.3 + 1.2, settle_s=0.3)
+        ds = self._sweep("design", spec)
+        self._save(plot_design(ds), "fig21_design.png",
+                   "Fig. 21: x2 peak-to-peak over roller count and contact angle (de1, 100 r/min)")
+
+    def preloads(self) -> None:
+        """Sensitivity to the unknown preloads: the Fig. 5 run and the Fig. 20 series for each
+        (y0, z0) of the profile, and the de3 resonance crossings."""
+        from millvib.plotting.preload import plot_preload
+
+        faults = [CompoundFault.preset(f"de{i}") for i in range(1, 7)]
+        for y0, z0 in self.profile.preloads:
+            tag = f"y{y0:g}_z{z0:g}"
+            op = dataclasses.replace(self.r.base.operation, preload_y0_mm=y0, preload_z0_mm=z0)
+            base = dataclasses.replace(self.r.base, operation=op)
+            self._sweep(f"preload_{tag}_indicators",
+                        self._indicator_spec(base.with_speed(100.0), faults))
+            de3 = base.with_fault(CompoundFault.preset("de3"))
+            self._sweep(f"preload_{tag}_de3", self._spec(
+                de3, {"speed_rpm": crossing_speeds(de3)}, kind="waterfall"))
+        self._save(plot_preload(self.preload_table()), "preload_sensitivity.png",
+                   "Preload sensitivity: Fig. 20 indicators for several (y0, z0)")
+
+    def preload_table(self) -> list[tuple[float, float, xr.Dataset]]:
+        rows = [(0.0, 0.02, self.r.sweeps["indicators"])]
+        for y0, z0 in self.profile.preloads:
+            key = f"preload_y{y0:g}_z{z0:g}_indicators"
+            if key in self.r.sweeps and (y0, z0) != (0.0, 0.02):
+                rows.append((y0, z0, self.r.sweeps[key]))
+        return sorted(rows)
+
+
+def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
+              notify: Notify | None = None, progress: ProgressFactory | None = None
+              ) -> tuple[Reproduction, Path, Path]:
+    """Reproduce the paper into ``out_dir``: figures in ``figures/``, sweeps in ``data/``,
+    and ``report.md`` / ``report.html`` with one row per claim. Returns the reproduction and
+    the two report paths."""
+    from millvib.reproduce.claims import evaluate_claims
+    from millvib.reproduce.report import FigureEntry, write_report
+
+    profile = QUICK if quick else FULL
+    rep = Reproducer(Path(out_dir), profile, backend=backend, notify=notify, progress=progress)
+    start = time.perf_counter()
+    rep.fig02()
+    rep.single_runs()
+    rep.waterfalls()
+    rep.indicators()
+    rep.design()
+    rep.preloads()
+    claims = evaluate_claims(rep.r, rep.preload_table())
+    elapsed = time.perf_counter() - start
+    intro = (
+        f"Generated by `millvib reproduce` ({profile.name} profile, {backend} backend) in "
+        f"{elapsed:.0f} s. Waterfalls: {len(waterfall_speeds(rep.r.base, profile))} speeds "
+        f"from 100 to 2300 r/min, steady window {profile.window_s:g} s after "
+        f"{profile.settle_s:g} s of settling. Numerical verdicts: agree within 25 %, partly "
+        "within a factor of 2, differ beyond. The preloads y0 and z0 are not given by the "
+        "paper (defaults 0 and 0.02 mm); absolute amplitudes scale with them, so amplitude "
+        "claims are expected to match in order of magnitude rather than digit for digit."
+    )
+    figures = [FigureEntry(path, caption) for path, caption in rep.r.figures]
+    md, page = write_report(rep.out, "millvib reproduction of Hou et al. (2022)", intro,
+                            claims, figures)
+    rep.r.timings["total"] = elapsed
+    return rep.r, md, page

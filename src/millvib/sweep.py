@@ -623,8 +623,7 @@ class PartStore:
             say(f"{self.folder}: discarded {len(stale)} finished run"
                 f"{'s' if len(stale) != 1 else ''} of a different sweep (parameters, settings "
                 "or grid changed); starting fresh")
-        _write_atomic(manifest, lambda fh: fh.write(json.dumps(
-            {"digest": self.digest, "spec": self.spec.to_dict()}, indent=1).encode()))
+        self._write_manifest()
         done: dict[int, PointResult] = {}
         bad = 0
         for path in self._ours():
@@ -682,6 +681,17 @@ class PartStore:
             fh, digest=np.array(self.digest), index=np.array(index),
             amplitude=np.asarray(result.amplitude, dtype=float), scalars=scalars,
             n_steps=np.array(result.n_steps)))
+
+    def recreate(self) -> None:
+        """Make the folder again (with its parents) after it vanished, and lock it."""
+        self.close()
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._acquire()
+        self._write_manifest()
+
+    def _write_manifest(self) -> None:
+        _write_atomic(self.folder / self.MANIFEST, lambda fh: fh.write(json.dumps(
+            {"digest": self.digest, "spec": self.spec.to_dict()}, indent=1).encode()))
 
     def close(self) -> None:
         if self._lock is not None:
@@ -882,7 +892,7 @@ def run_sweep(
                 for index, raw in zip(chunk, chunk_results, strict=True):
                     result = _conform(raw, plan, index)
                     if store is not None:
-                        store.save(index, result)
+                        _store(store, index, result, results, notify)
                     results[index] = result
                     done += 1
                     done_steps += steps[index]
@@ -902,6 +912,33 @@ def run_sweep(
         if store is not None:
             store.close()
     return assemble(plan, [r for r in results if r is not None])
+
+
+def _store(store: PartStore, index: int, result: PointResult,
+           results: Sequence[PointResult | None], notify: Callable[[str], None] | None) -> None:
+    """Save one finished run. A vanished parts folder (or output folder) is recreated and
+    every finished run stored again; any other failure to write (a full disk) stops the
+    sweep with one line saying how many runs are kept for the resume."""
+    try:
+        try:
+            store.save(index, result)
+        except FileNotFoundError:
+            if store.folder.exists():
+                raise
+            store.recreate()
+            kept = [(i, r) for i, r in enumerate(results) if r is not None]
+            for i, r in kept:
+                store.save(i, r)
+            store.save(index, result)
+            if notify is not None:
+                notify(f"{store.folder} vanished during the sweep; recreated it and stored "
+                       f"the {len(kept) + 1} finished runs again")
+    except OSError as exc:
+        kept_n = len(store.finished()) if store.folder.is_dir() else 0
+        raise MillvibError(
+            f"cannot store a finished run in {str(store.folder)!r}: "
+            f"{exc.strerror or exc}; {kept_n} of {store.spec.size} runs are kept there; "
+            "fix the cause and run the same command again to resume") from None
 
 
 def run_to_file(

@@ -39,6 +39,19 @@ def _timed(fn: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
     return best, out
 
 
+def _timed_cpu(fn: Callable[[], Any], repeat: int = 1) -> tuple[float, float, Any]:
+    """Wall time [s] and CPU time of this process, all threads [s], of the call with the best
+    wall time, and the last result."""
+    best, cpu, out = float("inf"), float("nan"), None
+    for _ in range(repeat):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        out = fn()
+        wall, used = time.perf_counter() - start, time.process_time() - start_cpu
+        if wall < best:
+            best, cpu = wall, used
+    return best, cpu, out
+
+
 def _row(name: str, ns_per_roller: float, steps_per_s_core: float, note: str,
          baseline_ns: float) -> None:
     ratio = baseline_ns / ns_per_roller
@@ -116,8 +129,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- fast path: a batch of 8 runs over all cores (windows only)
     batch = 8
-    t_batch, _ = _timed(lambda: kernels.run_batch([c] * batch, [fast_plan] * batch), repeat=2)
-    batch_ns_core = t_batch * cores / (batch * fast_plan.n_steps * STAGES * z) * 1e9
+    t_batch, cpu_batch, _ = _timed_cpu(
+        lambda: kernels.run_batch([c] * batch, [fast_plan] * batch), repeat=2)
+    batch_evals = batch * fast_plan.n_steps * STAGES * z
+    batch_ns_core = t_batch * cores / batch_evals * 1e9
     batch_steps_s_core = batch * fast_plan.n_steps / t_batch / cores
 
     print()
@@ -133,14 +148,16 @@ def main(argv: list[str] | None = None) -> int:
     _row("fast, one run, 1 thread", fast_ns, fast_steps_s,
          f"{fast_duration:g} s simulated in {t_fast:.3f} s", ref_ns)
     _row(f"fast, batch of {batch}, {cores} cores", batch_ns_core, batch_steps_s_core,
-         f"{batch} x {fast_duration:g} s in {t_batch:.3f} s wall; per-core figure", ref_ns)
+         f"{batch} x {fast_duration:g} s in {t_batch:.3f} s wall; per-core figure = wall x "
+         f"cores; by CPU time of this process: {cpu_batch / batch_evals * 1e9:.2f} ns", ref_ns)
     print()
     print(f"  fast one run vs reference:        {ref_ns / fast_ns:8.1f}x per core")
     print(f"  fast one run vs solve_ivp RK45:   {ivp_ns / fast_ns:8.1f}x per roller evaluation, "
           f"{(t_ivp / ivp_span) / (t_fast / fast_duration):.1f}x per simulated second")
     print(f"  batch per core vs one run:        {fast_ns / batch_ns_core:8.2f}x "
           f"(parallel efficiency on {cores} cores; wall speed-up "
-          f"{batch * t_fast / t_batch:.2f}x)")
+          f"{batch * t_fast / t_batch:.2f}x; this process got {cpu_batch / t_batch:.2f} of "
+          f"{cores} cores)")
     print(f"  solve_ivp RK45 vs reference:      {ref_ns / ivp_ns:8.2f}x per roller evaluation")
 
     # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins
@@ -151,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast")
     plans = [plan_run(p, settings) for p in points]
     evals = sum(pl.n_steps * STAGES * z for pl in plans)
-    t_wf, results = _timed(lambda: run_many(points, settings, max_frequency_hz=1000.0))
+    t_wf, cpu_wf, results = _timed_cpu(
+        lambda: run_many(points, settings, max_frequency_hz=1000.0))
     assert len(results) == len(points)
     print()
     print(f"  waterfall: {len(points)} speeds {speeds[0]:g}-{speeds[-1]:g} r/min, de3, "
@@ -159,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
           f"run_many(backend='fast', max_frequency_hz=1000)")
     print(f"    {sum(pl.n_steps for pl in plans):.4g} RK4 steps, {evals:.3e} roller evaluations, "
           f"{t_wf:.1f} s wall on {cores} cores = {t_wf * cores / evals * 1e9:.2f} ns per roller "
-          f"evaluation per core")
+          f"evaluation per core (CPU time of this process {cpu_wf:.1f} s: "
+          f"{cpu_wf / evals * 1e9:.2f} ns)")
     t_map, _ = _timed(lambda: kernels.map_batch(
         [model.prepare(p) for p in points], [plan_run(p, settings) for p in points],
         lambda i, x2, a2: summarise_window(x2, a2, plans[i], 1000.0)))

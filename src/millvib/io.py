@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 #: Version of the layout of millvib's result files; bumped on incompatible changes.
 SCHEMA_VERSION = 1
 SUFFIXES = (".nc", ".zarr")
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def flat_attrs(prefix: str, obj: Any) -> dict[str, Any]:
@@ -119,7 +120,7 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
 def check_output_path(path: str | os.PathLike[str], option: str = "--out") -> Path:
     """Refuse, before any computing, an output path millvib cannot write."""
     p = Path(path)
-    if p.suffix not in SUFFIXES and option == "--out":
+    if p.suffix not in SUFFIXES and option == "--out" and p.suffix not in FIGURE_SUFFIXES:
         raise MillvibError(f"{option} = {str(p)!r}: unknown format; allowed suffixes: "
                            f"{', '.join(SUFFIXES)}")
     parent = p.parent if str(p.parent) else Path(".")

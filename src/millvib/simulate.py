@@ -307,7 +307,7 @@ class SimulationResult:
         """Fig. 5 pair: work-roll displacement against time and its labelled spectrum."""
         from millvib.plotting.run import plot_run
 
-        fig = plot_run(self, max_frequency_hz=max_frequency_hz)
+        fig = plot_run(self.to_xarray(), self.peaks(8), max_frequency_hz=max_frequency_hz)
         if path is not None:
             from millvib.io import save_figure
 

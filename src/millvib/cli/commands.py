@@ -233,3 +233,51 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
     for peak in s["peaks"]:
         p.add_row(f"{peak['frequency_hz']:.2f}", f"{peak['amplitude_m']:.3e}", peak["label"])
     out.print(p)
+
+
+@app.command("plot")
+def plot_file(
+    file: Annotated[Path, typer.Argument(help="A millvib result file (.nc or .zarr).")],
+    out_file: Annotated[Path, typer.Option("--out", help="Figure to write (.png, .pdf, .svg).")],
+    max_frequency: Annotated[float, typer.Option(
+        "--max-frequency", help="Upper end of spectra [Hz] (runs).")] = 1000.0,
+) -> None:
+    """Draw the figure of a saved run or sweep (run, waterfall, indicators or design)."""
+    from millvib.io import read_dataset, save_figure
+
+    check_writable(out_file, "--out")
+    ds = read_dataset(file)
+    try:
+        fig = _figure_of(ds, max_frequency)
+    finally:
+        ds.close()
+    save_figure(fig, out_file)
+    out.print(f"wrote {out_file}")
+
+
+def _figure_of(ds: Any, max_frequency: float) -> Any:
+    kind = ds.attrs.get("sweep_kind")
+    if kind is None and "time" in ds.dims:
+        from millvib.analysis import fault_lines, labelled_peaks
+        from millvib.plotting.run import plot_run
+
+        a = ds.attrs
+        lines = fault_lines(float(a["f_axis_hz"]), float(a["bpfo_hz"]), float(a["bpfi_hz"]),
+                            [float(f) for f in a["natural_frequencies_hz"]])
+        peaks = labelled_peaks(ds["frequency"].values, ds["amplitude"].values, lines, count=8)
+        return plot_run(ds, peaks, max_frequency_hz=max_frequency)
+    if kind == "waterfall" or (kind is not None and "speed_rpm" in ds["amplitude"].dims):
+        from millvib.plotting.waterfall import plot_waterfall
+
+        slopes = {"f_axis": ds.attrs["f_axis_hz_per_rpm"], "BPFO": ds.attrs["bpfo_hz_per_rpm"],
+                  "BPFI": ds.attrs["bpfi_hz_per_rpm"]}
+        return plot_waterfall(ds, slopes, list(ds.attrs["natural_frequencies_hz"]))
+    if kind == "design":
+        from millvib.plotting.design import plot_design
+
+        return plot_design(ds)
+    if kind is not None:
+        from millvib.plotting.indicators import plot_indicators
+
+        return plot_indicators(ds)
+    raise MillvibError("file holds neither a run nor a sweep millvib can draw")

@@ -1,0 +1,67 @@
+"""Result files: atomic writes, schema versions, and figures from saved files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+from millvib import Parameters, SolverSettings, simulate
+from millvib.cli import main
+from millvib.io import SCHEMA_VERSION, read_dataset, write_dataset
+
+SHORT = SolverSettings(duration_s=0.05, settle_s=0.02, backend="fast")
+
+
+@pytest.fixture(scope="module")
+def run_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("files") / "run.nc"
+    write_dataset(simulate(Parameters().with_speed(1000.0), SHORT).to_xarray(), path)
+    return path
+
+
+def test_other_schema_version_is_refused(run_file: Path, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    ds = read_dataset(run_file).load()
+    ds.attrs["millvib_schema_version"] = SCHEMA_VERSION + 1
+    old = tmp_path / "future.nc"
+    ds.to_netcdf(old, engine="h5netcdf")
+    figure = tmp_path / "f.png"
+    assert main(["plot", str(old), "--out", str(figure)]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and "schema version" in err[0] and "not supported" in err[0]
+    assert not figure.exists()
+
+
+def test_foreign_file_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    foreign = tmp_path / "other.nc"
+    xr.Dataset({"a": ("x", [1.0, 2.0])}).to_netcdf(foreign, engine="h5netcdf")
+    assert main(["plot", str(foreign), "--out", str(tmp_path / "f.png")]) == 2
+    assert "schema version None" in capsys.readouterr().err
+
+
+def test_plot_of_a_saved_run(run_file: Path, tmp_path: Path) -> None:
+    figure = tmp_path / "run.png"
+    assert main(["plot", str(run_file), "--out", str(figure)]) == 0
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_failed_write_leaves_no_file(run_file: Path, tmp_path: Path,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    ds = read_dataset(run_file).load()
+    target = tmp_path / "broken.nc"
+
+    def fail(self: xr.Dataset, path: object, **kwargs: object) -> None:
+        Path(str(path)).write_bytes(b"half")  # something written, then the failure
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", fail)
+    with pytest.raises(OSError):
+        write_dataset(ds, target)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_result_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plot", str(tmp_path / "none.nc"), "--out", str(tmp_path / "f.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err

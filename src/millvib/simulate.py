@@ -343,16 +343,20 @@ def run_many(
     points: list[Parameters],
     settings: SolverSettings,
     max_frequency_hz: float = SPECTRUM_MAX_HZ,
+    threads: int | None = None,
 ) -> list[PointResult]:
     """Run every parameter set with the same settings and reduce each to a
-    :class:`PointResult`. The fast backend integrates the runs as one batch, in parallel."""
+    :class:`PointResult`. The fast backend integrates the runs as one batch on ``threads``
+    threads (default: all cores), each window reduced in the thread that produced it, so only
+    the runs in progress are held in memory."""
     plans = [plan_run(p, settings) for p in points]
     if settings.backend == "fast":
         from millvib.integrate import kernels
 
-        windows = kernels.run_batch([model.prepare(p) for p in points], plans)
-        return [summarise_window(x2, a2, plan, max_frequency_hz)
-                for (x2, a2), plan in zip(windows, plans, strict=True)]
+        return kernels.map_batch(
+            [model.prepare(p) for p in points], plans,
+            lambda i, x2, a2: summarise_window(x2, a2, plans[i], max_frequency_hz),
+            threads=threads)
     out = []
     for p, plan in zip(points, plans, strict=True):
         c = model.prepare(p)

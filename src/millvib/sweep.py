@@ -515,13 +515,14 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
                      request_max_hz=(n_bins - 0.5) * df)
 
 
-def _run_chunk(points: list[Parameters], settings: SolverSettings, max_frequency_hz: float
-               ) -> list[PointResult]:
-    """Run one chunk of points (in a worker process, on a dask worker, or here)."""
+def _run_chunk(points: list[Parameters], settings: SolverSettings, max_frequency_hz: float,
+               threads: int | None = None) -> list[PointResult]:
+    """Run one chunk of points (in a worker process, on a dask worker, or here); ``threads``
+    bounds the fast backend's threads (1 on dask, whose workers run tasks side by side)."""
     with warnings.catch_warnings():
         # Reported once for the whole sweep by plan_sweep.
         warnings.simplefilter("ignore", ResolutionWarning)
-        return run_many(points, settings, max_frequency_hz)
+        return run_many(points, settings, max_frequency_hz, threads=threads)
 
 
 def _conform(result: PointResult, plan: SweepPlan, index: int) -> PointResult:
@@ -818,7 +819,7 @@ def _run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSett
     futures = {}
     for chunk in chunks:
         key = f"millvib-sweep-{digest[:16]}-{chunk[0]:07d}"
-        fut = client.submit(_run_chunk, [points[i] for i in chunk], settings, max_hz,
+        fut = client.submit(_run_chunk, [points[i] for i in chunk], settings, max_hz, 1,
                             key=key, pure=False)
         futures[fut.key] = (fut, chunk)
     try:

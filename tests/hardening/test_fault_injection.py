@@ -50,13 +50,16 @@ def _identical(a: xr.Dataset, b: xr.Dataset) -> None:
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 
-@pytest.fixture
-def uninterrupted(tmp_path: Path, config: Path, capsys: pytest.CaptureFixture[str]
-                  ) -> xr.Dataset:
-    out = tmp_path / "clean" / "w.nc"
-    out.parent.mkdir()
-    assert main(_args(config, out)) == 0
-    capsys.readouterr()
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> xr.Dataset:
+    """The same sweep, run once without faults (in a subprocess, as the user would)."""
+    folder = tmp_path_factory.mktemp("clean")
+    config = folder / "tiny.toml"
+    config.write_text(TINY_TOML)
+    out = folder / "w.nc"
+    done = subprocess.run([*CLI, *_args(config, out)], cwd=folder, capture_output=True,
+                          text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
     return read_dataset(out).load()
 
 

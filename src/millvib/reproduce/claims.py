@@ -198,6 +198,7 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
         "agree" if hits >= 4 else ("partly" if hits >= 2 else "differ"),
         "our f2 is 1.4 % above the paper's, so each crossing moves up by 1.4 %; the 10x crossing"
         " falls at 2329 r/min, outside the range" if hits < 5 else ""))
+    claims.append(_harmonic_growth(ds6, bearing))
     claims += _harmonics_at_top(ds6, bearing, "fig13", "Fig. 13", (4.3e-8, 4.0e-8, 8.7e-8))
     claims.append(_numeric("fig13-6x", "Fig. 13", "S = 875 pi: f1 amplitude of the 6x "
                            "super-harmonic at 1225 r/min", 1.2e-7,
@@ -308,6 +309,23 @@ def _rank(v: Verdict) -> int:
 
 def _amp(r: object) -> float | None:
     return None if r is None else float(r.amplitude)  # type: ignore[attr-defined]
+
+
+def _harmonic_growth(ds: xr.Dataset, bearing: BearingGeometry) -> Claim:
+    """Fig. 13: 1x, 2x and 3x f_axis grow with speed (compared at 500 r/min steps)."""
+    speeds = [s for s in (500.0, 1000.0, 1500.0, 2000.0, 2300.0)
+              if ds["speed_rpm"].values.min() <= s <= ds["speed_rpm"].values.max()]
+    table = {k: [harmonic_amplitudes(ds, bearing, s)[k] for s in speeds] for k in (1, 2, 3)}
+    # Growth over the range: each harmonic larger at the top speed than at the lowest, and
+    # larger in the upper half on average than in the lower half.
+    grows = all(v[-1] > v[0] and np.mean(v[len(v) // 2:]) > np.mean(v[: len(v) // 2])
+                for v in table.values())
+    shown = "; ".join(f"{k}x: " + ", ".join(f"{a:.1e}" for a in v) + " m"
+                      for k, v in table.items())
+    return Claim(
+        "fig13-harmonic-growth", "Fig. 13", "S = 875 pi: 1x, 2x and 3x f_axis grow with speed",
+        "growing with speed", f"at {', '.join(f'{s:g}' for s in speeds)} r/min: {shown}",
+        "agree" if grows else "differ", "" if grows else "not growing in our model")
 
 
 def _harmonics_at_top(ds: xr.Dataset, bearing: BearingGeometry, key: str, figure: str,

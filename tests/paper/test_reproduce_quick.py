@@ -1,0 +1,66 @@
+"""Smoke test of ``millvib reproduce --quick``: every figure and a row for every claim."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from millvib.cli import main
+
+FIGURES = ["fig02_release.png", "fig05_de1_100rpm.png", "fig06_in5_1225rpm.png",
+           "fig07_in5_1470rpm.png", *(f"fig{8 + i:02d}_waterfall_in{i + 1}.png" for i in range(6)),
+           *(f"fig{14 + i:02d}_waterfall_de{i + 1}.png" for i in range(6)),
+           "fig20_indicators.png", "fig21_design.png", "preload_sensitivity.png"]
+
+#: Claims the report must have a row for (by the words of its "where" and "claim" cells).
+CLAIMS = [
+    ("Sec. 4", "natural frequency f1"), ("Sec. 4", "natural frequency f2"),
+    ("Fig. 2", "release over the outer pit"),
+    ("Fig. 5", "12 x BPFO"),
+    ("Fig. 6", "6 x f_axis"), ("Fig. 7", "5 x f_axis"),
+    ("Fig. 12", "super-harmonic resonances at 1225 and 1470"),
+    ("Fig. 13", "f2 super-harmonic resonances near 1275"),
+    ("Fig. 13", "1x, 2x and 3x f_axis grow with speed"),
+    ("Fig. 13", "3x f_axis amplitude is the largest"),
+    ("Figs. 8-11", "grow with the inner pit area"),
+    ("Figs. 14-19", "grow from de1 to de6"),
+    ("Fig. 19", "de6: BPFO primary resonance at f1"),
+    ("Fig. 14", "8.3e-9 m and, later, 8.2e-8 m"),
+    ("Fig. 20", "peak acceleration"), ("Fig. 20", "rms acceleration"),
+    ("Fig. 20", "crest factor"), ("Fig. 20", "kurtosis"),
+    ("Fig. 21", "grows with the contact angle"),
+    ("Fig. 21", "Z = 35"), ("Fig. 21", "Z = 37"), ("Fig. 21", "Z = 46"),
+    ("Preload study", "for every preload"),
+]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce")
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+def test_every_figure_is_made(report: Path) -> None:
+    for name in FIGURES:
+        path = report / "figures" / name
+        assert path.exists(), name
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_report_has_a_row_for_every_claim(report: Path) -> None:
+    rows = [line for line in (report / "report.md").read_text().splitlines()
+            if line.startswith("| ") and not line.startswith("| #")]
+    for where, words in CLAIMS:
+        assert any(f"| {where} |" in row and words in row for row in rows), (where, words)
+    for row in rows:
+        assert any(f"| {v} |" in row for v in ("agree", "partly", "differ")), row
+    html = (report / "report.html").read_text()
+    assert html.count("<tr style=") == len(rows)
+
+
+def test_rerun_reuses_finished_sweeps(report: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    capsys.readouterr()
+    assert main(["reproduce", "--quick", "--out", str(report)]) == 0
+    assert "waterfall_de6: reusing" in capsys.readouterr().err

@@ -152,12 +152,9 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
                         primary(wf[f"waterfall_in{i}"], bearing, f2)) for i in range(1, 7)}
     f1_series = [_best(inner[f"in{i}"][0]) for i in range(1, 5)]
     f2_series = [_best(inner[f"in{i}"][1]) for i in range(1, 5)]
-    rising = bool(np.all(np.diff(f1_series) > 0) and np.all(np.diff(f2_series) > 0))
-    claims.append(Claim(
-        "fig8-11-growth", "Figs. 8-11", "primary resonances at f1 and f2 grow with the inner "
-        "pit area (b = 2 mm, S = 8.75 pi .. 315 pi)", "growing",
-        f"f1: {_trend(f1_series)} m; f2: {_trend(f2_series)} m",
-        "agree" if rising else "differ", "" if rising else "not monotone in our model"))
+    claims.append(_growth("fig8-11-growth", "Figs. 8-11", "primary resonances at f1 and f2 "
+                          "grow with the inner pit area (b = 2 mm, S = 8.75 pi .. 315 pi)",
+                          f1_series, f2_series))
     claims.append(_numeric("fig11-f1", "Fig. 11", "S = 315 pi: primary resonance at f1",
                            9.2e-8, f1_series[3]))
     claims.append(_numeric("fig11-f2", "Fig. 11", "S = 315 pi: primary resonance at f2",
@@ -260,12 +257,9 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
     claims += _harmonics_at_top(ds_de6, bearing, "fig19", "Fig. 19", (5.1e-8, 4.7e-8, 8.6e-8))
     f1_all = [_best(comp[f"de{i}"][0]) for i in range(1, 7)]
     f2_all = [_best(comp[f"de{i}"][1]) for i in range(1, 7)]
-    grows = bool(np.all(np.diff(f1_all) > 0) and np.all(np.diff(f2_all) > 0))
-    claims.append(Claim(
-        "fig14-19-growth", "Figs. 14-19", "primary resonance amplitudes grow from de1 to de6: "
-        "f1 8.2e-8 -> 2.2e-7 m, f2 4.2e-9 -> 1.6e-7 m", "growing",
-        f"f1: {_trend(f1_all)} m; f2: {_trend(f2_all)} m",
-        "agree" if grows else "differ", "" if grows else "not monotone in our model"))
+    claims.append(_growth("fig14-19-growth", "Figs. 14-19", "primary resonance amplitudes grow "
+                          "from de1 to de6: f1 8.2e-8 -> 2.2e-7 m, f2 4.2e-9 -> 1.6e-7 m",
+                          f1_all, f2_all))
     wins = {i: (comp[f"de{i}"][0]["BPFO"] or 0) > (comp[f"de{i}"][0]["BPFI"] or 0)
             for i in range(3, 7)}
     claims.append(Claim(
@@ -301,6 +295,15 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
                         wf["waterfall_de3"]), *de3_rows], key=lambda r: (r[0], r[1]))
     claims += preload_claims(preload_rows, de3_rows, bearing, f1)
     return claims
+
+
+def _growth(key: str, figure: str, statement: str, f1_series: Sequence[float],
+            f2_series: Sequence[float]) -> Claim:
+    """A claim that the resonances at f1 and at f2 both grow along a series."""
+    grows = bool(np.all(np.diff(f1_series) > 0) and np.all(np.diff(f2_series) > 0))
+    return Claim(key, figure, statement, "growing",
+                 f"f1: {_trend(f1_series)} m; f2: {_trend(f2_series)} m",
+                 "agree" if grows else "differ", "" if grows else "not monotone in our model")
 
 
 def _rank(v: Verdict) -> int:

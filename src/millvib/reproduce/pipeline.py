@@ -296,6 +296,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
         "paper (defaults 0 and 0.02 mm); absolute amplitudes scale with them, so amplitude "
         "claims are expected to match in order of magnitude rather than digit for digit."
     )
+    waterfalls = sum(t for k, t in rep.r.timings.items() if k.startswith("waterfall_"))
+    intro += (f" Wall time of the twelve waterfalls: {waterfalls:.0f} s (0 s for a sweep "
+              "reused from an earlier run).")
     figures = [FigureEntry(path, caption) for path, caption in rep.r.figures]
     md, page = write_report(rep.out, "millvib reproduction of Hou et al. (2022)", intro,
                             claims, figures)

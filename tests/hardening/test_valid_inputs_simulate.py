@@ -52,5 +52,5 @@ def test_valid_parameters_simulate_to_finite_numbers(params: Parameters) -> None
     assert np.all(np.isfinite(result.bearing_force))
     ind = result.indicators()
     assert math.isfinite(ind.peak) and math.isfinite(ind.rms)
-    f, amp = result.spectrum("x2", 1000.0)
+    _, amp = result.spectrum("x2", 1000.0)
     assert np.all(np.isfinite(amp))

@@ -144,3 +144,18 @@ def test_fig21_fluctuation_grows_with_contact_angle() -> None:
             base.bearing, rollers=z, contact_angle_deg=a)) for a in (10.0, 12.0, 14.0)]
         p2p = [p.p2p for p in run_many(points, settings, 1000.0)]
         assert np.all(np.diff(p2p) > 0), (z, p2p)
+
+
+@pytest.mark.parametrize(("source", "mode"), [("BPFO", "f1"), ("BPFI", "f1"), ("BPFO", "f2"),
+                                              ("BPFI", "f2")])
+def test_de3_waterfall_primary_resonances(source: str, mode: str) -> None:
+    # Fig. 16: along the line of BPFO or BPFI, the response peaks where it meets f1 or f2.
+    # At 15 % off the crossing the line is several half-power bandwidths (2 zeta ~ 2-5 %)
+    # away from the mode, so the crossing must stand out by a factor of 2 at least.
+    base = Parameters(fault=CompoundFault.preset("de3"))
+    per_rpm = getattr(characteristic_frequencies(base.bearing, 1.0), source.lower())
+    crossing = {"f1": F1, "f2": F2}[mode] / per_rpm
+    speeds = crossing * np.array([0.85, 1.0, 1.15])
+    points = run_many([base.with_speed(float(n)) for n in speeds], WINDOW, 1000.0)
+    below, at, above = (_line(p, n * per_rpm) for p, n in zip(points, speeds, strict=True))
+    assert at > 2 * below and at > 2 * above, (below, at, above)

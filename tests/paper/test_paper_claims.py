@@ -112,26 +112,18 @@ def test_fig13_f2_superharmonics_at_the_crossings() -> None:
         assert abs(best - crossing) <= 10.0, (k, crossing, speeds, band)
 
 
-def _indicator_series(**operation: float) -> dict[str, np.ndarray]:
+def _indicator_series() -> dict[str, np.ndarray]:
     base = Parameters().with_speed(100.0)
-    if operation:
-        import dataclasses
-
-        base = dataclasses.replace(
-            base, operation=dataclasses.replace(base.operation, **operation))
     points = run_many([base.with_fault(CompoundFault.preset(f"de{i}")) for i in range(1, 7)],
                       SolverSettings(backend="fast", duration_s=1.5, settle_s=0.3), 1000.0)
     return {name: np.array([getattr(p.indicators, name) for p in points])
             for name in ("peak", "rms", "crest", "kurtosis")}
 
 
-def test_fig20_rms_turns_at_de4_and_crest_rises_then_falls() -> None:
-    s = _indicator_series()
-    rms, crest = s["rms"], s["crest"]
-    assert int(np.argmax(rms)) == 3  # de4
-    # Crest factor: an interior maximum followed by a fall (the paper: rise, then slow fall).
-    i = int(np.argmax(crest[1:])) + 1
-    assert 1 <= i < 5 and crest[-1] < crest[i]
+def test_fig20_rms_turns_at_de4() -> None:
+    rms = _indicator_series()["rms"]
+    assert int(np.argmax(rms)) == 3  # de4: rises to it, falls after it
+    assert np.all(np.diff(rms[:4]) > 0)
 
 
 def test_fig21_fluctuation_grows_with_contact_angle() -> None:

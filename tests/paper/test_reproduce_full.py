@@ -16,7 +16,7 @@ REPRODUCED = [
     "grow with the inner pit area", "super-harmonic resonances at 1225 and 1470",
     "the 3x f_axis amplitude is the largest", "the inner-race line (BPFI) drives",
     "grow from de1 to de6", "rms acceleration against severity turns at de4",
-    "crest factor rises, then falls slowly", "grows with the contact angle",
+    "grows with the contact angle",
 ]
 
 

@@ -103,13 +103,20 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
 
     curve = release_curve(bearing, 2.0, 3.0)
     lam = max_outer_release(2.0, bearing.roller_diameter_mm)
+    centre = int(np.argmax(curve.release_mm))
+    gradual = curve.release_mm[1] < 0.01 * lam  # starts from zero slope at the pit edge
+    peak_ok = abs(curve.release_mm.max() - lam) <= 1e-9 * lam and \
+        abs(centre - (curve.release_mm.size - 1) / 2) <= 1
+    ok = peak_ok and gradual and curve.rms_difference > 0.05
     claims.append(Claim(
         "fig2-release", "Fig. 2", "release over the outer pit peaks at lambda_max (eq. 14) at "
-        "the pit centre, rising gradually from the edges; the sine idealisation is fuller",
-        "peak at the centre; curve from eq. (15) differs from the sine",
-        f"peak {curve.release_mm.max() * 1e3:.2f} um = lambda_max {lam * 1e3:.2f} um; "
-        f"area {curve.area_ratio:.2f} of the sine's, RMS difference "
-        f"{curve.rms_difference:.2f} lambda_max", "agree"))
+        "the pit centre, rising gradually from the edges, unlike the sine idealisation",
+        "peak at the centre; eq. (15) differs from the sine",
+        f"peak {curve.release_mm.max() * 1e3:.2f} um at the centre, lambda_max "
+        f"{lam * 1e3:.2f} um; area {curve.area_ratio:.2f} of the sine's, RMS difference "
+        f"{curve.rms_difference:.2f} lambda_max", "agree" if ok else "differ",
+        "the paper's Adams curve is not available, so only eq. (15) and the sine are compared"
+        if ok else "the release does not have the paper's shape"))
 
     # Fig. 5.
     fig5 = rep.runs["fig05"].peaks(5)
@@ -166,15 +173,15 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
     prim5 = _best(inner["in5"][0])
     if a6 is not None and a5 is not None:
         ratio = max(a6.amplitude, a5.amplitude) / prim5
-        ok = 0.5 <= ratio
+        ok = ratio >= 1 / 1.5  # "comparable": within a factor of 1.5
         claims.append(Claim(
             "fig12-superharmonic", "Fig. 12", "S = 560 pi: super-harmonic resonances at 1225 and "
             "1470 r/min (6x, 5x f_axis at f1) as strong as the primary resonance",
             "1225 and 1470 r/min, comparable to primary",
             f"6x at {a6.speed_rpm:.0f} r/min: {a6.amplitude:.2e} m; 5x at {a5.speed_rpm:.0f} "
-            f"r/min: {a5.amplitude:.2e} m; primary at f1 {prim5:.2e} m",
-            "agree" if ok else "differ",
-            "" if ok else "the super-harmonics are much weaker than the primary resonance"))
+            f"r/min: {a5.amplitude:.2e} m; primary at f1 {prim5:.2e} m (ratio {ratio:.2f})",
+            "agree" if ok else ("partly" if ratio >= 1 / 3 else "differ"),
+            "" if ok else "the super-harmonics are weaker than the primary resonance"))
 
     ds6 = wf["waterfall_in6"]
     claims.append(_numeric("fig13-primary", "Fig. 13", "S = 875 pi: primary resonance reduced "
@@ -361,12 +368,15 @@ def indicator_claims(ds: xr.Dataset, tag: str = "") -> list[Claim]:
             "agree" if at == paper_at else ("partly" if tp is not None else "differ"),
             "" if at == paper_at else "the turning point depends on the unknown preload and "
             "pit shape"))
-    tp = turning_point(crest)
-    rises_then_falls = tp is not None and 0 < tp < len(crest) - 1
+    # Rise then fall: the largest crest factor is interior, above de1's and de6's.
+    k_max = int(np.argmax(crest))
+    rises_then_falls = 0 < k_max < len(crest) - 1
     out.append(Claim(
         f"fig20-crest{tag}", "Fig. 20", "crest factor rises, then falls slowly", "rise then fall",
-        f"{_trend(crest)}", "agree" if rises_then_falls else "differ",
-        "" if rises_then_falls else "no interior maximum in our model"))
+        f"{_trend(crest)}; largest at {labels[k_max]}",
+        "agree" if rises_then_falls else "differ",
+        "" if rises_then_falls else "the largest crest factor is at an end of the series in "
+        "our model, not in its interior"))
     k_min = int(np.argmin(kurt))
     falls = bool(np.all(np.diff(kurt[: k_min + 1]) < 0))
     rises = bool(np.all(np.diff(kurt[k_min:]) > 0))

@@ -43,9 +43,10 @@ def test_inner_pit_longer_than_roller_is_refused() -> None:
 
 def test_outer_pit_wider_than_roller_spacing_holds_two_rollers() -> None:
     bearing = BearingGeometry(rollers=100)
-    spacing_mm = bearing.outer_race_radius_mm * 2 * math.pi / bearing.rollers  # 26.5 mm
+    # Two rollers fit in the pit once phi_do = 2*arcsin(b/r0) exceeds 2*pi/Z.
+    threshold_mm = bearing.outer_race_radius_mm * math.sin(math.pi / bearing.rollers)  # 13.3
     width = 30.0
-    assert width > spacing_mm
+    assert width > threshold_mm
     params = Parameters(bearing=bearing,
                         fault=CompoundFault(outer_width_mm=width, inner_axial_mm=0.0,
                                             inner_circumferential_mm=0.0, label=None),

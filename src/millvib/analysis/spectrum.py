@@ -16,8 +16,8 @@ def amplitude_spectrum(
     """Single-sided peak-amplitude spectrum of ``signal`` sampled every ``dt`` seconds.
 
     The mean is removed, a periodic Hann window applied and the result scaled by 2/sum(w), so a
-    sine of amplitude A whose frequency falls on a bin reads A there (the DC bin is not
-    doubled). Taken at the full sampling rate, so nothing aliases. Returns (frequency [Hz],
+    sine of amplitude A whose frequency falls on a bin reads A there (the DC and Nyquist bins
+    are not doubled). Taken at the full sampling rate, so nothing aliases. Returns (frequency [Hz],
     amplitude [unit of signal]); ``max_frequency_hz`` keeps only bins up to that frequency.
     """
     x = np.asarray(signal, dtype=float)
@@ -27,6 +27,8 @@ def amplitude_spectrum(
     window = scipy.signal.windows.hann(n, sym=False)
     spec = np.abs(scipy.fft.rfft((x - x.mean()) * window)) * (2.0 / window.sum())
     spec[0] *= 0.5
+    if n % 2 == 0:
+        spec[-1] *= 0.5  # the Nyquist bin is not doubled either
     freq = scipy.fft.rfftfreq(n, dt)
     if max_frequency_hz is not None:
         keep = freq <= max_frequency_hz * (1 + 1e-9)  # a bin on the limit stays

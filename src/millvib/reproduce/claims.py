@@ -326,16 +326,18 @@ def _harmonic_growth(ds: xr.Dataset, bearing: BearingGeometry) -> Claim:
     speeds = [s for s in (500.0, 1000.0, 1500.0, 2000.0, 2300.0)
               if ds["speed_rpm"].values.min() <= s <= ds["speed_rpm"].values.max()]
     table = {k: [harmonic_amplitudes(ds, bearing, s)[k] for s in speeds] for k in (1, 2, 3)}
-    # Growth over the range: each harmonic larger at the top speed than at the lowest, and
-    # larger in the upper half on average than in the lower half.
-    grows = all(v[-1] > v[0] and np.mean(v[len(v) // 2:]) > np.mean(v[: len(v) // 2])
-                for v in table.values())
-    shown = "; ".join(f"{k}x: " + ", ".join(f"{a:.1e}" for a in v) + " m"
+    # Growth from the lowest to the top speed: clear (>= 25 %) for every harmonic to agree.
+    growth = {k: v[-1] / v[0] for k, v in table.items()}
+    verdict: Verdict = ("agree" if min(growth.values()) >= 1.25 else
+                        "partly" if min(growth.values()) > 1.0 else "differ")
+    shown = "; ".join(f"{k}x: " + ", ".join(f"{a:.1e}" for a in v) + f" m (x{growth[k]:.2f})"
                       for k, v in table.items())
     return Claim(
         "fig13-harmonic-growth", "Fig. 13", "S = 875 pi: 1x, 2x and 3x f_axis grow with speed",
         "growing with speed", f"at {', '.join(f'{s:g}' for s in speeds)} r/min: {shown}",
-        "agree" if grows else "differ", "" if grows else "not growing in our model")
+        verdict, "" if verdict == "agree" else "in our model the lower shaft harmonics stay "
+        "nearly constant with speed; we have not found what in the paper's model makes them "
+        "grow")
 
 
 def _harmonics_at_top(ds: xr.Dataset, bearing: BearingGeometry, key: str, figure: str,

@@ -292,9 +292,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
         f"{elapsed:.0f} s. Waterfalls: {len(waterfall_speeds(rep.r.base, profile))} speeds "
         f"from 100 to 2300 r/min, steady window {profile.window_s:g} s after "
         f"{profile.settle_s:g} s of settling. Numerical verdicts: agree within 25 %, partly "
-        "within a factor of 2, differ beyond. The preloads y0 and z0 are not given by the "
-        "paper (defaults 0 and 0.02 mm); absolute amplitudes scale with them, so amplitude "
-        "claims are expected to match in order of magnitude rather than digit for digit."
+        "within a factor of 2, differ beyond. The preloads y0 and z0 and the pit semi-axes are "
+        "not given by the paper (defaults 0 and 0.02 mm; a = 2.5k, b = 3.5k mm); absolute "
+        "amplitudes depend on them (see the preload study), so amplitude claims can at best "
+        "match in order of magnitude."
     )
     waterfalls = sum(t for k, t in rep.r.timings.items() if k.startswith("waterfall_"))
     intro += (f" Wall time of the twelve waterfalls: {waterfalls:.0f} s (0 s for a sweep "

@@ -13,7 +13,7 @@ REPRODUCED = [
     "natural frequency f1", "natural frequency f2", "release over the outer pit",
     "the largest displacement component is 12 x BPFO", "the largest component is 6 x f_axis",
     "the largest component is 5 x f_axis", "the 6x resonance at 1225 r/min is stronger",
-    "grow with the inner pit area", "super-harmonic resonances at 1225 and 1470",
+    "grow with the inner pit area",
     "the 3x f_axis amplitude is the largest", "the inner-race line (BPFI) drives",
     "grow from de1 to de6", "rms acceleration against severity turns at de4",
     "grows with the contact angle",

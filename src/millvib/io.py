@@ -117,12 +117,14 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
     return ds
 
 
-def check_output_path(path: str | os.PathLike[str], option: str = "--out") -> Path:
-    """Refuse, before any computing, an output path millvib cannot write."""
+def check_output_path(path: str | os.PathLike[str], option: str = "--out",
+                      suffixes: tuple[str, ...] = SUFFIXES) -> Path:
+    """Refuse, before any computing, an output path millvib cannot write or whose suffix is
+    not one of ``suffixes`` (result files by default; :data:`FIGURE_SUFFIXES` for figures)."""
     p = Path(path)
-    if p.suffix not in SUFFIXES and option == "--out" and p.suffix not in FIGURE_SUFFIXES:
+    if p.suffix.lower() not in suffixes:
         raise MillvibError(f"{option} = {str(p)!r}: unknown format; allowed suffixes: "
-                           f"{', '.join(SUFFIXES)}")
+                           f"{', '.join(suffixes)}")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} does not exist")

@@ -65,3 +65,18 @@ def test_failed_write_leaves_no_file(run_file: Path, tmp_path: Path,
 def test_missing_result_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plot", str(tmp_path / "none.nc"), "--out", str(tmp_path / "f.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("args", "flag"), [
+    (["simulate", "--plot", "{dir}/fig.txt"], "--plot"),
+    (["simulate", "--out", "{dir}/run.csv"], "--out"),
+    (["plot", "{run}", "--out", "{dir}/fig.nc"], "--out"),
+])
+def test_wrong_output_format_is_refused_before_computing(
+        args: list[str], flag: str, run_file: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    argv = [a.replace("{dir}", str(tmp_path)).replace("{run}", str(run_file)) for a in args]
+    assert main(argv) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and err[0].startswith(f"error: {flag} = ") and "unknown format" in err[0]
+    assert list(tmp_path.iterdir()) == []

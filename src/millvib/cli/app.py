@@ -110,11 +110,12 @@ def one_line_warnings() -> Iterator[None]:
         err_console.print(f"warning: {w.message}")
 
 
-def check_writable(path: Path | None, option: str) -> None:
-    from millvib.io import check_output_path
+def check_writable(path: Path | None, option: str, figure: bool = False) -> None:
+    """Refuse an unwritable output path, or one of the wrong format, before computing."""
+    from millvib.io import FIGURE_SUFFIXES, SUFFIXES, check_output_path
 
     if path is not None:
-        check_output_path(path, option)
+        check_output_path(path, option, FIGURE_SUFFIXES if figure else SUFFIXES)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

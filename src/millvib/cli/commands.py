@@ -183,7 +183,7 @@ def simulate(
                                   "settle_s": "--settle", "backend": "--backend"},
                        dt_s=dt, duration_s=duration, settle_s=settle, backend=backend)
     check_writable(out_file, "--out")
-    check_writable(plot, "--plot")
+    check_writable(plot, "--plot", figure=True)
     with one_line_warnings():
         with Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                       TimeElapsedColumn(), TimeRemainingColumn(), console=err_console,
@@ -245,7 +245,7 @@ def plot_file(
     """Draw the figure of a saved run or sweep (run, waterfall, indicators or design)."""
     from millvib.io import read_dataset, save_figure
 
-    check_writable(out_file, "--out")
+    check_writable(out_file, "--out", figure=True)
     ds = read_dataset(file)
     try:
         fig = _figure_of(ds, max_frequency)

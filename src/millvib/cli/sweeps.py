@@ -37,7 +37,6 @@ if TYPE_CHECKING:
 
     from millvib.sweep import Axis, SweepProgress, SweepSpec
 
-_FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 OutOption = Annotated[Path, typer.Option(
     "--out", help="Result file: NetCDF (.nc) or zarr (.zarr). Finished runs are kept in "
@@ -121,10 +120,7 @@ def _check_paths(out_file: Path, plot: Path | None) -> None:
         raise MillvibError(f"--out = {str(out_file)!r}: {str(parts)!r} (where finished runs "
                            "are kept) exists and is not a folder")
     if plot is not None:
-        check_writable(plot, "--plot")
-        if plot.suffix.lower() not in _FIGURE_SUFFIXES:
-            raise MillvibError(f"--plot = {str(plot)!r}: unknown figure format; allowed "
-                               f"suffixes: {', '.join(_FIGURE_SUFFIXES)}")
+        check_writable(plot, "--plot", figure=True)
         if plot.resolve() == out_file.resolve():
             raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
 

@@ -218,12 +218,11 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
     de1_f2 = _best(comp["de1"][1])
     which = "8.3e-9 m" if abs(np.log(de1_f1 / 8.3e-9)) < abs(np.log(de1_f1 / 8.2e-8)) else \
         "8.2e-8 m"
+    best_verdict = min(judge(8.3e-9, de1_f1), judge(8.2e-8, de1_f1), key=_rank)
     claims.append(Claim(
         "fig14-f1", "Fig. 14", "de1: primary resonance at f1 (the paper prints both 8.3e-9 m "
         "and, later, 8.2e-8 m)", "8.3e-9 m or 8.2e-8 m", f"{de1_f1:.2e} m (closer to {which})",
-        min(judge(8.3e-9, de1_f1), judge(8.2e-8, de1_f1), key=_rank),
-        "" if min(judge(8.3e-9, de1_f1), judge(8.2e-8, de1_f1), key=_rank) == "agree"
-        else PRELOAD_REASON))
+        best_verdict, "" if best_verdict == "agree" else PRELOAD_REASON))
     claims.append(_numeric("fig14-f2", "Fig. 14", "de1: primary resonance at f2", 4.5e-9, de1_f2))
     inner_dominates = (comp["de1"][0]["BPFI"] or 0) > (comp["de1"][0]["BPFO"] or 0)
     claims.append(Claim(

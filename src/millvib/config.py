@@ -10,6 +10,7 @@ out-of-range values are refused with one line naming the key.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,8 @@ from pydantic import ValidationError
 
 from millvib.errors import ConfigError, MillvibError, format_validation_error
 from millvib.parameters import (
+    INNER_AXIAL_PER_K_MM,
+    INNER_CIRCUMFERENTIAL_PER_K_MM,
     PRESETS,
     BearingGeometry,
     CompoundFault,
@@ -70,11 +73,14 @@ KEY_DOCS: dict[str, dict[str, str]] = {
         "backend": "\"reference\" (readable numpy) or \"fast\" (compiled)",
         "dt_s": "time step [s]; leave out for the resolution rule",
         "duration_s": "total simulated time from rest [s]; leave out for settle + window",
-        "settle_s": "initial time discarded before analysis [s] (default 0.3)",
+        "settle_s": "initial time discarded before analysis [s]; leave out for the "
+                    "operating-point rule (0.3 s without a static load)",
         "steps_per_event": "resolution rule: steps per fault passage",
         "steps_per_period": "resolution rule: steps per highest natural period",
         "min_window_s": "shortest steady window when duration_s is not given [s]",
         "min_window_revolutions": "... and at least this many roll revolutions",
+        "max_steps": "refuse a run of more RK4 steps than this (work limit)",
+        "max_memory_mb": "refuse a run whose stored time series needs more [MiB]",
     },
 }
 
@@ -96,8 +102,11 @@ def _build(cls: Any, section: str, values: dict[str, Any]) -> Any:
         raise ConfigError(f"{section}: {exc}") from None
 
 
-def fault_from_section(values: dict[str, Any], section: str = "fault") -> CompoundFault:
-    """Resolve a ``[fault]`` section: a preset, explicit sizes, or a preset with overrides."""
+def fault_from_section(values: dict[str, Any], section: str = "fault",
+                       bearing: BearingGeometry | None = None) -> CompoundFault:
+    """Resolve a ``[fault]`` section: a preset, explicit sizes, or a preset with overrides.
+    With ``bearing``, an inner pit given by its area is checked against it, so that an area
+    too large is reported as ``inner_area_mm2`` (the key the user wrote)."""
     values = dict(values)
     unknown = set(values) - set(KEY_DOCS["fault"])
     if unknown:
@@ -122,22 +131,45 @@ def fault_from_section(values: dict[str, Any], section: str = "fault") -> Compou
             if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
                 raise ConfigError(f"{section}.{key} = {v!r}: must be a number")
         outer = values.get("outer_width_mm", base.outer_width_mm)
+        ratio = INNER_AXIAL_PER_K_MM / INNER_CIRCUMFERENTIAL_PER_K_MM if aspect is None else (
+            float(aspect))
         try:
-            kwargs = {} if aspect is None else {"aspect": float(aspect)}
-            fault = CompoundFault.from_area(outer, float(area), label="custom", **kwargs)
+            fault = CompoundFault.from_area(outer, float(area), aspect=ratio)
         except ValidationError as exc:
-            raise ConfigError(format_validation_error(exc, prefix=section)) from None
+            message = format_validation_error(exc, prefix=section)
+            if message.startswith(f"{section}.inner_"):
+                message = (f"{section}.inner_area_mm2 = {area!r}: gives inner semi-axes out of "
+                           f"range ({message.split(':', 1)[1].strip()})")
+            if bearing is not None:
+                _check_area_fits(float(area), ratio, bearing, section)
+            raise ConfigError(message) from None
         except MillvibError as exc:
             raise ConfigError(f"{section}.{exc}") from None
+        if bearing is not None:
+            _check_area_fits(float(area), ratio, bearing, section)
         return fault
     if aspect is not None:
         raise ConfigError(f"{section}.inner_aspect: only used together with inner_area_mm2")
     if not values:
         return base
-    label = "custom" if severity is None else f"{base.label} (modified)"
     fields = {k: getattr(base, k) for k in _FAULT_SIZE_KEYS}
     fields.update(values)
-    return _build(CompoundFault, section, {**fields, "label": label})
+    return _build(CompoundFault, section, fields)
+
+
+def _check_area_fits(area: float, aspect: float, b: BearingGeometry, section: str) -> None:
+    """Refuse an inner pit area [mm^2] (axis ratio ``aspect`` = a/b) that does not fit the
+    bearing, naming ``inner_area_mm2`` and the largest area that fits."""
+    # The pit must satisfy a <= Le/2 and b < D0/2 with a = aspect*b.
+    b_max = min(b.roller_length_mm / (2 * aspect), b.outer_race_radius_mm)
+    s_max = math.pi * aspect * b_max * b_max
+    if area > s_max:
+        semi = math.sqrt(area / (math.pi * aspect))
+        raise ConfigError(
+            f"{section}.inner_area_mm2 = {area:g}: an inner pit of that area (semi-axes "
+            f"{aspect * semi:.4g} x {semi:.4g} mm at a/b = {aspect:.4g}) does not fit the "
+            f"bearing (roller_length_mm = {b.roller_length_mm:g}, outer_race_diameter_mm = "
+            f"{b.outer_race_diameter_mm:g}); allowed: <= {s_max:.6g} mm^2")
 
 
 def parse_config(data: dict[str, Any], source: str = "config") -> tuple[Parameters, SolverSettings]:
@@ -150,9 +182,10 @@ def parse_config(data: dict[str, Any], source: str = "config") -> tuple[Paramete
     for name, section in data.items():
         if not isinstance(section, dict):
             raise ConfigError(f"{source}: {name} must be a [{name}] table")
+    _check_depth(data, source)
     mill = _build(MillStructure, "mill", data.get("mill", {}))
     bearing = _build(BearingGeometry, "bearing", data.get("bearing", {}))
-    fault = fault_from_section(data.get("fault", {}))
+    fault = fault_from_section(data.get("fault", {}), bearing=bearing)
     run = dict(data.get("run", {}))
     formulation = run.pop("formulation", "paper")
     if formulation not in ("paper", "consistent"):
@@ -166,12 +199,42 @@ def parse_config(data: dict[str, Any], source: str = "config") -> tuple[Paramete
         raise ConfigError(f"run.{key}: unknown key; allowed: {', '.join(KEY_DOCS['run'])}")
     operation = _build(Operation, "run", op_values)
     settings = _build(SolverSettings, "run", set_values)
-    params = _build(
-        Parameters, "",
-        {"mill": mill, "bearing": bearing, "fault": fault, "operation": operation,
-         "formulation": formulation},
-    )
+    try:
+        params = Parameters(mill=mill, bearing=bearing, fault=fault, operation=operation,
+                            formulation=formulation)
+    except ValidationError as exc:
+        fault_keys = data.get("fault", {})
+        message = format_validation_error(exc)
+        written = _written_fault_key(message, fault_keys)
+        raise ConfigError(written + message) from None
     return params, settings
+
+
+def _written_fault_key(message: str, fault_keys: dict[str, Any]) -> str:
+    """Prefix for a fault cross-check naming a key the user did not write: the preset they
+    chose (``fault.severity = 'de6': ``), or nothing."""
+    named = message.split(" ", 1)[0].removeprefix("fault.")
+    if named in _FAULT_SIZE_KEYS and named not in fault_keys and "severity" in fault_keys:
+        return f"fault.severity = {fault_keys['severity']!r} gives "
+    return ""
+
+
+#: Deepest nesting of tables and arrays a config may hold (a config has sections of values).
+MAX_DEPTH = 8
+
+
+def _check_depth(data: Any, source: str) -> None:
+    """Refuse a document nested deeper than ``MAX_DEPTH`` (iteratively: no recursion)."""
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"{source}: tables or arrays nested deeper than {MAX_DEPTH} "
+                              "levels; a millvib config holds sections of plain values")
+        if isinstance(node, dict):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, depth + 1) for v in node)
 
 
 def load_config(path: str | Path) -> tuple[Parameters, SolverSettings]:
@@ -189,6 +252,9 @@ def load_config(path: str | Path) -> tuple[Parameters, SolverSettings]:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: malformed TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{p}: tables or arrays nested too deeply to read (at most "
+                          f"{MAX_DEPTH} levels)") from None
     return parse_config(data, source=str(p))
 
 
@@ -313,8 +379,12 @@ def ranges_markdown() -> str:
         "",
         "Generated by `millvib config ranges`; a test keeps this file equal to its output.",
         "Values outside these ranges are refused with one line naming the key (exit status 2).",
-        "Cross-checks: bore < outer diameter; roller diameter < pitch diameter and < outer",
-        "raceway radius; settle_s < duration_s.",
+        "Cross-checks: bore < pitch < outer raceway < outer diameter; roller diameter <",
+        "(outer diameter - bore)/2 and < outer raceway radius; rollers * roller diameter <",
+        "pi * pitch diameter; the pits fit the roller and raceway (fault keys); settle_s <",
+        "duration_s. Before a run starts, its RK4 steps and the memory of its time series",
+        "(88 bytes per sample) are estimated and the run is refused beyond `run.max_steps`",
+        "or `run.max_memory_mb`; `millvib config check` applies the same limits.",
         "",
         "| key | default | allowed | meaning |",
         "|---|---|---|---|",

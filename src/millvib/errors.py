@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import ValidationError
@@ -17,6 +18,56 @@ class ConfigError(MillvibError):
 
 class IntegrationError(MillvibError):
     """The integration produced a non-finite state."""
+
+
+class MillvibWarning(UserWarning):
+    """A run that finished but whose result needs a caveat; the message says why."""
+
+
+class ShortWindowWarning(MillvibWarning):
+    """The steady window is shorter than one period of the slowest fault line, so the
+    spectrum cannot separate the fault lines."""
+
+
+class NoMotionWarning(MillvibWarning):
+    """The bearing carries no load (no preload), so the mill stays at rest."""
+
+
+class ResolutionWarning(MillvibWarning):
+    """A user time step coarser than the resolution rule asks for."""
+
+
+# --- argument guards of the public API: TypeError/ValueError naming the argument
+
+
+def require_type(value: object, cls: type, name: str, what: str) -> None:
+    if not isinstance(value, cls):
+        shown = repr(value) if isinstance(value, str | int | float) else type(value).__name__
+        raise TypeError(f"{name}: expected {what}, got {shown}")
+
+
+def require_params(params: object, name: str = "params") -> None:
+    from millvib.parameters import Parameters
+
+    require_type(params, Parameters, name, "a millvib.Parameters (for a preset: "
+             "Parameters(fault=CompoundFault.preset('de1')))")
+
+
+def require_count(count: object, name: str) -> int:
+    if isinstance(count, bool) or not isinstance(count, int):
+        raise TypeError(f"{name}: expected an integer >= 0, got {count!r}")
+    if count < 0:
+        raise ValueError(f"{name} = {count}: must be an integer >= 0")
+    return count
+
+
+def require_frequency(value: object, name: str, optional: bool = True) -> None:
+    if value is None and optional:
+        return
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"{name}: expected a frequency [Hz] (a number > 0), got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r}: must be a finite frequency > 0 [Hz]")
 
 
 def _describe_input(value: Any) -> str:

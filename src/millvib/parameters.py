@@ -16,11 +16,33 @@ from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
 from millvib.errors import MillvibError
+from millvib.limits import (
+    DEFAULT_MAX_MEMORY_MB,
+    DEFAULT_MAX_STEPS,
+    MAX_MEMORY_MB_CEILING,
+    MAX_STEPS_CEILING,
+)
 
 _CONFIG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+# Every physical input has a documented range (docs/parameters.md): a finite float in [lo, hi],
+# wide enough for any rolling mill and its bearing, narrow enough that no step of the model
+# overflows or underflows.
+Mass = Annotated[float, Field(ge=1.0, le=1e8, allow_inf_nan=False)]  # [kg]
+Stiffness = Annotated[float, Field(ge=1e3, le=1e14, allow_inf_nan=False)]  # [N/m]
+Damping = Annotated[float, Field(ge=0.0, le=1e12, allow_inf_nan=False)]  # [N*s/m]
+Diameter = Annotated[float, Field(ge=1.0, le=1e4, allow_inf_nan=False)]  # [mm]
+RollerSize = Annotated[float, Field(ge=0.1, le=1e3, allow_inf_nan=False)]  # [mm]
+ContactConstant = Annotated[float, Field(ge=1.0, le=1e9, allow_inf_nan=False)]
+PitSize = Annotated[float, Field(ge=0.0, le=1e3, allow_inf_nan=False)]  # [mm]
+Speed = Annotated[float, Field(ge=1e-3, le=1e5, allow_inf_nan=False)]  # [r/min]
+Step = Annotated[float, Field(ge=1e-12, le=1.0, allow_inf_nan=False)]  # [s]
+Duration = Annotated[float, Field(ge=1e-4, le=1e7, allow_inf_nan=False)]  # [s]
+Settle = Annotated[float, Field(ge=0.0, le=1e7, allow_inf_nan=False)]  # [s]
 
 #: Contact angle of the paper's bearing, 13 deg 8' 21" (Table 2) [deg].
 PAPER_CONTACT_ANGLE_DEG = 13.0 + 8.0 / 60.0 + 21.0 / 3600.0
@@ -38,16 +60,16 @@ class MillStructure:
     k3 chock to frame [N/m]; c1, c2, c3 the matching dampings [N*s/m].
     """
 
-    m1: Positive = 7.59e4
-    m2: Positive = 1.596e4
-    m3: Positive = 6.34e3
-    k0: Positive = 2.566e10
-    k1: Positive = 3.241e10
-    k2: Positive = 5.948e10
-    k3: Positive = 1.184e11
-    c1: NonNegative = 3e6
-    c2: NonNegative = 5e5
-    c3: NonNegative = 3e5
+    m1: Mass = 7.59e4
+    m2: Mass = 1.596e4
+    m3: Mass = 6.34e3
+    k0: Stiffness = 2.566e10
+    k1: Stiffness = 3.241e10
+    k2: Stiffness = 5.948e10
+    k3: Stiffness = 1.184e11
+    c1: Damping = 3e6
+    c2: Damping = 5e5
+    c3: Damping = 3e5
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -60,36 +82,51 @@ class BearingGeometry:
     [N/mm^(10/9) per mm^(8/9) of contact length].
     """
 
-    outer_diameter_mm: Positive = 900.0
-    bore_diameter_mm: Positive = 710.0
-    outer_race_diameter_mm: Positive = 845.0
-    roller_diameter_mm: Positive = 49.8
-    roller_length_mm: Positive = 53.64
+    outer_diameter_mm: Diameter = 900.0
+    bore_diameter_mm: Diameter = 710.0
+    outer_race_diameter_mm: Diameter = 845.0
+    roller_diameter_mm: RollerSize = 49.8
+    roller_length_mm: RollerSize = 53.64
     rollers: Annotated[int, Field(ge=3, le=1000)] = 42
     contact_angle_deg: Annotated[float, Field(ge=0, lt=45, allow_inf_nan=False)] = (
         PAPER_CONTACT_ANGLE_DEG
     )
-    pitch_diameter_mm: Positive | None = None
+    pitch_diameter_mm: Diameter | None = None
     rows: Annotated[int, Field(ge=1, le=64)] = 8
-    stiffness_coefficient: Positive = 8.06e4
+    stiffness_coefficient: ContactConstant = 8.06e4
 
     @model_validator(mode="after")
     def _check_geometry(self) -> BearingGeometry:
-        if self.bore_diameter_mm >= self.outer_diameter_mm:
-            raise ValueError(
-                f"bore_diameter_mm = {self.bore_diameter_mm} must be smaller than "
-                f"outer_diameter_mm = {self.outer_diameter_mm}"
-            )
-        if self.roller_diameter_mm >= self.pitch_mm:
-            raise ValueError(
-                f"roller_diameter_mm = {self.roller_diameter_mm} must be smaller than the "
-                f"pitch diameter {self.pitch_mm:g} mm"
-            )
-        if self.roller_diameter_mm >= self.outer_race_diameter_mm / 2:
-            raise ValueError(
-                f"roller_diameter_mm = {self.roller_diameter_mm} must be smaller than the "
-                f"outer raceway radius {self.outer_race_diameter_mm / 2:g} mm"
-            )
+        """The bearing as a whole must be able to exist: the diameters ordered bore < pitch <
+        outer raceway < outer diameter, the roller within the ring section (do - di)/2 and the
+        rollers side by side on the pitch circle, Z*Db < pi*dm."""
+        do, di, d0 = self.outer_diameter_mm, self.bore_diameter_mm, self.outer_race_diameter_mm
+        db, dm = self.roller_diameter_mm, self.pitch_mm
+        if di >= do:
+            raise ValueError(f"bore_diameter_mm = {di:g} must be smaller than "
+                             f"outer_diameter_mm = {do:g}")
+        if d0 >= do:
+            raise ValueError(f"outer_race_diameter_mm = {d0:g}: the outer raceway must lie "
+                             f"inside the ring; allowed: < outer_diameter_mm = {do:g}")
+        if not di < dm < d0:
+            key = "pitch_diameter_mm" if self.pitch_diameter_mm is not None else (
+                "outer_race_diameter_mm")
+            value = dm if key == "pitch_diameter_mm" else d0
+            raise ValueError(f"{key} = {value:g}: the raceways must be ordered bore "
+                             f"{di:g} < pitch {dm:g} < outer raceway {d0:g} mm")
+        section = 0.5 * (do - di)
+        if db >= section:
+            raise ValueError(f"roller_diameter_mm = {db:g}: the roller must fit in the ring "
+                             f"section (outer_diameter_mm - bore_diameter_mm)/2; allowed: < "
+                             f"{section:g} mm")
+        if db >= d0 / 2:
+            raise ValueError(f"roller_diameter_mm = {db:g} must be smaller than the "
+                             f"outer raceway radius {d0 / 2:g} mm")
+        fit = max_rollers(db, dm)
+        if self.rollers > fit:
+            raise ValueError(f"rollers = {self.rollers}: {self.rollers} rollers of "
+                             f"{db:g} mm do not fit on the {dm:g} mm pitch circle (Z*Db < "
+                             f"pi*dm); allowed: <= {fit}")
         return self
 
     @property
@@ -110,6 +147,14 @@ class BearingGeometry:
         return 0.5 * self.outer_race_diameter_mm
 
 
+def max_rollers(roller_diameter_mm: float, pitch_diameter_mm: float) -> int:
+    """Most rollers of diameter Db that fit side by side on the pitch circle dm: the largest
+    Z with Z*Db < pi*dm."""
+    ratio = math.pi * pitch_diameter_mm / roller_diameter_mm
+    z = math.floor(ratio)
+    return z - 1 if z >= ratio else z
+
+
 #: Axial and circumferential semi-axes of the inner pit per unit of the severity factor k
 #: (model spec: a = 2.5 k mm, b_i = 3.5 k mm, so S = 8.75 pi k^2 mm^2).
 INNER_AXIAL_PER_K_MM = 2.5
@@ -121,6 +166,38 @@ INNER_SERIES = tuple(f"in{i}" for i in range(1, 7))
 PRESETS = SEVERITIES + INNER_SERIES + ("healthy",)
 
 
+def preset_sizes(name: str) -> tuple[float, float, float] | None:
+    """(outer width, inner axial, inner circumferential semi-axis) [mm] of a preset, or None
+    for an unknown name."""
+    key = name.strip().lower()
+    if key == "healthy":
+        return (0.0, 0.0, 0.0)
+    if key in SEVERITIES or key in INNER_SERIES:
+        level = int(key[2:])
+        k = SEVERITY_K[level - 1]
+        outer = float(level) if key.startswith("de") else 2.0
+        return (outer, INNER_AXIAL_PER_K_MM * k, INNER_CIRCUMFERENTIAL_PER_K_MM * k)
+    return None
+
+
+def describe_fault(outer_width_mm: float, inner_axial_mm: float,
+                   inner_circumferential_mm: float) -> str:
+    """The label of a fault of these sizes [mm]: the preset's name when they are exactly a
+    preset's (de presets first, then in, then healthy), else the sizes, e.g.
+    ``"outer 4 mm + inner 15x21 mm"`` (inner: semi-axes along the roller x along the
+    raceway), ``"outer 2 mm"``, ``"no pit"``."""
+    sizes = (outer_width_mm, inner_axial_mm, inner_circumferential_mm)
+    for name in PRESETS:
+        if preset_sizes(name) == sizes:
+            return name
+    parts = []
+    if outer_width_mm > 0:
+        parts.append(f"outer {outer_width_mm:g} mm")
+    if inner_axial_mm > 0 and inner_circumferential_mm > 0:
+        parts.append(f"inner {inner_axial_mm:g}x{inner_circumferential_mm:g} mm")
+    return " + ".join(parts) if parts else "no pit"
+
+
 @dataclass(frozen=True, config=_CONFIG)
 class CompoundFault:
     """Compound raceway fault: a rectangular outer pit and an elliptical inner pit.
@@ -128,13 +205,28 @@ class CompoundFault:
     ``outer_width_mm`` is the circumferential width b of the outer pit (eq. 13), 0 for none.
     The inner pit is an ellipse with semi-axis ``inner_axial_mm`` (a, along the roller, eq. 8)
     and ``inner_circumferential_mm`` (b, along the raceway, eq. 7); either 0 means no inner pit.
-    ``label`` names the preset the fault came from, if any (for result files and figures).
+    ``label`` names the fault in result files, tables and figures. It always describes the
+    fault it is on: a preset name only when the sizes are that preset's, otherwise the sizes
+    (``"outer 4 mm + inner 15x21 mm"``). None, or a preset name whose sizes differ (for
+    example after :func:`dataclasses.replace`), is replaced by that description; any other
+    text is kept as the caller's own name for the fault.
     """
 
-    outer_width_mm: NonNegative = 1.0
-    inner_axial_mm: NonNegative = INNER_AXIAL_PER_K_MM
-    inner_circumferential_mm: NonNegative = INNER_CIRCUMFERENTIAL_PER_K_MM
-    label: str | None = "de1"
+    outer_width_mm: PitSize = 1.0
+    inner_axial_mm: PitSize = INNER_AXIAL_PER_K_MM
+    inner_circumferential_mm: PitSize = INNER_CIRCUMFERENTIAL_PER_K_MM
+    label: str | None = None
+
+    @model_validator(mode="after")
+    def _describe(self) -> CompoundFault:
+        sizes = (self.outer_width_mm, self.inner_axial_mm, self.inner_circumferential_mm)
+        named = None if self.label is None else self.label.strip().lower()
+        if named in PRESETS and preset_sizes(named) == sizes:
+            object.__setattr__(self, "label", named)
+        elif named is None or named in PRESETS:
+            object.__setattr__(self, "label", describe_fault(
+                self.outer_width_mm, self.inner_axial_mm, self.inner_circumferential_mm))
+        return self
 
     @property
     def inner_area_mm2(self) -> float:
@@ -153,23 +245,16 @@ class CompoundFault:
     def preset(cls, name: str) -> CompoundFault:
         """A named fault: ``de1``..``de6`` (Table 3), ``in1``..``in6`` (outer width fixed at
         2 mm, inner area of Table 3 level i: the series of Figs. 8-13) or ``healthy``."""
-        key = name.strip().lower()
-        if key == "healthy":
-            return cls(outer_width_mm=0.0, inner_axial_mm=0.0, inner_circumferential_mm=0.0,
-                       label="healthy")
-        if key in SEVERITIES or key in INNER_SERIES:
-            level = int(key[2:])
-            k = SEVERITY_K[level - 1]
-            outer = float(level) if key.startswith("de") else 2.0
-            return cls(
-                outer_width_mm=outer,
-                inner_axial_mm=INNER_AXIAL_PER_K_MM * k,
-                inner_circumferential_mm=INNER_CIRCUMFERENTIAL_PER_K_MM * k,
-                label=key,
+        if not isinstance(name, str):
+            raise TypeError(f"CompoundFault.preset(name): expected a preset name (str), one of "
+                            f"{', '.join(PRESETS)}; got {type(name).__name__}")
+        sizes = preset_sizes(name)
+        if sizes is None:
+            raise MillvibError(
+                f"severity = {name!r}: unknown preset; allowed: {', '.join(PRESETS)}"
             )
-        raise MillvibError(
-            f"severity = {name!r}: unknown preset; allowed: {', '.join(PRESETS)}"
-        )
+        return cls(outer_width_mm=sizes[0], inner_axial_mm=sizes[1],
+                   inner_circumferential_mm=sizes[2], label=name.strip().lower())
 
     @classmethod
     def from_area(
@@ -195,7 +280,7 @@ class Operation:
     y0 (horizontal) and z0 (axial) of eq. (20) [mm], and the angle of the inner pit centre at
     t = 0, measured from 3 o'clock [deg]."""
 
-    speed_rpm: Positive = 100.0
+    speed_rpm: Speed = 100.0
     preload_y0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.0
     preload_z0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.02
     inner_fault_start_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
@@ -245,6 +330,10 @@ class Parameters:
         )
 
     def with_fault(self, fault: CompoundFault) -> Parameters:
+        """A copy with another fault."""
+        if not isinstance(fault, CompoundFault):
+            raise TypeError(f"with_fault(fault): expected a CompoundFault, got "
+                            f"{type(fault).__name__}")
         return dataclasses.replace(self, fault=fault)
 
 
@@ -256,18 +345,25 @@ class SolverSettings:
     :func:`millvib.simulate.plan_run`): each fault passage spans ``steps_per_event`` steps and
     the highest natural period ``steps_per_period`` steps. ``duration_s`` is the total
     simulated time from rest, ``settle_s`` the initial part discarded before any spectrum or
-    statistic. None picks ``settle_s`` = 0.3 s and a steady window of at least
-    ``min_window_s`` seconds and ``min_window_revolutions`` roll revolutions.
+    statistic. None picks ``settle_s`` from the operating point (see
+    :func:`millvib.simulate.settling_time`: 0.3 s unless a static load must decay) and a steady
+    window of at least ``min_window_s`` seconds and ``min_window_revolutions`` roll
+    revolutions. ``max_steps`` and ``max_memory_mb`` [MiB] bound one run's work and the memory
+    of its stored time series (:mod:`millvib.limits`); a run beyond them is refused before it
+    starts.
     """
 
-    dt_s: Positive | None = None
-    duration_s: Positive | None = None
-    settle_s: NonNegative | None = None
+    dt_s: Step | None = None
+    duration_s: Duration | None = None
+    settle_s: Settle | None = None
     steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 20
     steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 40
-    min_window_s: Positive = 1.0
-    min_window_revolutions: NonNegative = 2.0
+    min_window_s: Duration = 1.0
+    min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False)] = 2.0
     backend: Backend = "fast"
+    max_steps: Annotated[int, Field(ge=1, le=MAX_STEPS_CEILING)] = DEFAULT_MAX_STEPS
+    max_memory_mb: Annotated[float, Field(gt=0, le=MAX_MEMORY_MB_CEILING,
+                                          allow_inf_nan=False)] = DEFAULT_MAX_MEMORY_MB
 
     @model_validator(mode="after")
     def _check_times(self) -> SolverSettings:

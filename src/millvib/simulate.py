@@ -17,12 +17,26 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from millvib import limits
 from millvib.analysis import Indicators, Peak, amplitude_spectrum, fault_lines, indicators
 from millvib.analysis import labelled_peaks as _labelled_peaks
 from millvib.bearing import faults, kinematics
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ResolutionWarning
+from millvib.errors import require_count as _require_count
+from millvib.errors import require_frequency as _require_frequency
+from millvib.errors import require_params as _require_params
+from millvib.errors import require_type as _require
 from millvib.integrate import rk4
-from millvib.mill import model, structure
+from millvib.mill import model
+from millvib.operating import (
+    DEFAULT_SETTLE_S,
+    SETTLE_DECAY,
+    natural_frequencies,
+    operating_point,
+    run_warnings,
+    settling_time,
+    slowest_fault_line,
+)
 from millvib.parameters import Parameters, SolverSettings
 
 if TYPE_CHECKING:
@@ -31,17 +45,22 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 
-#: Settling time discarded when the settings give none [s]: about 5 decay times of the
-#: slowest mode (0.057 s for Table 1).
-DEFAULT_SETTLE_S = 0.3
+#: Noise floor: a steady x2 peak-to-peak at or below this fraction of the static deflection
+#: scale of the operating point (see :attr:`SimulationResult.noise_floor_m`) is round-off,
+#: not vibration.
+NOISE_FLOOR_RELATIVE = 1e-9
 #: Upper end of the stored spectrum [Hz] (well above f3 = 688 Hz).
 SPECTRUM_MAX_HZ = 5000.0
 #: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
 
 
-class ResolutionWarning(UserWarning):
-    """A user time step coarser than the resolution rule asks for."""
+__all__ = [
+    "DEFAULT_SETTLE_S", "SETTLE_DECAY", "PointResult", "ResolutionWarning", "RunPlan",
+    "SimulationResult", "check_run", "event_times", "natural_frequencies", "operating_point",
+    "plan_run", "run_many", "run_warnings", "settling_time", "simulate", "slowest_fault_line",
+    "summarise_window",
+]
 
 
 @dataclass(frozen=True)
@@ -73,14 +92,6 @@ class RunPlan:
         return self.n_steps * self.dt_s
 
 
-def natural_frequencies(params: Parameters) -> Array:
-    """Undamped natural frequencies of the mill with the linearised bearing [Hz]. The paper
-    formulation's bearing has no mean stiffness, so these are Table 1's 122.7, 388.2 and
-    687.8 Hz; the consistent formulation adds a real bearing spring."""
-    kb = model.linear_bearing_stiffness(model.prepare(params))
-    return structure.modal_analysis(params.mill, max(kb, 0.0)).natural_frequencies_hz
-
-
 def event_times(params: Parameters) -> dict[str, float]:
     """Durations of the shortest events [s]: a roller's passage over the outer pit, over
     the inner pit, and the highest natural period (with the linearised bearing)."""
@@ -110,15 +121,17 @@ def plan_run(params: Parameters, settings: SolverSettings) -> RunPlan:
     step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
     stability limit of the stiffest mode is refused.
     """
+    _require_params(params)
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
     events = event_times(params)
-    limits = {
+    rule_steps = {
         name: (T / settings.steps_per_period if name == "highest natural period"
                else T / settings.steps_per_event)
         for name, T in events.items()
     }
-    rule = min(limits, key=lambda k: limits[k])
-    dt_rule = limits[rule]
-    settle = DEFAULT_SETTLE_S if settings.settle_s is None else settings.settle_s
+    rule = min(rule_steps, key=lambda k: rule_steps[k])
+    dt_rule = rule_steps[rule]
+    settle = settling_time(params) if settings.settle_s is None else settings.settle_s
     if settings.duration_s is not None:
         window = settings.duration_s - settle
         if window <= 0:
@@ -185,7 +198,17 @@ def simulate(
     """
     params = Parameters() if params is None else params
     settings = SolverSettings() if settings is None else settings
-    plan = plan_run(params, settings)
+    _require_params(params)
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings (or None)")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable progress(done, total), got "
+                        f"{type(progress).__name__}")
+    plan = check_run(params, settings)
+    notes = []
+    for category, text in run_warnings(params, plan):
+        notes.append(text)
+        if category is not ResolutionWarning:  # plan_run warned already
+            warnings.warn(text, category, stacklevel=2)
     c = model.prepare(params)
     start = _time.perf_counter()
     cb = None if progress is None else (lambda k: progress(k, plan.n_steps))
@@ -199,7 +222,17 @@ def simulate(
     if progress is not None:
         progress(plan.n_steps, plan.n_steps)
     return SimulationResult(params=params, settings=settings, plan=plan, states=states,
-                            bearing_force=force, elapsed_s=elapsed)
+                            bearing_force=force, elapsed_s=elapsed, warnings=tuple(notes))
+
+
+def check_run(params: Parameters, settings: SolverSettings) -> RunPlan:
+    """Plan a run and refuse it if it is beyond the work or memory limits of ``settings``
+    (``max_steps``, ``max_memory_mb``; see :mod:`millvib.limits`). ``millvib config check``
+    and :func:`simulate` both go through it."""
+    plan = plan_run(params, settings)
+    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+                     settings.max_memory_mb)
+    return plan
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,6 +248,7 @@ class SimulationResult:
     states: Array  #: (n_steps + 1, 6), columns ``STATE_LABELS`` [m, m/s]
     bearing_force: Array  #: F_b at each sample [N]
     elapsed_s: float = float("nan")  #: wall time of the integration [s]
+    warnings: tuple[str, ...] = ()  #: why the result may not mean what it seems (see summary)
 
     @property
     def time(self) -> Array:
@@ -235,6 +269,8 @@ class SimulationResult:
 
     def signal(self, name: str) -> Array:
         """A whole signal: x1..x3, v1..v3, a1..a3 or bearing_force."""
+        if not isinstance(name, str):
+            raise TypeError(f"name: expected a signal name (str), got {type(name).__name__}")
         if name in model.STATE_LABELS:
             return self.state(name)
         if name in ("a1", "a2", "a3"):
@@ -256,11 +292,29 @@ class SimulationResult:
 
     @cached_property
     def natural_frequencies_hz(self) -> Array:
+        """Natural frequencies at the run's operating point [Hz]."""
         return natural_frequencies(self.params)
+
+    @cached_property
+    def noise_floor_m(self) -> float:
+        """x2 peak-to-peak at or below which the response is round-off [m]:
+        ``NOISE_FLOOR_RELATIVE`` (1e-9) of the static deflection scale g * sum_j |Q_j|, the
+        x2 - x3 deflection the roller loads at the preload would give if they all acted
+        together (g the static compliance between work roll and chock; default: 3e-5 m, so
+        the floor is 3e-14 m). Zero without a preload."""
+        op = operating_point(self.params)
+        return NOISE_FLOOR_RELATIVE * op.compliance_m_per_n * op.load_scale_n
+
+    @property
+    def vibration(self) -> bool:
+        """Whether the work roll moves above the noise floor in the steady window."""
+        x = self.steady("x2")
+        return bool(np.max(x) - np.min(x) > self.noise_floor_m)
 
     def spectrum(self, name: str = "x2", max_frequency_hz: float | None = SPECTRUM_MAX_HZ
                  ) -> tuple[Array, Array]:
         """Amplitude spectrum of the steady part of a signal: (frequency [Hz], amplitude)."""
+        _require_frequency(max_frequency_hz, "max_frequency_hz")
         return amplitude_spectrum(self.steady(name), self.plan.dt_s, max_frequency_hz)
 
     def indicators(self, name: str = "a2") -> Indicators:
@@ -273,7 +327,13 @@ class SimulationResult:
         return fault_lines(fr.f_axis, fr.bpfo, fr.bpfi, self.natural_frequencies_hz)
 
     def peaks(self, count: int = 10, name: str = "x2") -> list[Peak]:
-        """The largest labelled peaks of the spectrum of a steady signal."""
+        """The ``count`` largest labelled peaks of the spectrum of a steady signal; none when
+        the run does not vibrate (x2 at or below :attr:`noise_floor_m`: round-off peaks are
+        no fault lines)."""
+        count = _require_count(count, "count")
+        self.signal(name)
+        if count == 0 or not self.vibration:
+            return []
         f, a = self.spectrum(name)
         return _labelled_peaks(f, a, self.lines(), count=count)
 
@@ -283,7 +343,11 @@ class SimulationResult:
         return {"mean_m": float(x.mean()), "p2p_m": float(x.max() - x.min())}
 
     def summary(self, peaks: int = 10) -> dict[str, Any]:
-        """The run's headline numbers (the JSON of ``millvib simulate``)."""
+        """The run's headline numbers (the JSON of ``millvib simulate``). ``vibration`` is
+        false when the steady x2 peak-to-peak is at or below ``noise_floor_m`` (then
+        ``peaks`` is empty); ``warnings`` holds the text of every warning of the run."""
+        peaks = _require_count(peaks, "peaks")
+        vibration = self.vibration
         return {
             "speed_rpm": self.params.operation.speed_rpm,
             "severity": self.params.fault.label,
@@ -294,7 +358,11 @@ class SimulationResult:
             "elapsed_s": self.elapsed_s,
             "displacement": self.displacement(),
             "acceleration": self.indicators().as_dict(),
+            "vibration": vibration,
+            "noise_floor_m": self.noise_floor_m,
+            "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
             "peaks": [p.as_dict("amplitude_m") for p in self.peaks(peaks)],
+            "warnings": list(self.warnings),
         }
 
     def to_xarray(self) -> xr.Dataset:
@@ -307,6 +375,7 @@ class SimulationResult:
         """Fig. 5 pair: work-roll displacement against time and its labelled spectrum."""
         from millvib.plotting.run import plot_run
 
+        _require_frequency(max_frequency_hz, "max_frequency_hz", optional=False)
         fig = plot_run(self.to_xarray(), self.peaks(8), max_frequency_hz=max_frequency_hz)
         if path is not None:
             from millvib.io import save_figure
@@ -349,6 +418,8 @@ def run_many(
     :class:`PointResult`. The fast backend integrates the runs as one batch on ``threads``
     threads (default: all cores), each window reduced in the thread that produced it, so only
     the runs in progress are held in memory."""
+    for i, p in enumerate(points):
+        _require_params(p, f"points[{i}]")
     plans = [plan_run(p, settings) for p in points]
     if settings.backend == "fast":
         from millvib.integrate import kernels

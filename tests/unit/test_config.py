@@ -98,7 +98,7 @@ backend = "fast"
     assert params.fault.outer_width_mm == 2.5
     assert params.fault.inner_axial_mm == de3.inner_axial_mm
     assert params.fault.inner_circumferential_mm == de3.inner_circumferential_mm
-    assert params.fault.label == "de3 (modified)"
+    assert params.fault.label == "outer 2.5 mm + inner 10x14 mm"  # no longer de3
     assert params.operation.speed_rpm == 1225.0
     assert params.formulation == "consistent"
     assert (settings.dt_s, settings.duration_s, settings.settle_s, settings.backend) == (

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from pydantic import ValidationError
@@ -96,6 +97,8 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
         line = f"{loc}: required but not given"
     elif "input" in first and kind not in ("value_error", "assertion_error"):
         line = f"{loc} = {_describe_input(first['input'])}: {msg.lower()}"
+    elif loc == prefix and prefix and re.match(r"[a-z_0-9]+( = |: )", msg):
+        line = f"{prefix}.{msg}"  # a cross-check naming its field: section.field = ...
     else:
         line = f"{loc}: {msg}" if loc else msg
     if len(errors) > 1:

@@ -13,7 +13,7 @@ import pytest
 from millvib import CompoundFault, Parameters, SolverSettings, simulate
 from millvib.bearing import faults
 from millvib.cli import main
-from millvib.errors import IntegrationError, MillvibError
+from millvib.errors import IntegrationError, MillvibError, NoMotionWarning
 from millvib.integrate import rk4
 from millvib.parameters import BearingGeometry, Operation
 from millvib.simulate import ResolutionWarning, plan_run
@@ -42,9 +42,9 @@ def test_inner_pit_longer_than_roller_is_refused() -> None:
 
 
 def test_outer_pit_wider_than_roller_spacing_holds_two_rollers() -> None:
-    bearing = BearingGeometry(rollers=100)
+    bearing = BearingGeometry(rollers=50)  # the most that fit on the pitch circle
     # Two rollers fit in the pit once phi_do = 2*arcsin(b/r0) exceeds 2*pi/Z.
-    threshold_mm = bearing.outer_race_radius_mm * math.sin(math.pi / bearing.rollers)  # 13.3
+    threshold_mm = bearing.outer_race_radius_mm * math.sin(math.pi / bearing.rollers)  # 26.5
     width = 30.0
     assert width > threshold_mm
     params = Parameters(bearing=bearing,
@@ -64,7 +64,9 @@ def test_outer_pit_wider_than_roller_spacing_holds_two_rollers() -> None:
 def test_zero_preload_carries_no_load_and_the_mill_stays_at_rest() -> None:
     params = Parameters(operation=Operation(speed_rpm=1000.0, preload_y0_mm=0.0,
                                             preload_z0_mm=0.0))
-    result = simulate(params, SHORT)
+    with pytest.warns(NoMotionWarning, match="carries no load"):
+        result = simulate(params, SHORT)
+    assert any("carries no load" in w for w in result.summary()["warnings"])
     assert np.all(result.states == 0.0)
     ind = result.indicators()
     assert ind.rms == 0.0 and math.isnan(ind.crest) and math.isnan(ind.kurtosis)
@@ -79,6 +81,7 @@ def test_zero_preload_json_is_standard(tmp_path: Path,
     out = capsys.readouterr().out
     assert code == 0
     data = json.loads(out)  # strict JSON: undefined indicators are null, not NaN
+    assert data["vibration"] is False and data["peaks"] == []
     assert data["acceleration"]["crest"] is None
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from hypothesis import given, settings
@@ -16,6 +17,7 @@ from millvib import (
     SolverSettings,
     simulate,
 )
+from millvib.errors import NoMotionWarning
 
 SHORT = SolverSettings(duration_s=0.02, settle_s=0.005, backend="fast")
 
@@ -23,7 +25,7 @@ SHORT = SolverSettings(duration_s=0.02, settle_s=0.005, backend="fast")
 @st.composite
 def valid_parameters(draw: st.DrawFn) -> Parameters:
     bearing = BearingGeometry(
-        rollers=draw(st.integers(min_value=3, max_value=80)),
+        rollers=draw(st.integers(min_value=3, max_value=50)),  # 50 fill the pitch circle
         contact_angle_deg=draw(st.floats(min_value=0.0, max_value=44.9)),
         roller_length_mm=draw(st.floats(min_value=10.0, max_value=100.0)),
     )
@@ -47,7 +49,10 @@ def valid_parameters(draw: st.DrawFn) -> Parameters:
 @settings(max_examples=40, deadline=None)
 @given(params=valid_parameters())
 def test_valid_parameters_simulate_to_finite_numbers(params: Parameters) -> None:
-    result = simulate(params, SHORT)
+    with warnings.catch_warnings():
+        # zero preload is a valid input; its warning is checked in test_physics_run_warnings
+        warnings.simplefilter("ignore", NoMotionWarning)
+        result = simulate(params, SHORT)
     assert np.all(np.isfinite(result.states))
     assert np.all(np.isfinite(result.bearing_force))
     ind = result.indicators()

@@ -132,7 +132,7 @@ def test_unknown_keys_refused(key: str, section: str, tmp_path_factory: pytest.T
 
 @settings(max_examples=60)
 @given(
-    rollers=st.integers(min_value=3, max_value=80),
+    rollers=st.integers(min_value=3, max_value=50),  # 50 rollers of 49.8 mm fill dm = 805 mm
     angle=st.floats(min_value=0.0, max_value=44.9),
     outer=st.floats(min_value=0.0, max_value=10.0),
     axial=st.floats(min_value=0.0, max_value=26.82),

@@ -26,6 +26,8 @@ class Indicators:
 def indicators(signal: ArrayLike) -> Indicators:
     """Peak, RMS, crest factor and kurtosis of the mean-removed ``signal``."""
     x = np.asarray(signal, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"signal: expected a 1-d array, got shape {x.shape}")
     if x.size < 2:
         raise ValueError(f"signal has {x.size} samples; indicators need at least 2")
     x = x - x.mean()

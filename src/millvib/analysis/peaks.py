@@ -109,9 +109,16 @@ def labelled_peaks(
     Bins below ``min_frequency_hz`` (default: two bins) are ignored, which keeps the
     remnant of the removed mean out of the list.
     """
+    if isinstance(count, bool) or not isinstance(count, int | np.integer):
+        raise TypeError(f"count: expected an integer >= 0, got {count!r}")
+    if count < 0:
+        raise ValueError(f"count = {count}: must be an integer >= 0")
     f = np.asarray(frequency_hz, dtype=float)
     a = np.asarray(amplitude, dtype=float)
-    if f.size < 3:
+    if f.shape != a.shape or f.ndim != 1:
+        raise ValueError(f"frequency_hz and amplitude: expected two 1-d arrays of one length, "
+                         f"got shapes {f.shape} and {a.shape}")
+    if f.size < 3 or count == 0:
         return []
     df = float(f[1] - f[0])
     fmin = 2.0 * df if min_frequency_hz is None else min_frequency_hz

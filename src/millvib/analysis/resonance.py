@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 
@@ -36,6 +38,15 @@ def resonance_speeds(
     """Speeds within ``speed_range_rpm`` at which k*f_axis, k*BPFO or k*BPFI (k = 1..harmonics)
     equals one of the first ``modes`` natural frequencies, sorted by speed. Every line is
     proportional to speed, so each crossing is n = 60*f_mode / (k*line_per_shaft_order)."""
+    for name, value in (("harmonics", harmonics), ("modes", modes)):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError(f"{name}: expected an integer >= 1, got {value!r}")
+        if value < 1:
+            raise ValueError(f"{name} = {value}: must be an integer >= 1")
+    lo, hi = speed_range_rpm
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"speed_range_rpm = {speed_range_rpm!r}: must be (low, high) with "
+                         "0 < low <= high [r/min]")
     per_rpm = characteristic_frequencies(bearing, 1.0)
     sources = {"f_axis": per_rpm.f_axis, "BPFO": per_rpm.bpfo, "BPFI": per_rpm.bpfi}
     lo, hi = speed_range_rpm

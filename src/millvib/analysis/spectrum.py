@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.fft
 import scipy.signal
@@ -20,7 +22,20 @@ def amplitude_spectrum(
     are not doubled). Taken at the full sampling rate, so nothing aliases. Returns (frequency [Hz],
     amplitude [unit of signal]); ``max_frequency_hz`` keeps only bins up to that frequency.
     """
+    if isinstance(dt, bool) or not isinstance(dt, int | float | np.floating):
+        raise TypeError(f"dt: expected a sampling interval [s] (a number > 0), got {dt!r}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r}: must be a finite sampling interval > 0 [s]")
+    if max_frequency_hz is not None and not (
+        isinstance(max_frequency_hz, int | float | np.floating)
+        and not isinstance(max_frequency_hz, bool)
+        and math.isfinite(max_frequency_hz) and max_frequency_hz > 0
+    ):
+        raise ValueError(f"max_frequency_hz = {max_frequency_hz!r}: must be None or a finite "
+                         "frequency > 0 [Hz]")
     x = np.asarray(signal, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"signal: expected a 1-d array, got shape {x.shape}")
     n = x.size
     if n < 4:
         raise ValueError(f"signal has {n} samples; a spectrum needs at least 4")

@@ -58,7 +58,6 @@ def fault_from_flags(
     changes: dict[str, Any] = {"outer_width_mm": outer_width}
     if inner_axes is not None:
         changes["inner_axial_mm"], changes["inner_circumferential_mm"] = inner_axes
-    changes["label"] = "custom" if severity is None else f"{fault.label} (modified)"
     return replace(fault, {"outer_width_mm": "--outer-width", "inner_axial_mm": "--inner-axes",
                            "inner_circumferential_mm": "--inner-axes"}, **changes)
 
@@ -84,6 +83,9 @@ def config_check_cmd(file: Annotated[Path, typer.Argument(help="TOML config to v
                      ) -> None:
     """Validate a config file; exit status 2 and one line if it is wrong."""
     params, settings = load(file)
+    from millvib.simulate import check_run
+
+    check_run(params, settings)  # the work and memory limits a run would apply
     f = params.fault
     out.print(
         f"{file}: valid (Z = {params.bearing.rollers}, alpha = "
@@ -103,15 +105,13 @@ def frequencies(
     """Bearing characteristic frequencies, natural frequencies and resonance-risk speeds."""
     from millvib.analysis.resonance import resonance_speeds
     from millvib.bearing.kinematics import characteristic_frequencies
-    from millvib.mill.model import linear_bearing_stiffness, prepare
-    from millvib.mill.structure import modal_analysis
+    from millvib.simulate import operating_point
 
     params, _ = load(config)
     params = with_speed(params, speed)
     n = params.operation.speed_rpm
     fr = characteristic_frequencies(params.bearing, n)
-    kb = linear_bearing_stiffness(prepare(params))
-    modal = modal_analysis(params.mill, max(kb, 0.0))
+    modal = operating_point(params).modal  # the modes at the operating point
     risks = resonance_speeds(params.bearing, modal.natural_frequencies_hz)
     if json:
         emit_json({

@@ -363,12 +363,14 @@ def parameter_ranges() -> list[tuple[str, str, str, str]]:
 
 _FAULT_RANGES = {
     "severity": (f"one of {', '.join(PRESETS)}", '"de1"'),
-    "outer_width_mm": ("finite number >= 0, < roller_diameter_mm", "1.0 (de1)"),
-    "inner_axial_mm": ("finite number >= 0, <= roller_length_mm / 2", "2.5 (de1)"),
-    "inner_circumferential_mm": ("finite number >= 0, < outer_race_diameter_mm / 2",
+    "outer_width_mm": ("finite number >= 0, < roller_diameter_mm, <= 1000", "1.0 (de1)"),
+    "inner_axial_mm": ("finite number >= 0, <= roller_length_mm / 2, <= 1000", "2.5 (de1)"),
+    "inner_circumferential_mm": ("finite number >= 0, < outer_race_diameter_mm / 2, <= 1000",
                                  "3.5 (de1)"),
-    "inner_area_mm2": ("finite number >= 0 (not with the semi-axes)", "not set"),
-    "inner_aspect": ("finite number > 0 (only with inner_area_mm2)", "2.5/3.5"),
+    "inner_area_mm2": ("finite number >= 0, <= pi * a_max * a_max / aspect with a_max = "
+                       "min(roller_length_mm / 2, aspect * outer_race_diameter_mm / 2) (not "
+                       "with the semi-axes)", "not set"),
+    "inner_aspect": ("finite number > 0, < 1e6 (only with inner_area_mm2)", "2.5/3.5"),
 }
 
 

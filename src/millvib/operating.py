@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from millvib.bearing import kinematics
 from millvib.errors import (
+    MillvibError,
     MillvibWarning,
     NoMotionWarning,
     ResolutionWarning,
@@ -69,7 +70,10 @@ def settling_time(params: Parameters) -> float:
     op = operating_point(params)
     if not op.static_load:
         return DEFAULT_SETTLE_S
-    tau = float(np.max(op.modal.decay_times_s))
+    tau = op.modal.slowest_decay_s
+    if not math.isfinite(tau):
+        raise MillvibError("the mill has an undamped mode, so the static load the preload "
+                           "applies at t = 0 never decays; give settle_s (or damping c1..c3)")
     return max(DEFAULT_SETTLE_S, tau * math.log(1.0 / SETTLE_DECAY))
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field, model_validator
@@ -198,6 +199,27 @@ def describe_fault(outer_width_mm: float, inner_axial_mm: float,
     return " + ".join(parts) if parts else "no pit"
 
 
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?"
+_DESCRIPTION = re.compile(rf"(?:outer {_NUMBER} mm)?(?: \+ )?(?:inner {_NUMBER}x{_NUMBER} mm)?"
+                          r"|no pit")
+_SIZES = re.compile(rf"({_NUMBER})/({_NUMBER})/({_NUMBER})")
+
+
+def _names_other_sizes(label: str, sizes: tuple[float, float, float]) -> bool:
+    """Whether ``label`` names a fault by sizes (a preset name, a :func:`describe_fault`
+    text or ``OUTER/A/B``) other than ``sizes``: such a label is stale, e.g. after
+    :func:`dataclasses.replace`."""
+    key = label.strip().lower()
+    if key in PRESETS:
+        return preset_sizes(key) != sizes
+    if label and _DESCRIPTION.fullmatch(label):
+        return label != describe_fault(*sizes)
+    m = _SIZES.fullmatch(label.strip())
+    if m:
+        return tuple(float(v) for v in m.groups()) != sizes
+    return False
+
+
 @dataclass(frozen=True, config=_CONFIG)
 class CompoundFault:
     """Compound raceway fault: a rectangular outer pit and an elliptical inner pit.
@@ -220,12 +242,10 @@ class CompoundFault:
     @model_validator(mode="after")
     def _describe(self) -> CompoundFault:
         sizes = (self.outer_width_mm, self.inner_axial_mm, self.inner_circumferential_mm)
-        named = None if self.label is None else self.label.strip().lower()
-        if named in PRESETS and preset_sizes(named) == sizes:
-            object.__setattr__(self, "label", named)
-        elif named is None or named in PRESETS:
-            object.__setattr__(self, "label", describe_fault(
-                self.outer_width_mm, self.inner_axial_mm, self.inner_circumferential_mm))
+        if self.label is None or _names_other_sizes(self.label, sizes):
+            object.__setattr__(self, "label", describe_fault(*sizes))
+        elif self.label.strip().lower() in PRESETS:
+            object.__setattr__(self, "label", self.label.strip().lower())
         return self
 
     @property
@@ -267,8 +287,8 @@ class CompoundFault:
         """Inner pit from its area S [mm^2] and the axis ratio a/b (default 2.5/3.5)."""
         if not (math.isfinite(inner_area_mm2) and inner_area_mm2 >= 0):
             raise MillvibError(f"inner_area_mm2 = {inner_area_mm2}: must be a finite number >= 0")
-        if not (math.isfinite(aspect) and aspect > 0):
-            raise MillvibError(f"inner_aspect = {aspect}: must be a finite number > 0")
+        if not (math.isfinite(aspect) and 0 < aspect < 1e6):
+            raise MillvibError(f"inner_aspect = {aspect}: must be a finite number > 0, < 1e6")
         b = math.sqrt(inner_area_mm2 / (math.pi * aspect))
         return cls(outer_width_mm=outer_width_mm, inner_axial_mm=aspect * b,
                    inner_circumferential_mm=b, label=label)

@@ -55,7 +55,9 @@ class ModalResult:
 
     natural_frequencies_hz: undamped natural frequencies; damped_frequencies_hz and
     damping_ratios from the state-space eigenvalues; mode_shapes: columns, mass-normalised
-    undamped shapes scaled so the largest entry of each is +1; decay_times_s = 1/(zeta*omega).
+    undamped shapes scaled so the largest entry of each is +1; decay_times_s = 1/(zeta*omega)
+    (inf for an undamped mode); slowest_decay_s the longest decay time of all modes,
+    overdamped ones included.
     """
 
     natural_frequencies_hz: Array
@@ -63,6 +65,7 @@ class ModalResult:
     damping_ratios: Array
     mode_shapes: Array
     decay_times_s: Array
+    slowest_decay_s: float = float("inf")  #: 1/min(-Re lambda) over all modes [s]
 
 
 def modal_analysis(mill: MillStructure, bearing_stiffness: float = 0.0) -> ModalResult:
@@ -81,6 +84,8 @@ def modal_analysis(mill: MillStructure, bearing_stiffness: float = 0.0) -> Modal
     Minv = np.linalg.inv(M)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
     eig = scipy.linalg.eigvals(A)
+    rate = float(np.min(-eig.real))  # slowest decay rate of every (also overdamped) mode
+    slowest = 1.0 / rate if rate > 0 else float("inf")
     eig = eig[eig.imag > 0]
     # Pair each damped eigenvalue with the nearest undamped mode.
     eig = eig[np.argsort(np.abs(eig))]
@@ -91,7 +96,9 @@ def modal_analysis(mill: MillStructure, bearing_stiffness: float = 0.0) -> Modal
         damped_frequencies_hz=eig.imag / (2 * np.pi),
         damping_ratios=zeta,
         mode_shapes=shapes,
-        decay_times_s=1.0 / (zeta * omega),
+        decay_times_s=np.divide(1.0, zeta * omega, out=np.full(zeta.shape, np.inf),
+                                where=zeta * omega > 0),
+        slowest_decay_s=slowest,
     )
 
 

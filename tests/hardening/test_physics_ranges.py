@@ -60,9 +60,8 @@ def test_config_extremes_are_refused_naming_the_key(tmp_path: Path,
 
 def test_every_number_key_has_a_documented_two_sided_range() -> None:
     for key, _, allowed, _ in parameter_ranges():
-        if key in ("bearing.rows", "bearing.rollers") or "number" not in allowed and (
-                "integer" not in allowed):
-            continue
+        if '"' in allowed or allowed.startswith("one of"):
+            continue  # a choice of names, not a number
         if key.startswith("fault."):
             assert "<" in allowed, key  # bounded by the bearing (documented per key)
             continue

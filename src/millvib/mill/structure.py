@@ -182,7 +182,7 @@ def operating_point(params: Parameters) -> OperatingPoint:
     f = _mean_force(u, c, t)
     du = 1e-9
     kb = max(-(_mean_force(u + du, c, t) - _mean_force(u - du, c, t)) / (2 * du), 0.0)
-    x = np.linalg.solve(K, e * f)
+    x = np.asarray(np.linalg.solve(K, e * f), dtype=np.float64)
     return OperatingPoint(x_m=x, u_m=u, force_n=f, bearing_stiffness=kb, static_load=True,
                           modal=modal_analysis(mill, kb), load_scale_n=scale,
                           compliance_m_per_n=g)

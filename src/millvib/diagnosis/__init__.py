@@ -1,0 +1,20 @@
+"""Diagnosis of a measured (or simulated) vibration recording of the work-roll bearing.
+
+Modules:
+
+- ``signals``: reading recordings (CSV/TSV, WAV, millvib NetCDF/zarr, ``.npy``) and the
+  checks on their samples, time base and sampling rate.
+- ``kurtogram``: the fast kurtogram (spectral kurtosis over the 1/3-binary band tree) that
+  chooses the demodulation band.
+- ``envelope``: band-pass filter and the squared envelope spectrum.
+- ``lines``: the search for fault-line harmonics and sidebands with their SNR.
+- ``verdict``: the detection rule and its noise-calibrated threshold.
+- ``severity``: RMS velocity in 10-1000 Hz and the ISO 10816-3 zones (a guide).
+- ``result``: :class:`AnalysisResult` with its JSON, xarray and figure views.
+- ``pipeline``: :func:`analyze`, which chains the steps above.
+"""
+
+from millvib.diagnosis.pipeline import analyze, analyze_recording
+from millvib.diagnosis.result import AnalysisResult
+
+__all__ = ["AnalysisResult", "analyze", "analyze_recording"]

@@ -1,0 +1,245 @@
+"""``analyze``: one recording in, an :class:`AnalysisResult` out.
+
+Steps (Randall and Antoni 2011, section 5): check the recording against the lines asked;
+amplitude spectrum; demodulation band by the fast kurtogram (or the band given); squared
+envelope spectrum; harmonics and sidebands of FTF, BPFO, BPFI, BSF and 2xBSF in both spectra;
+verdict per component; indicators, severity and resonance risk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from millvib.analysis.indicators import indicators
+from millvib.analysis.peaks import NEAR_NATURAL_RELATIVE
+from millvib.analysis.resonance import resonance_speeds
+from millvib.analysis.spectrum import amplitude_spectrum
+from millvib.bearing.kinematics import characteristic_frequencies
+from millvib.diagnosis import envelope as env
+from millvib.diagnosis.kurtogram import kurtogram
+from millvib.diagnosis.lines import (
+    DEFAULT_HARMONICS,
+    DEFAULT_SLIP,
+    line_frequencies,
+    search_lines,
+    search_sidebands,
+)
+from millvib.diagnosis.result import AnalysisResult
+from millvib.diagnosis.severity import severity
+from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
+from millvib.diagnosis.verdict import COMPONENTS, judge
+from millvib.errors import MillvibError
+from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
+
+#: Shortest recording: this many shaft revolutions and this many periods of each line.
+MIN_REVOLUTIONS = 5.0
+MIN_LINE_PERIODS = 10.0
+#: Families searched for each component (the verdict uses the first).
+FAMILIES = {"outer race": ("BPFO",), "inner race": ("BPFI",), "roller": ("2xBSF", "BSF"),
+            "cage": ("FTF",)}
+#: Demodulation band at least this many times the highest line searched (when fs allows).
+ENVELOPE_WIDTH_LINES = 3.0
+
+#: How the Python API names its arguments in error messages (the CLI names its flags).
+API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
+             "harmonics": "harmonics", "slip": "slip", "components": "components"}
+
+
+def natural_frequencies(mill: MillStructure, bearing: BearingGeometry) -> tuple[float, ...]:
+    """Natural frequencies of the mill with the linearised healthy bearing [Hz]."""
+    from millvib.mill.model import linear_bearing_stiffness, prepare
+    from millvib.mill.structure import modal_analysis
+
+    params = Parameters(mill=mill, bearing=bearing, fault=CompoundFault.preset("healthy"))
+    kb = linear_bearing_stiffness(prepare(params))
+    return tuple(float(f) for f in modal_analysis(mill, max(kb, 0.0)).natural_frequencies_hz)
+
+
+def analyze(
+    signal: ArrayLike | str | os.PathLike[str],
+    fs: float | None = None,
+    speed_rpm: float | None = None,
+    *,
+    bearing: BearingGeometry | None = None,
+    mill: MillStructure | None = None,
+    natural_frequencies_hz: Sequence[float] | None = None,
+    quantity: str | None = None,
+    band: tuple[float, float] | None = None,
+    harmonics: int = DEFAULT_HARMONICS,
+    slip: float = DEFAULT_SLIP,
+    components: Sequence[str] | None = None,
+    column: str | None = None,
+    scale: float = 1.0,
+) -> AnalysisResult:
+    """Diagnose one recording of the work-roll bearing.
+
+    ``signal`` is an array sampled at ``fs`` [Hz] or the path of a recording (CSV/TSV, WAV,
+    a ``millvib simulate`` NetCDF/zarr file, ``.npy``; see :mod:`millvib.diagnosis.signals`).
+    ``speed_rpm`` is the roll speed [r/min] (taken from a result file when not given);
+    ``bearing`` and ``mill`` default to the paper's (or those of a result file);
+    ``quantity`` is "acceleration" [m/s^2] (default), "velocity" [m/s] or "displacement" [m].
+    ``band`` = (lo, hi) [Hz] replaces the kurtogram's demodulation band; ``harmonics`` is
+    the number K of harmonics searched, ``slip`` the half-width of the search window as a
+    fraction of the line frequency (plus one bin); ``components`` a subset of "outer race",
+    "inner race", "roller", "cage". Bad input raises MillvibError (a ValueError) naming the
+    argument.
+    """
+    if isinstance(signal, str | os.PathLike):
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+    else:
+        x = check_samples(signal, "signal") * scale
+        rec = Recording(x, check_fs(fs, "fs"), "signal", "signal", "fs")
+    return analyze_recording(rec, speed_rpm, bearing=bearing, mill=mill,
+                             natural_frequencies_hz=natural_frequencies_hz, quantity=quantity,
+                             band=band, harmonics=harmonics, slip=slip, components=components)
+
+
+def _file_parts(rec: Recording) -> tuple[BearingGeometry | None, MillStructure | None]:
+    p = rec.parameters
+    if not p:
+        return None, None
+    return BearingGeometry(**p["bearing"]), MillStructure(**p["mill"])
+
+
+def analyze_recording(
+    rec: Recording,
+    speed_rpm: float | None,
+    *,
+    bearing: BearingGeometry | None = None,
+    mill: MillStructure | None = None,
+    natural_frequencies_hz: Sequence[float] | None = None,
+    quantity: str | None = None,
+    band: tuple[float, float] | None = None,
+    harmonics: int = DEFAULT_HARMONICS,
+    slip: float = DEFAULT_SLIP,
+    components: Sequence[str] | None = None,
+    names: dict[str, str] | None = None,
+) -> AnalysisResult:
+    """:func:`analyze` on a :class:`Recording`; ``names`` maps argument to the name used in
+    error messages (:data:`API_NAMES` by default)."""
+    nm = {**API_NAMES, **(names or {})}
+    speed = rec.speed_rpm if speed_rpm is None else speed_rpm
+    if speed is None:
+        raise MillvibError(f"{nm['speed']}: required (the roll speed [r/min]) for {rec.source}")
+    if not isinstance(speed, int | float) or not math.isfinite(speed) or speed <= 0:
+        raise MillvibError(f"{nm['speed']} = {speed!r}: must be a positive finite roll speed "
+                           f"[r/min]")
+    speed = float(speed)
+    file_bearing, file_mill = _file_parts(rec)
+    bearing = bearing or file_bearing or BearingGeometry()
+    mill = mill or file_mill or MillStructure()
+    if quantity is None:
+        quantity = rec.quantity or "acceleration"
+    elif quantity not in QUANTITIES:
+        raise MillvibError(f"{nm['quantity']} = {quantity!r}: allowed "
+                           f"{', '.join(QUANTITIES)}")
+    elif rec.quantity is not None and quantity != rec.quantity:
+        raise MillvibError(f"{nm['quantity']} = {quantity!r}: {rec.source} holds "
+                           f"{rec.quantity}; leave it out or pick another column")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, int) or not 2 <= harmonics <= 50:
+        raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 2..50")
+    if not isinstance(slip, int | float) or not 0 <= slip <= 0.1:
+        raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
+    comps = list(COMPONENTS) if components is None else list(components)
+    unknown = [c for c in comps if c not in COMPONENTS]
+    if unknown or not comps:
+        raise MillvibError(f"{nm['components']} = {','.join(comps)!r}: allowed one or more of "
+                           f"{', '.join(COMPONENTS)}")
+
+    x, fs = rec.values, rec.fs_hz
+    fr = characteristic_frequencies(bearing, speed)
+    all_lines = line_frequencies(fr)
+    lines_hz = {name: all_lines[name] for c in comps for name in FAMILIES[c]}
+    _check_length(rec, speed, fr.f_axis, lines_hz)
+    _check_rate(rec, lines_hz, slip)
+
+    f, a = amplitude_spectrum(x, 1.0 / fs)
+    kg = None
+    if band is None:
+        width = min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2.0)
+        kg = kurtogram(x, fs, min_width_hz=width)
+        band_hz = (kg.best.lo_hz, kg.best.hi_hz)
+        band_source = "kurtogram"
+    else:
+        if len(band) != 2:
+            raise MillvibError(f"{nm['band']} = {band!r}: give two frequencies LO HI [Hz]")
+        env.check_band((float(band[0]), float(band[1])), fs, nm["band"])
+        band_hz = (float(band[0]), float(band[1]))
+        band_source = "given"
+    fe, ae = env.envelope_spectrum(x, fs, band_hz)
+
+    found = (search_lines(f, a, "direct", lines_hz, harmonics, slip)
+             + search_lines(fe, ae, "envelope", lines_hz, harmonics, slip))
+    mods = {"f_axis": fr.f_axis, "FTF": fr.ftf}
+    side = (search_sidebands(f, a, [ln for ln in found if ln.spectrum == "direct"], mods, slip)
+            + search_sidebands(fe, ae, [ln for ln in found if ln.spectrum == "envelope"], mods,
+                               slip))
+    verdicts = judge(found, side, comps)
+
+    natural = (tuple(float(v) for v in natural_frequencies_hz)
+               if natural_frequencies_hz is not None else natural_frequencies(mill, bearing))
+    detected_lines = {v.line for v in verdicts if v.detected}
+    resonance = _resonance(found, detected_lines, natural, bearing)
+    notes = list(rec.notes)
+    if band_source == "kurtogram" and kg is not None and kg.best.width_hz < fs / 2 - 1e-9:
+        notes.append(f"demodulation band of largest spectral kurtosis ({kg.best.kurtosis:.3g}) "
+                     f"among bands at least {min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2):.4g} Hz wide")
+    params = {"bearing": dataclasses.asdict(bearing), "mill": dataclasses.asdict(mill)}
+    return AnalysisResult(
+        speed_rpm=speed, fs_hz=fs, quantity=quantity, source=rec.source, signal=x,
+        frequencies=fr, spectrum=(f, a), envelope=(fe, ae), band_hz=band_hz,
+        band_source=band_source, kurtogram=kg, lines=found, sidebands=side,
+        verdicts=verdicts, indicators=indicators(x), severity=severity(x, fs, quantity),
+        natural_frequencies_hz=natural, resonance=resonance, harmonics=harmonics,
+        slip=float(slip), parameters=params, notes=tuple(notes))
+
+
+def _check_length(rec: Recording, speed: float, f_axis: float, lines_hz: dict[str, float]
+                  ) -> None:
+    duration = rec.values.size / rec.fs_hz
+    slowest = min(lines_hz, key=lambda k: lines_hz[k])
+    need = max(MIN_REVOLUTIONS / f_axis, MIN_LINE_PERIODS / lines_hz[slowest])
+    if duration < need * (1 - 1e-9):
+        raise MillvibError(
+            f"{rec.source}: {duration:.4g} s is too short at {speed:g} r/min "
+            f"({duration * f_axis:.3g} shaft revolutions, {duration * lines_hz[slowest]:.3g} "
+            f"periods of {slowest}); allowed: at least {MIN_REVOLUTIONS:g} revolutions and "
+            f"{MIN_LINE_PERIODS:g} periods of every line searched, here {need:.4g} s")
+
+
+def _check_rate(rec: Recording, lines_hz: dict[str, float], slip: float) -> None:
+    nyquist = rec.fs_hz / 2.0
+    name = max(lines_hz, key=lambda k: lines_hz[k])
+    top = 2.0 * lines_hz[name] * (1 + slip) + 2.0 * rec.fs_hz / rec.values.size
+    if top >= nyquist:
+        raise MillvibError(
+            f"{rec.fs_source} = {rec.fs_hz:g} Hz: too low for the lines searched (harmonic 2 "
+            f"of {name} lies at {2 * lines_hz[name]:.4g} Hz); allowed: a sampling rate above "
+            f"{2 * top:.4g} Hz, or fewer components")
+
+
+def _resonance(found: list[Any], detected_lines: set[str], natural: tuple[float, ...],
+               bearing: BearingGeometry) -> dict[str, Any]:
+    """Detected harmonics near a natural frequency, and the speeds at which the detected
+    race lines would meet f1 or f2 (:func:`millvib.analysis.resonance.resonance_speeds`)."""
+    near = []
+    for ln in found:
+        if ln.name not in detected_lines or not ln.detected or not natural:
+            continue
+        dist = np.abs(np.asarray(natural) - ln.frequency_hz) / np.asarray(natural)
+        m = int(np.argmin(dist))
+        near.append({"name": ln.name, "harmonic": ln.harmonic, "spectrum": ln.spectrum,
+                     "frequency_hz": ln.frequency_hz, "mode": f"f{m + 1}",
+                     "mode_hz": natural[m], "distance": float(dist[m]),
+                     "near": bool(dist[m] <= NEAR_NATURAL_RELATIVE)})
+    sources = {"BPFO", "BPFI"} & detected_lines
+    speeds = [r.as_dict() for r in resonance_speeds(bearing, natural) if r.source in sources]
+    return {"natural_frequencies_hz": list(natural), "near_relative": NEAR_NATURAL_RELATIVE,
+            "lines": near, "speeds": speeds}

@@ -79,13 +79,14 @@ def level_labels(max_level: int) -> list[tuple[float, int]]:
     return out
 
 
-def envelope_kurtosis(c: Array) -> float:
-    """Kurtosis of a complex envelope, <|c|^4>/<|c|^2>^2 - 2 (0 for complex Gaussian)."""
-    p = np.abs(c) ** 2
-    mean_p = float(p.mean())
-    if mean_p <= 0.0:
-        return 0.0
-    return float(np.mean(p * p) / (mean_p * mean_p) - 2.0)
+def envelope_kurtosis(c: NDArray[np.complex128]) -> Array:
+    """Kurtosis of complex envelopes along the last axis, <|c|^4>/<|c|^2>^2 - 2 (0 for
+    complex Gaussian samples); 0 where the envelope is zero."""
+    p = c.real**2 + c.imag**2
+    mean_p = p.mean(axis=-1)
+    mean_p2 = (p * p).mean(axis=-1)
+    safe = np.where(mean_p > 0, mean_p, 1.0)
+    return np.asarray(np.where(mean_p > 0, mean_p2 / (safe * safe) - 2.0, 0.0), dtype=float)
 
 
 def kurtogram(
@@ -112,13 +113,11 @@ def kurtogram(
     for label, count in level_labels(max_level):
         if n_bins // count < MIN_BAND_SAMPLES:
             break
-        edges = np.round(np.linspace(0, n_bins, count + 1)).astype(int)
-        level: list[Band] = []
-        for j in range(count):
-            lo, hi = int(edges[j]), int(edges[j + 1])
-            c = scipy.fft.ifft(spec[lo:hi])
-            level.append(Band(label, lo / n_bins * nyquist, hi / n_bins * nyquist,
-                              envelope_kurtosis(c)))
+        m = n_bins // count  # bins per band; the top few (< count) bins are left out
+        c = scipy.fft.ifft(spec[: count * m].reshape(count, m), axis=1)
+        k = envelope_kurtosis(c)
+        level = [Band(label, j * m / n_bins * nyquist, (j + 1) * m / n_bins * nyquist,
+                      float(k[j])) for j in range(count)]
         labels.append(label)
         all_bands.append(tuple(level))
     allowed = [b for lev in all_bands for b in lev

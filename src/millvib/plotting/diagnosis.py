@@ -1,0 +1,142 @@
+"""Figure of an analysis: signal, spectrum, squared envelope spectrum and kurtogram.
+
+Every harmonic searched is marked at its nominal frequency and labelled; labels are stacked
+in rows so that none overlaps another (a label that finds no free row is left out and
+counted in the panel's note). Detected harmonics are drawn bold, with a dot on the peak found.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from matplotlib.transforms import Bbox
+
+if TYPE_CHECKING:
+    from millvib.diagnosis.lines import LineResult
+    from millvib.diagnosis.result import AnalysisResult
+
+#: Colour of each line family.
+COLOURS = {"FTF": "C4", "BPFO": "C3", "BPFI": "C2", "BSF": "C1", "2xBSF": "C5"}
+#: gid of every line label (tests look them up by it).
+LABEL_GID = "line-label"
+LABEL_ROWS = 6
+
+
+def _label(name: str, k: int) -> str:
+    if k == 1:
+        return name
+    return f"{k}x{name}" if not name[0].isdigit() else f"{k}x({name})"
+
+
+def _mark_lines(ax: Axes, lines: Sequence[LineResult], fmax: float, renderer: object) -> int:
+    """Mark and label the harmonics of ``lines`` below ``fmax``; returns how many labels
+    found no free row."""
+    placed: list[Bbox] = []
+    hidden = 0
+    for ln in sorted(lines, key=lambda r: (not r.detected, r.expected_hz)):
+        if ln.expected_hz > fmax:
+            continue
+        colour = COLOURS.get(ln.name, "0.3")
+        ax.axvline(ln.expected_hz, color=colour, lw=0.9 if ln.detected else 0.5,
+                   ls="-" if ln.detected else ":", alpha=0.8, zorder=1)
+        if ln.detected:
+            ax.plot(ln.frequency_hz, ln.amplitude, "o", ms=4, color=colour, zorder=3)
+        text = ax.text(ln.expected_hz, 0.98, _label(ln.name, ln.harmonic),
+                       transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7,
+                       color=colour, fontweight="bold" if ln.detected else "normal",
+                       bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                             "alpha": 0.8}, gid=LABEL_GID, zorder=4)
+        for row in range(LABEL_ROWS):
+            text.set_y(0.98 - 0.075 * row)
+            box = text.get_window_extent(renderer)  # type: ignore[arg-type]
+            if not any(box.overlaps(other) for other in placed):
+                placed.append(box)
+                break
+        else:
+            text.remove()
+            hidden += 1
+    return hidden
+
+
+def _spectrum_panel(ax: Axes, f: np.ndarray, a: np.ndarray, lines: Sequence[LineResult],
+                    fmax: float, renderer: object, title: str, ylabel: str) -> None:
+    keep = (f > 0) & (f <= fmax)
+    ax.plot(f[keep], a[keep], lw=0.6, color="C0", zorder=2)
+    ax.set_yscale("log")
+    positive = a[keep][a[keep] > 0]
+    if positive.size:
+        ax.set_ylim(float(np.percentile(positive, 1)) / 2, float(positive.max()) * 30)
+    ax.set_xlim(0, fmax)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, loc="left")
+    hidden = _mark_lines(ax, lines, fmax, renderer)
+    if hidden:
+        ax.text(1.0, -0.18, f"{hidden} labels left out (no room)", transform=ax.transAxes,
+                ha="right", fontsize=7, color="0.4")
+
+
+def plot_analysis(result: AnalysisResult, max_frequency_hz: float | None = None) -> Figure:
+    """Four panels from an :class:`~millvib.diagnosis.result.AnalysisResult`: (a) the
+    signal, (b) its amplitude spectrum, (c) the squared envelope spectrum, both with the
+    fault lines marked and labelled, (d) the kurtogram with the demodulation band."""
+    # A fixed layout: the label rows are placed against the final axes positions.
+    fig = Figure(figsize=(11, 12))
+    FigureCanvasAgg(fig)
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    ax_t, ax_f, ax_e, ax_k = fig.subplots(4, 1, height_ratios=[1, 1.3, 1.3, 1])
+    fig.subplots_adjust(left=0.08, right=0.9, top=0.95, bottom=0.05, hspace=0.45)
+    found = ", ".join(result.detected) or "no fault line"
+    fig.suptitle(f"{result.source}: {result.speed_rpm:g} r/min, {result.fs_hz:g} Hz, "
+                 f"{result.duration_s:.3g} s; detected: {found}")
+    x = result.signal
+    t = np.arange(x.size) / result.fs_hz
+    step = max(1, x.size // 20000)
+    ax_t.plot(t[::step], x[::step], lw=0.4, color="C0")
+    ax_t.set_xlim(0, t[-1])
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_ylabel(f"{result.quantity} [{result.units}]")
+    ax_t.set_title("(a) signal" + (" (every %d-th sample)" % step if step > 1 else ""),
+                   loc="left")
+
+    top_line = max(ln.expected_hz for ln in result.lines) if result.lines else result.fs_hz / 2
+    fmax = max_frequency_hz or min(result.fs_hz / 2, 1.15 * top_line)
+    direct = [ln for ln in result.lines if ln.spectrum == "direct"]
+    enveloped = [ln for ln in result.lines if ln.spectrum == "envelope"]
+    f, a = result.spectrum
+    _spectrum_panel(ax_f, f, a, direct, fmax, renderer, "(b) amplitude spectrum",
+                    f"amplitude [{result.units}]")
+    fe, ae = result.envelope
+    lo, hi = result.band_hz
+    _spectrum_panel(ax_e, fe, ae, enveloped, min(fmax, float(fe[-1])), renderer,
+                    f"(c) squared envelope spectrum, band {lo:.0f}-{hi:.0f} Hz",
+                    f"amplitude [({result.units})$^2$]")
+
+    kg = result.kurtogram
+    if kg is None:
+        ax_k.text(0.5, 0.5, f"band given: {lo:g}-{hi:g} Hz (no kurtogram)",
+                  transform=ax_k.transAxes, ha="center", va="center")
+        ax_k.set_axis_off()
+    else:
+        kf, img = kg.image()
+        rows = np.arange(len(kg.levels) + 1)
+        mesh = ax_k.pcolormesh(np.linspace(0, kg.fs_hz / 2, kf.size + 1), rows, img,
+                               cmap="viridis", shading="flat")
+        ax_k.set_yticks(rows[:-1] + 0.5, [f"{lev:g}" for lev in kg.levels])
+        ax_k.invert_yaxis()
+        i = kg.levels.index(kg.best.level)
+        ax_k.add_patch(Rectangle((kg.best.lo_hz, i), kg.best.width_hz, 1, fill=False,
+                                 ec="red", lw=1.5))
+        ax_k.set_xlabel("frequency [Hz]")
+        ax_k.set_ylabel("level")
+        ax_k.set_title(f"(d) kurtogram: band {lo:.0f}-{hi:.0f} Hz, kurtosis "
+                       f"{kg.best.kurtosis:.3g}", loc="left")
+        cax = fig.add_axes((0.91, ax_k.get_position().y0, 0.015, ax_k.get_position().height))
+        fig.colorbar(mesh, cax=cax, label="spectral kurtosis")
+    return fig

@@ -11,6 +11,7 @@ from millvib.parameters import (
     Parameters,
     SolverSettings,
 )
+from millvib.diagnosis import analyze
 from millvib.simulate import SimulationResult, plan_run, simulate
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "SimulationResult",
     "SolverSettings",
     "__version__",
+    "analyze",
     "plan_run",
     "simulate",
 ]

@@ -91,6 +91,11 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
         {"units": "m", "long_name": "work roll displacement amplitude spectrum (steady window, "
          "Hann, single-sided peak)"},
     )
+    data_vars["a2_amplitude"] = (
+        "frequency", result.spectrum("a2")[1],
+        {"units": "m/s^2", "long_name": "work roll acceleration amplitude spectrum (steady "
+         "window, Hann, single-sided peak)"},
+    )
     ds = xr.Dataset(
         data_vars,
         coords={

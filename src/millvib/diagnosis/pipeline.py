@@ -181,7 +181,8 @@ def analyze_recording(
     side = (search_sidebands(f, a, [ln for ln in found if ln.spectrum == "direct"], mods, slip)
             + search_sidebands(fe, ae, [ln for ln in found if ln.spectrum == "envelope"], mods,
                                slip))
-    verdicts = judge(found, side, comps)
+    bins = {"direct": float(f[1] - f[0]), "envelope": float(fe[1] - fe[0])}
+    verdicts = judge(found, side, comps, fr.f_axis, bins)
 
     natural = (tuple(float(v) for v in natural_frequencies_hz)
                if natural_frequencies_hz is not None else natural_frequencies(mill, bearing))

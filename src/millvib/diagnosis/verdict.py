@@ -10,7 +10,11 @@ squared envelope spectrum of band-limited Gaussian noise at frequencies inside t
 
 **Rule of one component.** A component (outer race BPFO, inner race BPFI, roller 2xBSF,
 cage FTF) is detected when, in the same spectrum (direct or envelope), its fundamental and at
-least one more harmonic 2..K reach the threshold. For noise this happens with probability
+least one more harmonic 2..K reach the threshold. The races are judged first; a roller or
+cage harmonic that coincides (within 1.5 bins) with a shaft harmonic, with a harmonic of a
+detected race line or with one of its shaft sidebands (k*f_axis, |k| <= 10: load-zone
+modulation) does not count, since it cannot be told apart from those lines (the shaft
+harmonics stand for the discrete part that Randall and Antoni remove first). For noise this happens with probability
 about p0 * (K - 1) * p0 per spectrum (harmonic windows do not overlap), so with p0 = 1e-3,
 K = 5, four components and two spectra a recording of pure noise is called faulty in about
 3e-5 of cases; the test suite measures the rate over many noise records.
@@ -30,6 +34,12 @@ if TYPE_CHECKING:
 PFA_PER_HARMONIC = 1e-3
 #: Component -> the line family its verdict rests on.
 COMPONENTS = {"outer race": "BPFO", "inner race": "BPFI", "roller": "2xBSF", "cage": "FTF"}
+#: The races, judged first: their lines and shaft sidebands can explain roller/cage lines.
+RACES = ("outer race", "inner race")
+#: A roller or cage harmonic within this many bins of a race line or sideband is explained.
+EXPLAIN_BINS = 1.5
+#: Shaft sidebands of a detected race line considered (load-zone modulation).
+EXPLAIN_SIDEBANDS = 10
 #: Harmonics a family needs in one spectrum: the fundamental and this many others.
 EXTRA_HARMONICS = 1
 
@@ -70,21 +80,53 @@ class ComponentVerdict:
         return d
 
 
+def explained(line: LineResult, by: Sequence[LineResult], f_axis_hz: float, bin_hz: float
+              ) -> bool:
+    """Whether ``line`` sits within :data:`EXPLAIN_BINS` bins of a shaft harmonic k*f_axis,
+    of a harmonic in ``by`` (same spectrum) or of one of its shaft sidebands +/- k*f_axis,
+    k <= :data:`EXPLAIN_SIDEBANDS`."""
+    tol = EXPLAIN_BINS * bin_hz
+    shaft = round(line.frequency_hz / f_axis_hz)
+    if shaft >= 1 and abs(line.frequency_hz - shaft * f_axis_hz) <= tol:
+        return True
+    for h in by:
+        if h.spectrum != line.spectrum:
+            continue
+        k = round((line.frequency_hz - h.frequency_hz) / f_axis_hz)
+        if abs(k) <= EXPLAIN_SIDEBANDS and abs(
+                line.frequency_hz - h.frequency_hz - k * f_axis_hz) <= tol:
+            return True
+    return False
+
+
 def judge(lines: Sequence[LineResult], sidebands: Sequence[LineResult],
-          components: Sequence[str]) -> list[ComponentVerdict]:
-    """Apply the rule (module docstring) to the harmonics found for each component."""
-    out = []
-    for component in components:
+          components: Sequence[str], f_axis_hz: float, bin_hz: dict[str, float]
+          ) -> list[ComponentVerdict]:
+    """Apply the rule (module docstring) to the harmonics found for each component. The
+    races are judged first; a roller or cage harmonic that a detected race's harmonics or
+    shaft sidebands explain (:func:`explained`) does not count. ``bin_hz`` is the bin width
+    of each spectrum [Hz]."""
+    order = sorted(components, key=lambda c: c not in RACES)
+    race_lines: list[LineResult] = []
+    verdicts: dict[str, ComponentVerdict] = {}
+    for component in order:
         name = COMPONENTS[component]
         counts: dict[str, int] = {}
         shown = []
         for spectrum in ("direct", "envelope"):
-            mine = [ln for ln in lines if ln.name == name and ln.spectrum == spectrum]
-            found = {ln.harmonic for ln in mine if ln.detected}
+            mine = [ln for ln in lines if ln.name == name and ln.spectrum == spectrum
+                    and ln.detected]
+            if component not in RACES:
+                mine = [ln for ln in mine
+                        if not explained(ln, race_lines, f_axis_hz, bin_hz[spectrum])]
+            found = {ln.harmonic for ln in mine}
             counts[spectrum] = len(found)
             if 1 in found and len(found - {1}) >= EXTRA_HARMONICS:
                 shown.append(spectrum)
+                if component in RACES:
+                    race_lines.extend(mine)
         side = sum(1 for s in sidebands if s.name == name and s.detected
                    and s.spectrum in shown)
-        out.append(ComponentVerdict(component, name, bool(shown), tuple(shown), counts, side))
-    return out
+        verdicts[component] = ComponentVerdict(component, name, bool(shown), tuple(shown),
+                                               counts, side)
+    return [verdicts[c] for c in components]

@@ -59,7 +59,7 @@ def bearing_signal(
     fr = ff["fr"]
     x = np.zeros(n)
     if fault in ("outer", "inner"):
-        period = (1.0 + frequency_error) / ff["BPFO" if fault == "outer" else "BPFI"]
+        period = 1.0 / (ff["BPFO" if fault == "outer" else "BPFI"] * (1.0 + frequency_error))
         count = int(duration / period) + 2
         times = rng.uniform(0, period) + np.cumsum(
             period * (1.0 + slip * rng.standard_normal(count)))

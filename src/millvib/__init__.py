@@ -3,6 +3,7 @@ fault (inner elliptical pit + outer rectangular pit)."""
 
 __version__ = "0.1.0"
 
+from millvib.diagnosis import analyze
 from millvib.parameters import (
     BearingGeometry,
     CompoundFault,
@@ -11,7 +12,6 @@ from millvib.parameters import (
     Parameters,
     SolverSettings,
 )
-from millvib.diagnosis import analyze
 from millvib.simulate import SimulationResult, plan_run, simulate
 
 __all__ = [

@@ -53,7 +53,7 @@ def bearing_signal(
     part of unit RMS). ``frequency_error`` shifts the true fault frequency from the nominal
     one (slip of the roller set, an inexact speed reading)."""
     rng = np.random.default_rng(seed)
-    n = int(round(fs * duration))
+    n = round(fs * duration)
     t = np.arange(n) / fs
     ff = fault_frequencies(speed_rpm)
     fr = ff["fr"]

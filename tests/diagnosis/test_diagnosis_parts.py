@@ -3,6 +3,7 @@ signals whose spectra are known."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -24,7 +25,7 @@ def test_kurtogram_levels_tile_the_band_as_in_antoni_2007():
     assert counts == [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
     for bands in kg.bands:
         assert bands[0].lo_hz == 0.0
-        for a, b in zip(bands, bands[1:], strict=False):
+        for a, b in itertools.pairwise(bands):
             assert b.lo_hz == pytest.approx(a.hi_hz)
         assert bands[-1].hi_hz == pytest.approx(FS / 2, rel=len(bands) / 2**14)
 
@@ -145,7 +146,7 @@ def test_threshold_meets_its_false_alarm_probability(bins):
 def _spectrum_with_tone(freq_hz, amp=1.0, floor=1e-3, seed=0):
     f = np.arange(0, 2000.0, 0.5)
     a = floor * scipy.stats.rayleigh.rvs(size=f.size, random_state=seed)
-    i = int(round(freq_hz / 0.5))
+    i = round(freq_hz / 0.5)
     a[i] = amp
     return f, a
 

@@ -93,6 +93,6 @@ def test_simulate_keeps_the_acceleration_spectrum(runs):
         assert ds["a2_amplitude"].dims == ("frequency",)
         t = ds["time"].values
         steady = ds["a2"].values[t >= float(ds.attrs["settle_s"]) - 1e-12]
-        f, a = amplitude_spectrum(steady[: int(ds.attrs["window_s"] / ds.attrs["dt_s"] + 0.5)],
+        _f, a = amplitude_spectrum(steady[: int(ds.attrs["window_s"] / ds.attrs["dt_s"] + 0.5)],
                                   float(ds.attrs["dt_s"]), float(ds["frequency"].values[-1]))
         np.testing.assert_allclose(ds["a2_amplitude"].values, a, rtol=1e-9, atol=1e-12)

@@ -162,8 +162,8 @@ def analyze_recording(
 
     f, a = amplitude_spectrum(x, 1.0 / fs)
     kg = None
+    width = min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2.0)
     if band is None:
-        width = min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2.0)
         kg = kurtogram(x, fs, min_width_hz=width)
         band_hz = (kg.best.lo_hz, kg.best.hi_hz)
         band_source = "kurtogram"
@@ -191,7 +191,7 @@ def analyze_recording(
     notes = list(rec.notes)
     if band_source == "kurtogram" and kg is not None and kg.best.width_hz < fs / 2 - 1e-9:
         notes.append(f"demodulation band of largest spectral kurtosis ({kg.best.kurtosis:.3g}) "
-                     f"among bands at least {min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2):.4g} Hz wide")
+                     f"among bands at least {width:.4g} Hz wide")
     params = {"bearing": dataclasses.asdict(bearing), "mill": dataclasses.asdict(mill)}
     return AnalysisResult(
         speed_rpm=speed, fs_hz=fs, quantity=quantity, source=rec.source, signal=x,

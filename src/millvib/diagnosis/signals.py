@@ -215,7 +215,7 @@ def read_result(path: Path, column: str | None) -> Recording:
             raise MillvibError(f"{path}: holds no time series (a sweep?); allowed: a file "
                                f"written by 'millvib simulate --out'")
         name = "a2" if column is None else column
-        series = [v for v in ds.data_vars if ds[v].dims == ("time",)]
+        series = [str(v) for v in ds.data_vars if ds[v].dims == ("time",)]
         if name not in series:
             raise MillvibError(f"--column = {name!r}: no such time series in {path}; "
                                f"allowed: {', '.join(series)}")

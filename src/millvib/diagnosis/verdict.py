@@ -14,10 +14,11 @@ least one more harmonic 2..K reach the threshold. The races are judged first; a 
 cage harmonic that coincides (within 1.5 bins) with a shaft harmonic, with a harmonic of a
 detected race line or with one of its shaft sidebands (k*f_axis, |k| <= 10: load-zone
 modulation) does not count, since it cannot be told apart from those lines (the shaft
-harmonics stand for the discrete part that Randall and Antoni remove first). For noise this happens with probability
-about p0 * (K - 1) * p0 per spectrum (harmonic windows do not overlap), so with p0 = 1e-3,
-K = 5, four components and two spectra a recording of pure noise is called faulty in about
-3e-5 of cases; the test suite measures the rate over many noise records.
+harmonics stand for the discrete part that Randall and Antoni remove first). For noise this
+happens with probability about p0 * (K - 1) * p0 per spectrum (harmonic windows do not
+overlap), so with p0 = 1e-3, K = 5, four components and two spectra a recording of pure
+noise is called faulty in about 3e-5 of cases; the test suite measures the rate over many
+noise records.
 """
 
 from __future__ import annotations

@@ -156,3 +156,32 @@ def test_missing_speed_for_a_plain_recording(tmp_path, millvib_main):
     r = millvib_main(["analyze", str(tmp_path / "rec.npy"), "--fs", str(FS)])
     assert r.code == 2
     assert "--speed: required" in r.stderr
+
+
+def test_config_gives_the_users_bearing(tmp_path, millvib_main):
+    """A config with 30 rollers: BPFO = 30 * FTF (hand formula) in the lines searched."""
+    cfg = tmp_path / "mill.toml"
+    cfg.write_text("[bearing]\nrollers = 30\n")
+    path, _ = _write("npy", bearing_signal("healthy", seed=0), tmp_path)
+    r = millvib_main(["analyze", path, "--fs", str(FS), "--speed", str(SPEED), "--config",
+                      cfg, "--json"])
+    assert r.code == 0, r.stderr
+    lf = json.loads(r.stdout)["line_frequencies_hz"]
+    assert lf["BPFO"] == pytest.approx(30 * lf["FTF"])
+    assert lf["BPFI"] == pytest.approx(30 * (SPEED / 60 - lf["FTF"]))
+
+
+def test_installed_command_reports_one_line(tmp_path):
+    """The console script itself (when installed): one line, status 2, no traceback."""
+    import shutil
+    import subprocess
+
+    exe = shutil.which("millvib")
+    if exe is None:
+        pytest.skip("millvib console script not on PATH")
+    np.save(tmp_path / "rec.npy", np.zeros(100))
+    proc = subprocess.run([exe, "analyze", str(tmp_path / "rec.npy"), "--speed", "1200"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "give --fs" in proc.stderr
+    assert "Traceback" not in proc.stderr

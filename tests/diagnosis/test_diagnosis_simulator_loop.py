@@ -96,3 +96,15 @@ def test_simulate_keeps_the_acceleration_spectrum(runs):
         _f, a = amplitude_spectrum(steady[: int(ds.attrs["window_s"] / ds.attrs["dt_s"] + 0.5)],
                                   float(ds.attrs["dt_s"]), float(ds["frequency"].values[-1]))
         np.testing.assert_allclose(ds["a2_amplitude"].values, a, rtol=1e-9, atol=1e-12)
+
+
+def test_displacement_column_of_a_run(runs, millvib_main):
+    """``--column x2`` analyses the work-roll displacement; its unit (m) says the quantity."""
+    r = millvib_main(["analyze", runs["outer"], "--column", "x2", "--json"])
+    assert r.code == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["quantity"] == "displacement" and "BPFO" in d["detected"]
+    bad = millvib_main(["analyze", runs["outer"], "--column", "x2", "--quantity",
+                        "acceleration"])
+    assert bad.code == 2 and "--quantity = 'acceleration'" in bad.stderr
+    assert "holds displacement" in bad.stderr

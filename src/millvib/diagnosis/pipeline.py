@@ -157,7 +157,7 @@ def analyze_recording(
     fr = characteristic_frequencies(bearing, speed)
     all_lines = line_frequencies(fr)
     lines_hz = {name: all_lines[name] for c in comps for name in FAMILIES[c]}
-    _check_length(rec, speed, fr.f_axis, lines_hz)
+    _check_length(rec, speed, fr.f_axis, lines_hz, nm["components"])
     _check_rate(rec, lines_hz, slip)
 
     f, a = amplitude_spectrum(x, 1.0 / fs)
@@ -202,8 +202,8 @@ def analyze_recording(
         slip=float(slip), parameters=params, notes=tuple(notes))
 
 
-def _check_length(rec: Recording, speed: float, f_axis: float, lines_hz: dict[str, float]
-                  ) -> None:
+def _check_length(rec: Recording, speed: float, f_axis: float, lines_hz: dict[str, float],
+                  flag: str) -> None:
     duration = rec.values.size / rec.fs_hz
     slowest = min(lines_hz, key=lambda k: lines_hz[k])
     need = max(MIN_REVOLUTIONS / f_axis, MIN_LINE_PERIODS / lines_hz[slowest])
@@ -212,7 +212,8 @@ def _check_length(rec: Recording, speed: float, f_axis: float, lines_hz: dict[st
             f"{rec.source}: {duration:.4g} s is too short at {speed:g} r/min "
             f"({duration * f_axis:.3g} shaft revolutions, {duration * lines_hz[slowest]:.3g} "
             f"periods of {slowest}); allowed: at least {MIN_REVOLUTIONS:g} revolutions and "
-            f"{MIN_LINE_PERIODS:g} periods of every line searched, here {need:.4g} s")
+            f"{MIN_LINE_PERIODS:g} periods of every line searched, here {need:.4g} s (fewer "
+            f"components with {flag} need less)")
 
 
 def _check_rate(rec: Recording, lines_hz: dict[str, float], slip: float) -> None:

@@ -123,12 +123,15 @@ def _print(d: dict[str, Any]) -> None:
                   "YES" if c["detected"] else "no", ", ".join(c["spectra"]) or "-",
                   f"{h['direct']}/{h['envelope']}", str(c["sidebands_detected"]))
     out.print(v)
-    t = Table(title=f"Harmonics searched (SNR against the local median floor; "
-                    f"window +/-{100 * d['slip']:g} % + 1 bin)")
+    t = Table(title=f"Fundamentals and harmonics that reach the threshold (SNR against the "
+                    f"local median floor; window +/-{100 * d['slip']:g} % + 1 bin; all in "
+                    f"--json)")
     for col in ("line", "k", "spectrum", "expected Hz", "found Hz", "amplitude", "SNR dB",
                 "threshold dB", ""):
         t.add_column(col, justify="left" if col in ("line", "spectrum") else "right")
     for ln in d["lines"]:
+        if not (ln["detected"] or ln["harmonic"] == 1):
+            continue
         t.add_row(ln["name"], str(ln["harmonic"]), ln["spectrum"], f"{ln['expected_hz']:.2f}",
                   f"{ln['frequency_hz']:.2f}", f"{ln['amplitude']:.3g}", f"{ln['snr_db']:.1f}",
                   f"{ln['threshold_db']:.1f}", "*" if ln["detected"] else "")

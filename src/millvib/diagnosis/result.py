@@ -113,6 +113,7 @@ class AnalysisResult:
         import xarray as xr
 
         from millvib import __version__
+        from millvib.io import SCHEMA_VERSION
 
         f, a = self.spectrum
         fe, ae = self.envelope
@@ -150,7 +151,8 @@ class AnalysisResult:
         ds = xr.Dataset(data, coords=coords)
         summary = self.to_dict()
         ds.attrs.update({
-            "millvib_version": __version__, "kind": "analysis", "source": self.source,
+            "millvib_schema_version": SCHEMA_VERSION, "millvib_version": __version__,
+            "kind": "analysis", "source": self.source,
             "speed_rpm": self.speed_rpm, "fs_hz": self.fs_hz, "duration_s": self.duration_s,
             "quantity": self.quantity, "band_hz": np.array(self.band_hz),
             "band_source": self.band_source, "detected": ",".join(self.detected),

@@ -212,8 +212,8 @@ def read_result(path: Path, column: str | None) -> Recording:
         raise MillvibError(f"{path}: not a millvib result file ({exc})") from None
     try:
         if "time" not in ds.dims:
-            raise MillvibError(f"{path}: holds no time series (a sweep?); allowed: a file "
-                               f"written by 'millvib simulate --out'")
+            raise MillvibError(f"{path}: holds no time series (a sweep or an analysis?); "
+                               f"allowed: a file written by 'millvib simulate --out'")
         name = "a2" if column is None else column
         series = [str(v) for v in ds.data_vars if ds[v].dims == ("time",)]
         if name not in series:

@@ -91,7 +91,7 @@ def plot_analysis(result: AnalysisResult, max_frequency_hz: float | None = None)
     FigureCanvasAgg(fig)
     renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
     ax_t, ax_f, ax_e, ax_k = fig.subplots(4, 1, height_ratios=[1, 1.3, 1.3, 1])
-    fig.subplots_adjust(left=0.08, right=0.9, top=0.95, bottom=0.05, hspace=0.45)
+    fig.subplots_adjust(left=0.08, right=0.9, top=0.93, bottom=0.05, hspace=0.45)
     found = ", ".join(result.detected) or "no fault line"
     fig.suptitle(f"{result.source}: {result.speed_rpm:g} r/min, {result.fs_hz:g} Hz, "
                  f"{result.duration_s:.3g} s; detected: {found}")

@@ -3,6 +3,7 @@ fault (inner elliptical pit + outer rectangular pit)."""
 
 __version__ = "0.1.0"
 
+from millvib.diagnosis import analyze
 from millvib.parameters import (
     BearingGeometry,
     CompoundFault,
@@ -22,6 +23,7 @@ __all__ = [
     "SimulationResult",
     "SolverSettings",
     "__version__",
+    "analyze",
     "plan_run",
     "simulate",
 ]

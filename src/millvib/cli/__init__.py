@@ -1,8 +1,45 @@
-"""Command-line interface: thin typer commands over the Python API."""
+"""Command-line interface: thin typer commands over the Python API.
 
-from millvib.cli import commands as _commands  # noqa: F401  (registers the commands)
-from millvib.cli import reproduce as _reproduce  # noqa: F401  (registers reproduce)
-from millvib.cli import sweeps as _sweeps  # noqa: F401  (registers the sweep commands)
-from millvib.cli.app import app, main
+Modules: ``app`` (the typer application, global options, error handling, progress and
+JSON helpers), ``commands`` (config, frequencies, simulate, plot), ``sweeps`` (waterfall,
+indicators, design) and ``reproduce`` (the paper's figures and report).
+
+Importing this package is cheap: the commands, and with them numpy, numba, xarray, dask and
+matplotlib, load when :func:`main` runs (or :data:`app` is first used), so that an early
+Ctrl-C is one line and exit status 130.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from typing import Any
 
 __all__ = ["app", "main"]
+
+
+def _load_app() -> Any:
+    """The typer application with every command registered."""
+    from millvib.cli import commands as _commands  # noqa: F401  (registers the commands)
+    from millvib.cli import reproduce as _reproduce  # noqa: F401  (registers reproduce)
+    from millvib.cli import sweeps as _sweeps  # noqa: F401  (registers the sweep commands)
+    from millvib.cli.app import app
+
+    return app
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``millvib`` console script; returns the exit status."""
+    try:
+        _load_app()
+        from millvib.cli.app import main as run
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    return run(argv)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "app":
+        return _load_app()
+    raise AttributeError(f"module 'millvib.cli' has no attribute {name!r}")

@@ -8,15 +8,17 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import re
 import sys
+import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import typer
-from pydantic import ValidationError
 from rich.console import Console
 
 from millvib.errors import MillvibError, format_validation_error
@@ -48,30 +50,175 @@ app.add_typer(config_app, name="config")
 out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
 err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
 
+
+#: -1 with --quiet, 0 by default, 1 or more with -v / -vv.
+_verbosity = [0]
+
+#: Progress is printed as plain lines (for logs) every this many percent.
+PLAIN_PROGRESS_STEP_PERCENT = 10
+
+
+def verbosity() -> int:
+    """-1 (``--quiet``), 0 (default) or the number of ``-v`` given."""
+    return _verbosity[0]
+
+
+def note(message: str, level: int = 0) -> None:
+    """A note on stderr, shown at verbosity ``level`` and above (0: unless ``--quiet``)."""
+    if _verbosity[0] >= level:
+        err_console.print(message, markup=False)
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        from millvib import __version__
+
+        out.print(f"millvib {__version__}", markup=False)
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _global_options(
+    version: Annotated[bool, typer.Option(
+        "--version", callback=_show_version, is_eager=True,
+        help="Print the millvib version and exit.")] = False,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress and no notes on stderr; results, warnings and "
+        "errors only.")] = False,
+    verbose: Annotated[int, typer.Option(
+        "--verbose", "-v", count=True, help="More detail on stderr (the run plan, timings).")
+    ] = 0,
+) -> None:
+    """Vertical vibration of a four-high strip mill with a compound work-roll bearing fault."""
+    if quiet and verbose:
+        raise MillvibError("give either --quiet or --verbose, not both")
+    _verbosity[0] = -1 if quiet else verbose
+
+
+class ProgressDisplay:
+    """Progress of one or more tasks on stderr.
+
+    On a terminal: a rich bar per task. Otherwise (a log file, a pipe): one plain line per
+    task each time it passes a multiple of :data:`PLAIN_PROGRESS_STEP_PERCENT`, e.g.
+    ``simulating: 30% (2.1 s)``. With ``--quiet``: nothing.
+    """
+
+    def __init__(self, bar: Any | None, plain: bool) -> None:
+        self._bar = bar
+        self._plain = plain
+        self._start = time.perf_counter()
+
+    def task(self, label: str) -> Callable[..., None]:
+        """A callback ``update(done, total, detail="")`` for one task called ``label``."""
+        if self._bar is not None:
+            bar = self._bar
+            ids: list[Any] = []
+
+            def update_bar(done: float, total: float, detail: str = "") -> None:
+                if not ids:  # created at the first update so that resumed work skews no ETA
+                    ids.append(bar.add_task(label, total=total, completed=done,
+                                            detail=detail))
+                else:
+                    bar.update(ids[0], total=total, completed=done, detail=detail)
+
+            return update_bar
+        if not self._plain:
+            return lambda done, total, detail="": None
+        printed = [-1]
+        start = time.perf_counter()
+
+        def update_plain(done: float, total: float, detail: str = "") -> None:
+            percent = 100.0 * done / total if total else 100.0
+            step = int(percent // PLAIN_PROGRESS_STEP_PERCENT) * PLAIN_PROGRESS_STEP_PERCENT
+            if step <= printed[0]:
+                return
+            printed[0] = step
+            extra = f", {detail}" if detail else ""
+            err_console.print(f"{label}: {step}% ({time.perf_counter() - start:.1f} s{extra})",
+                              markup=False)
+
+        return update_plain
+
+    def note(self, message: str, level: int = 0) -> None:
+        """A note that does not break the bars."""
+        if _verbosity[0] < level:
+            return
+        console = self._bar.console if self._bar is not None else err_console
+        console.print(message, markup=False)
+
+    def stop(self) -> None:
+        """Remove the bars now (before a final message)."""
+        if self._bar is not None:
+            self._bar.stop()
+
+
+@contextmanager
+def progress_display(terminal: bool | None = None) -> Iterator[ProgressDisplay]:
+    """A :class:`ProgressDisplay` for the commands; ``terminal`` overrides the detection of
+    whether stderr is a terminal."""
+    is_tty = err_console.is_terminal if terminal is None else terminal
+    if _verbosity[0] < 0:
+        yield ProgressDisplay(None, plain=False)
+        return
+    if not is_tty:
+        yield ProgressDisplay(None, plain=True)
+        return
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
+               TextColumn("{task.fields[detail]}"), TimeElapsedColumn(), TextColumn("ETA"),
+               TimeRemainingColumn())
+    with Progress(*columns, console=err_console, transient=True) as bar:
+        yield ProgressDisplay(bar, plain=False)
+
+
 T = TypeVar("T")
+
+#: Config keys (field names) the user set with a flag in this invocation, and that flag.
+#: Every error message is rewritten to name the flag (:func:`name_flags`).
+_typed_flags: dict[str, str] = {}
+
+
+def name_flags(message: str) -> str:
+    """``message`` with every config key the user gave as a flag replaced by that flag.
+
+    ``settle_s``, ``run.settle_s`` and ``settings.settle_s`` all become ``--settle`` when the
+    user typed ``--settle``; keys the user did not type are left as they are.
+    """
+    for key, flag in sorted(_typed_flags.items(), key=lambda kv: -len(kv[0])):
+        message = re.sub(rf"(?<![\w.-])(?:[a-z_]+\.)?{re.escape(key)}\b", flag, message)
+    return message
 
 
 def build(cls: Callable[..., T], flags: dict[str, str], **values: Any) -> T:
     """Construct a parameter object; a validation error names the CLI flag (``flags`` maps
     field name to flag) instead of the field."""
+    from pydantic import ValidationError
+
+    _typed_flags.update(flags)
     try:
         return cls(**values)
     except ValidationError as exc:
-        first = exc.errors(include_url=False)[0]
-        field = str(first["loc"][0]) if first.get("loc") else ""
-        prefix = ""
-        if field in flags:
-            # Report the flag in place of the field name.
-            msg = format_validation_error(exc)
-            raise MillvibError(flags[field] + msg[len(field):]) from None
-        raise MillvibError(format_validation_error(exc, prefix)) from None
+        raise MillvibError(name_flags(format_validation_error(exc))) from None
 
 
 def replace(obj: T, flags: dict[str, str], **changes: Any) -> T:
-    """``dataclasses.replace`` with flag-named validation errors."""
+    """``dataclasses.replace`` with flag-named validation errors; ``None`` changes nothing.
+
+    Only the fields actually changed count as typed: an error about a field that came from
+    the config file keeps the config key's name.
+    """
     fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}  # type: ignore[arg-type]
-    fields.update({k: v for k, v in changes.items() if v is not None})
-    return build(type(obj), flags, **fields)
+    given = {k: v for k, v in changes.items() if v is not None}
+    fields.update(given)
+    return build(type(obj), {k: f for k, f in flags.items() if k in given}, **fields)
 
 
 def emit_json(data: Any) -> None:
@@ -120,9 +267,39 @@ def check_writable(path: Path | None, option: str, figure: bool = False) -> None
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``millvib`` console script; returns the exit status."""
+    _typed_flags.clear()
+    _verbosity[0] = 0
     try:
-        rv = app(args=list(argv) if argv is not None else None, prog_name="millvib",
-                 standalone_mode=False)
+        return _run(argv)
+    except KeyboardInterrupt:
+        err_console.print("error: interrupted")
+        return 130
+    except BrokenPipeError:  # e.g. millvib ... | head: the reader has gone
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the final flush
+        except OSError:
+            pass
+        return 1
+
+
+#: Global options accepted anywhere on the command line (moved in front of the command).
+_GLOBAL_FLAGS = re.compile(r"^(-q|--quiet|--verbose|-v+)$")
+
+
+def hoist_global_flags(args: Sequence[str]) -> list[str]:
+    """``args`` with ``-q``/``--quiet``/``-v``/``--verbose`` moved to the front, so that
+    ``millvib simulate -q`` means ``millvib -q simulate``; nothing after ``--`` moves."""
+    args = list(args)
+    end = args.index("--") if "--" in args else len(args)
+    flags = [a for a in args[:end] if _GLOBAL_FLAGS.match(a)]
+    rest = [a for a in args[:end] if not _GLOBAL_FLAGS.match(a)]
+    return flags + rest + args[end:]
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    args = hoist_global_flags(sys.argv[1:] if argv is None else argv)
+    try:
+        rv = app(args=args, prog_name="millvib", standalone_mode=False)
     except _NoArgsIsHelp as exc:
         out.print(exc.format_message(), markup=False)  # type: ignore[attr-defined]
         return 0
@@ -133,17 +310,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         err_console.print(f"error: {message} (see '{name} --help')")
         return 2
     except (typer.Abort, _Abort, KeyboardInterrupt):
-        err_console.print("error: interrupted; finished work was kept")
+        err_console.print("error: interrupted")
         return 130
     except (typer.Exit, _Exit) as exc:
         return int(getattr(exc, "exit_code", 1))
     except MillvibError as exc:
-        err_console.print(f"error: {exc}")
+        err_console.print(f"error: {name_flags(str(exc))}")
         return 2
-    except ValidationError as exc:
-        err_console.print(f"error: {format_validation_error(exc)}")
+    except MemoryError:
+        err_console.print("error: not enough memory for this request; ask for fewer points, "
+                          "a shorter --duration or a larger --dt")
         return 2
     except OSError as exc:
+        if isinstance(exc, BrokenPipeError):
+            raise
         err_console.print(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
+        return 2
+    except Exception as exc:
+        from pydantic import ValidationError
+
+        if not isinstance(exc, ValidationError):
+            raise
+        err_console.print(f"error: {name_flags(format_validation_error(exc))}")
         return 2
     return rv if isinstance(rv, int) else 0

@@ -4,34 +4,60 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
 
 from millvib.cli.app import (
     app,
     check_writable,
     config_app,
     emit_json,
-    err_console,
+    note,
     one_line_warnings,
     out,
+    progress_display,
     replace,
+    verbosity,
 )
 from millvib.errors import MillvibError
-from millvib.parameters import CompoundFault, Parameters, SolverSettings
+
+if TYPE_CHECKING:
+    from millvib.parameters import CompoundFault, Parameters, SolverSettings
+
+# Heavy modules (numpy, scipy, numba, xarray, matplotlib, dask) are imported inside the
+# commands that need them, so that 'millvib --help' and 'millvib frequencies' start fast.
 
 ConfigOption = Annotated[
     Path | None, typer.Option("--config", "-c", help="TOML config (see 'millvib config template').")
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON.")]
+SEVERITY_HELP = ("Fault: de1..de6, in1..in6, healthy, or sizes OUTER/A/B [mm] (the forms of "
+                 "the sweeps' --severity).")
+
+
+def positive_finite(value: float | None, flag: str, unit: str) -> None:
+    """Refuse a value that is not a positive finite number (one line naming ``flag``)."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise MillvibError(f"{flag} = {value:g}: must be a positive finite number [{unit}]")
+
+
+def table(title: str, columns: list[tuple[str, str]]) -> Any:
+    """A rich table with ``(header, justify)`` columns; headers are plain text."""
+    from rich.table import Table
+    from rich.text import Text
+
+    t = Table(title=title)
+    for header, justify in columns:
+        t.add_column(Text(header), justify=justify)  # type: ignore[arg-type]
+    return t
 
 
 def load(config: Path | None) -> tuple[Parameters, SolverSettings]:
     """Parameters and settings from a config file, or the defaults."""
     if config is None:
+        from millvib.parameters import Parameters, SolverSettings
+
         return Parameters(), SolverSettings()
     from millvib.config import load_config
 
@@ -51,16 +77,20 @@ def fault_from_flags(
     base: CompoundFault, severity: str | None, outer_width: float | None,
     inner_axes: tuple[float, float] | None,
 ) -> CompoundFault:
-    """The fault of ``--severity`` with ``--outer-width`` / ``--inner-axes`` overriding it."""
-    fault = CompoundFault.preset(severity) if severity is not None else base
+    """The fault of ``--severity`` (a preset or sizes OUTER/A/B, parsed as by the sweeps)
+    with ``--outer-width`` / ``--inner-axes`` overriding it."""
+    from millvib.cli.sweeps import _single_fault
+
+    fault = _single_fault(severity, base)
     if outer_width is None and inner_axes is None:
         return fault
     changes: dict[str, Any] = {"outer_width_mm": outer_width}
     if inner_axes is not None:
         changes["inner_axial_mm"], changes["inner_circumferential_mm"] = inner_axes
     changes["label"] = "custom" if severity is None else f"{fault.label} (modified)"
-    return replace(fault, {"outer_width_mm": "--outer-width", "inner_axial_mm": "--inner-axes",
-                           "inner_circumferential_mm": "--inner-axes"}, **changes)
+    return replace(fault, {"outer_width_mm": "--outer-width",
+                           "inner_axial_mm": "--inner-axes (A)",
+                           "inner_circumferential_mm": "--inner-axes (B)"}, **changes)
 
 
 @config_app.command("template")
@@ -80,11 +110,22 @@ def config_ranges_cmd() -> None:
 
 
 @config_app.command("check")
-def config_check_cmd(file: Annotated[Path, typer.Argument(help="TOML config to validate.")]
-                     ) -> None:
+def config_check_cmd(file: Annotated[Path, typer.Argument(help="TOML config to validate.")],
+                     json: JsonOption = False) -> None:
     """Validate a config file; exit status 2 and one line if it is wrong."""
     params, settings = load(file)
     f = params.fault
+    if json:
+        emit_json({
+            "file": str(file), "valid": True, "rollers": params.bearing.rollers,
+            "contact_angle_deg": params.bearing.contact_angle_deg,
+            "fault": {"label": f.label or "custom", "outer_width_mm": f.outer_width_mm,
+                      "inner_axial_mm": f.inner_axial_mm,
+                      "inner_circumferential_mm": f.inner_circumferential_mm},
+            "speed_rpm": params.operation.speed_rpm, "formulation": params.formulation,
+            "backend": settings.backend,
+        })
+        return
     out.print(
         f"{file}: valid (Z = {params.bearing.rollers}, alpha = "
         f"{params.bearing.contact_angle_deg:.4f} deg, fault {f.label or 'custom'}: outer "
@@ -125,24 +166,20 @@ def frequencies(
             ],
         })
         return
-    t = Table(title=f"Bearing lines at {n:g} r/min")
-    t.add_column("line")
-    t.add_column("Hz", justify="right")
-    t.add_column("x f_axis", justify="right")
+    t = table(f"Bearing lines at {n:g} r/min",
+              [("line", "left"), ("Hz", "right"), ("x f_axis", "right")])
     for name, value in (("f_axis", fr.f_axis), ("FTF", fr.ftf), ("BPFO", fr.bpfo),
                         ("BPFI", fr.bpfi), ("BSF", fr.bsf)):
         t.add_row(name, f"{value:.4f}", f"{value / fr.f_axis:.4f}")
     out.print(t)
-    m = Table(title="Natural frequencies of the mill structure")
-    for col in ("mode", "Hz", "damping ratio"):
-        m.add_column(col, justify="right")
+    m = table("Natural frequencies of the mill structure",
+              [("mode", "right"), ("Hz", "right"), ("damping ratio", "right")])
     for i, (fn, z) in enumerate(zip(modal.natural_frequencies_hz, modal.damping_ratios,
                                     strict=True), start=1):
         m.add_row(f"f{i}", f"{fn:.2f}", f"{z:.4f}")
     out.print(m)
-    r = Table(title="Resonance-risk speeds, 100-2300 r/min (harmonic k of a line = f1 or f2)")
-    for col in ("speed [r/min]", "line", "k", "mode"):
-        r.add_column(col, justify="right")
+    r = table("Resonance-risk speeds, 100-2300 r/min (harmonic k of a line = f1 or f2)",
+              [("speed [r/min]", "right"), ("line", "right"), ("k", "right"), ("mode", "right")])
     for risk in risks:
         r.add_row(f"{risk.speed_rpm:.1f}", risk.source, str(risk.harmonic), risk.mode)
     out.print(r)
@@ -151,8 +188,7 @@ def frequencies(
 @app.command()
 def simulate(
     speed: Annotated[float | None, typer.Option("--speed", help="Roll speed [r/min].")] = None,
-    severity: Annotated[str | None, typer.Option(
-        "--severity", help="Fault preset: de1..de6, in1..in6 or healthy.")] = None,
+    severity: Annotated[str | None, typer.Option("--severity", help=SEVERITY_HELP)] = None,
     outer_width: Annotated[float | None, typer.Option(
         "--outer-width", help="Outer pit width [mm] (overrides the preset).")] = None,
     inner_axes: Annotated[tuple[float, float] | None, typer.Option(
@@ -184,17 +220,19 @@ def simulate(
                        dt_s=dt, duration_s=duration, settle_s=settle, backend=backend)
     check_writable(out_file, "--out")
     check_writable(plot, "--plot", figure=True)
+    if plot is not None and out_file is not None and plot.resolve() == out_file.resolve():
+        raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
     with one_line_warnings():
-        with Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                      TimeElapsedColumn(), TimeRemainingColumn(), console=err_console,
-                      transient=True) as bar:
-            task = bar.add_task("run", total=1)
+        if verbosity() > 0:
+            from millvib.simulate import plan_run
 
-            def progress(done: int, total: int) -> None:
-                bar.update(task, completed=done, total=total)
-
-            result = run_simulation(params, settings, progress=progress)
+            plan = plan_run(params, settings)
+            note(f"plan: {plan.n_steps} RK4 steps of {plan.dt_s:.4g} s ({plan.rule}), "
+                 f"{settings.backend} backend", level=1)
+        with progress_display() as display:
+            result = run_simulation(params, settings, progress=display.task("simulating"))
     summary = result.summary()
+    note(f"integrated in {result.elapsed_s:.2f} s", level=1)
     if out_file is not None:
         from millvib.io import write_dataset
 
@@ -217,9 +255,7 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
         f"{s['backend']} backend, {s['elapsed_s']:.2f} s wall", markup=False,
     )
     d, a = s["displacement"], s["acceleration"]
-    t = Table(title="Work roll (steady window)")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
+    t = table("Work roll (steady window)", [("quantity", "left"), ("value", "right")])
     t.add_row("displacement mean [m]", f"{d['mean_m']:.4g}")
     t.add_row("displacement peak-to-peak [m]", f"{d['p2p_m']:.4g}")
     t.add_row("acceleration peak [m/s^2]", f"{a['peak']:.4g}")
@@ -227,9 +263,8 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
     t.add_row("crest factor", f"{a['crest']:.4g}")
     t.add_row("kurtosis (Pearson)", f"{a['kurtosis']:.4g}")
     out.print(t)
-    p = Table(title="Largest peaks of the x2 spectrum")
-    for col in ("frequency [Hz]", "amplitude [m]", "label"):
-        p.add_column(col, justify="right" if col != "label" else "left")
+    p = table("Largest peaks of the x2 spectrum",
+              [("frequency [Hz]", "right"), ("amplitude [m]", "right"), ("label", "left")])
     for peak in s["peaks"]:
         p.add_row(f"{peak['frequency_hz']:.2f}", f"{peak['amplitude_m']:.3e}", peak["label"])
     out.print(p)
@@ -238,46 +273,39 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
 @app.command("plot")
 def plot_file(
     file: Annotated[Path, typer.Argument(help="A millvib result file (.nc or .zarr).")],
-    out_file: Annotated[Path, typer.Option("--out", help="Figure to write (.png, .pdf, .svg).")],
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="Figure to write (.png, .pdf, .svg).")] = None,
+    out_alias: Annotated[Path | None, typer.Option(
+        "--out", hidden=True, help="Same as --plot (the earlier spelling).")] = None,
     max_frequency: Annotated[float, typer.Option(
         "--max-frequency", help="Upper end of spectra [Hz] (runs).")] = 1000.0,
+    json: JsonOption = False,
 ) -> None:
     """Draw the figure of a saved run or sweep (run, waterfall, indicators or design)."""
+    if plot is not None and out_alias is not None:
+        raise MillvibError("give the figure once: --plot (or its earlier spelling --out)")
+    figure, flag = (plot, "--plot") if out_alias is None else (out_alias, "--out")
+    if figure is None:
+        raise MillvibError("missing option --plot FIGURE (.png, .pdf or .svg) "
+                           "(see 'millvib plot --help')")
+    positive_finite(max_frequency, "--max-frequency", "Hz")
     from millvib.io import read_dataset, save_figure
+    from millvib.plotting.dataset import dataset_kind, figure_of_dataset
 
-    check_writable(out_file, "--out", figure=True)
+    check_writable(figure, flag, figure=True)
     ds = read_dataset(file)
     try:
-        fig = _figure_of(ds, max_frequency)
+        kind = dataset_kind(ds)
+        try:
+            fig = figure_of_dataset(ds, max_frequency_hz=max_frequency)
+        except KeyError as exc:
+            raise MillvibError(f"{str(file)!r}: not a complete millvib result file (no "
+                               f"{exc.args[0]!r}); write it again") from None
     finally:
         ds.close()
-    save_figure(fig, out_file)
-    out.print(f"wrote {out_file}")
-
-
-def _figure_of(ds: Any, max_frequency: float) -> Any:
-    kind = ds.attrs.get("sweep_kind")
-    if kind is None and "time" in ds.dims:
-        from millvib.analysis import fault_lines, labelled_peaks
-        from millvib.plotting.run import plot_run
-
-        a = ds.attrs
-        lines = fault_lines(float(a["f_axis_hz"]), float(a["bpfo_hz"]), float(a["bpfi_hz"]),
-                            [float(f) for f in a["natural_frequencies_hz"]])
-        peaks = labelled_peaks(ds["frequency"].values, ds["amplitude"].values, lines, count=8)
-        return plot_run(ds, peaks, max_frequency_hz=max_frequency)
-    if kind == "waterfall" or (kind is not None and "speed_rpm" in ds["amplitude"].dims):
-        from millvib.plotting.waterfall import plot_waterfall
-
-        slopes = {"f_axis": ds.attrs["f_axis_hz_per_rpm"], "BPFO": ds.attrs["bpfo_hz_per_rpm"],
-                  "BPFI": ds.attrs["bpfi_hz_per_rpm"]}
-        return plot_waterfall(ds, slopes, list(ds.attrs["natural_frequencies_hz"]))
-    if kind == "design":
-        from millvib.plotting.design import plot_design
-
-        return plot_design(ds)
-    if kind is not None:
-        from millvib.plotting.indicators import plot_indicators
-
-        return plot_indicators(ds)
-    raise MillvibError("file holds neither a run nor a sweep millvib can draw")
+    save_figure(fig, figure)
+    if json:
+        emit_json({"file": str(file), "kind": kind, "figure": str(figure),
+                   "max_frequency_hz": max_frequency})
+        return
+    out.print(f"wrote {figure}", markup=False)

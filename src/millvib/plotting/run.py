@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from millvib.plotting.labels import mathtext, marker_label, place_labels, renderer_of
+
 if TYPE_CHECKING:
     import xarray as xr
 
@@ -18,7 +20,9 @@ def plot_run(ds: xr.Dataset, peaks: Sequence[Peak] = (), max_frequency_hz: float
              ) -> Figure:
     """Two panels from a run Dataset (:func:`millvib.io.result_to_dataset`): (a) x2 over the
     whole run with the settling part shaded, (b) the amplitude spectrum of the steady window
-    with ``peaks`` labelled and the natural frequencies marked."""
+    with ``peaks`` labelled (largest first, in the paper's notation; a label that cannot be
+    placed inside the axes clear of the others is left out) and the natural frequencies
+    marked."""
     fig = Figure(figsize=(10, 7), layout="constrained")
     ax_t, ax_f = fig.subplots(2, 1)
     a = ds.attrs
@@ -45,22 +49,17 @@ def plot_run(ds: xr.Dataset, peaks: Sequence[Peak] = (), max_frequency_hz: float
     ax_f.set_ylabel("amplitude [m]")
     ax_f.set_xlim(0, max_frequency_hz)
     ax_f.set_title("(b) spectrum of the steady window", loc="left")
-    natural = np.atleast_1d(a.get("natural_frequencies_hz", []))
-    for i, fn in enumerate(natural, start=1):
-        if fn <= max_frequency_hz:
-            ax_f.axvline(fn, color="0.6", ls="--", lw=0.8)
-            ax_f.text(fn, 1.0, f" f{i}", transform=ax_f.get_xaxis_transform(),
-                      va="top", fontsize=8, color="0.4")
-    placed: list[float] = []
-    for peak in peaks:
-        # Skip labels that would sit on top of a larger peak's label.
-        if peak.frequency_hz > max_frequency_hz or any(
-                abs(peak.frequency_hz - x) < 0.03 * max_frequency_hz for x in placed):
-            continue
-        placed.append(peak.frequency_hz)
-        ax_f.annotate(peak.label or f"{peak.frequency_hz:.1f} Hz",
-                      (peak.frequency_hz, peak.amplitude), textcoords="offset points",
-                      xytext=(0, 6), ha="center", fontsize=8, rotation=60)
     top = float(amp.max()) if amp.size else 1.0
     ax_f.set_ylim(0, 1.35 * top if top > 0 else 1.0)
+    renderer = renderer_of(fig)
+    markers = []
+    natural = np.atleast_1d(a.get("natural_frequencies_hz", []))
+    for i, fn in enumerate(natural, start=1):
+        if 0 < fn <= max_frequency_hz:
+            ax_f.axvline(fn, color="0.6", ls="--", lw=0.8)
+            markers.append(marker_label(ax_f, float(fn), f"$f_{{{i}}}$", renderer))
+    items = [(p.frequency_hz, p.amplitude, mathtext(p.label) if p.label
+              else f"{p.frequency_hz:.1f} Hz")
+             for p in peaks if 0 < p.frequency_hz <= max_frequency_hz]
+    place_labels(ax_f, items, avoid=markers, renderer=renderer)
     return fig

@@ -109,11 +109,13 @@ def place_labels(
     avoid: Sequence[Text] = (),
     candidates: Sequence[tuple[float, float, str, str]] = POINT_CANDIDATES,
     renderer: RendererBase | None = None,
+    leaders: bool = True,
     **text_kw: Any,
 ) -> list[Text]:
     """Label the data points ``items`` = (x, y, text) on ``ax``, in order (the most
     important first), each at the first candidate offset whose box is inside the axes and
-    clear of every label placed so far and of ``avoid``. Returns the placed texts."""
+    clear of every label placed so far and of ``avoid``; ``leaders`` draws a thin line from
+    a label moved off its first place to its point. Returns the placed texts."""
     fig = ax.get_figure()
     assert fig is not None
     renderer = renderer or renderer_of(fig)  # type: ignore[arg-type]
@@ -126,7 +128,7 @@ def place_labels(
     for x, y, text in items:
         for n, (dx, dy, ha, va) in enumerate(candidates):
             # Beyond the first choice a thin leader line says which point the label names.
-            leader = None if n == 0 else {"arrowstyle": "-", "lw": 0.5, "color": "0.45",
+            leader = None if n == 0 or not leaders else {"arrowstyle": "-", "lw": 0.5, "color": "0.45",
                                           "shrinkA": 0, "shrinkB": 1}
             t = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy),
                             ha=ha, va=va, annotation_clip=False, arrowprops=leader, **style)

@@ -18,6 +18,8 @@ from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from millvib.plotting.labels import MARKER_GID, mathtext, place_labels, renderer_of
+
 if TYPE_CHECKING:
     import xarray as xr
 
@@ -123,31 +125,20 @@ def plot_waterfall(
     handles: list[Line2D] = []
     sources: list[tuple[str, float, str]] = []
     if "f_axis" in slopes_hz_per_rpm:
-        sources += [((f"{k}" if k > 1 else "") + "$f_{axis}$",
+        sources += [(mathtext(f"{k}*f_axis" if k > 1 else "f_axis"),
                      k * slopes_hz_per_rpm["f_axis"], "f_axis")
                     for k in range(1, harmonics + 1)]
     sources += [(name, slopes_hz_per_rpm[name], name) for name in ("BPFO", "BPFI")
                 if name in slopes_hz_per_rpm]
-    for label, slope, style_name in sources:
-        style = _LINE_STYLES[style_name]
-        ax2.plot([slope * n_lo, slope * n_hi], [n_lo, n_hi], **style)
-        _label_line(ax2, label, slope, n_lo, n_hi, f_lo, f_hi, style["color"])
+    modes = [(i, fn) for i, fn in enumerate(list(natural_frequencies_hz)[:2], start=1)
+             if f_lo <= fn <= f_hi]
     if "f_axis" in slopes_hz_per_rpm:
         handles.append(Line2D([], [], **_LINE_STYLES["f_axis"],
-                              label=f"k$f_{{axis}}$, k = 1..{harmonics}"))
+                              label=f"$kf_{{\\mathrm{{axis}}}}$, k = 1..{harmonics}"))
     for name in ("BPFO", "BPFI"):
         if name in slopes_hz_per_rpm:
             handles.append(Line2D([], [], **_LINE_STYLES[name], label=name))
-    drawn_modes = False
-    for i, fn in enumerate(list(natural_frequencies_hz)[:2], start=1):
-        if f_lo <= fn <= f_hi:
-            ax2.axvline(fn, **_LINE_STYLES["natural"])
-            ax2.text(fn, 0.015, f"$f_{i}$", transform=ax2.get_xaxis_transform(), ha="center",
-                     va="bottom", fontsize=9, color="white",
-                     bbox={"boxstyle": "round,pad=0.15", "fc": "0.15", "ec": "none",
-                           "alpha": 0.7})
-            drawn_modes = True
-    if drawn_modes:
+    if modes:
         handles.append(Line2D([], [], **_LINE_STYLES["natural"],
                               label="natural frequencies $f_1$, $f_2$"))
     ax2.set_xlim(f_lo, f_hi)
@@ -155,25 +146,51 @@ def plot_waterfall(
     ax2.set_xlabel("frequency [Hz]")
     ax2.set_ylabel("roll speed n [r/min]")
     ax2.set_title("(b) speed-frequency map with bearing lines", loc="left")
+    avoid: list[Any] = []
     if handles:
         legend = ax2.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.6,
                             facecolor="0.2", labelcolor="white", edgecolor="0.5")
         legend.get_frame().set_linewidth(0.5)
+        avoid.append(legend)
+    # The layout is complete: measure the labels' boxes and place them without overlaps.
+    renderer = renderer_of(fig)
+    for i, fn in modes:
+        ax2.axvline(fn, **_LINE_STYLES["natural"])
+        avoid.append(ax2.text(fn, 0.015, f"$f_{{{i}}}$", transform=ax2.get_xaxis_transform(),
+                              ha="center", va="bottom", fontsize=9, color="white",
+                              gid=MARKER_GID, bbox={"boxstyle": "round,pad=0.15", "fc": "0.15",
+                                                    "ec": "none", "alpha": 0.7}))
+    for label, slope, style_name in sources:
+        style = _LINE_STYLES[style_name]
+        ax2.plot([slope * n_lo, slope * n_hi], [n_lo, n_hi], **style)
+        avoid += _label_line(ax2, label, slope, n_lo, n_hi, f_lo, f_hi, style["color"],
+                             avoid, renderer)
     return fig
 
 
+#: Placements of a line label at the top edge (shifted down along the edge when taken) and
+#: at the right edge (shifted up or down): (dx, dy) [points], ha, va.
+_TOP_CANDIDATES = tuple((dx, dy, "center", "top") for dy in (-2, -13, -24, -35, -46)
+                        for dx in (0, 12, -12))
+_RIGHT_CANDIDATES = tuple((-2, dy, "right", va) for dy, va in (
+    (2, "bottom"), (-2, "top"), (12, "bottom"), (-12, "top"), (22, "bottom"), (-22, "top")))
+
+
 def _label_line(ax: Any, label: str, slope: float, n_lo: float, n_hi: float, f_lo: float,
-                f_hi: float, color: str) -> None:
-    """Write ``label`` where the line f = slope*n leaves the plot (top or right edge)."""
+                f_hi: float, color: str, avoid: list[Any], renderer: Any) -> list[Any]:
+    """Write ``label`` where the line f = slope*n leaves the plot (top or right edge), clear
+    of the labels in ``avoid``; returns the placed text (none if it fits nowhere)."""
     if slope <= 0:
-        return
+        return []
     f_top = slope * n_hi
     if f_lo <= f_top <= f_hi:
-        x, y, ha, va = f_top, n_hi, "center", "top"
+        x, y, candidates = f_top, n_hi, _TOP_CANDIDATES
     else:
         n_edge = f_hi / slope
         if not n_lo <= n_edge <= n_hi:
-            return
-        x, y, ha, va = f_hi, n_edge, "right", "bottom"
-    ax.text(x, y, label, color=color, fontsize=7, ha=ha, va=va, clip_on=True,
-            bbox={"boxstyle": "round,pad=0.1", "fc": "0.15", "ec": "none", "alpha": 0.6})
+            return []
+        x, y, candidates = f_hi, n_edge, _RIGHT_CANDIDATES
+    return place_labels(ax, [(x, y, label)], avoid=avoid, candidates=candidates,
+                        renderer=renderer, color=color, fontsize=7, leaders=False,
+                        bbox={"boxstyle": "round,pad=0.1", "fc": "0.15", "ec": "none",
+                              "alpha": 0.6})

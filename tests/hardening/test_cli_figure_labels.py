@@ -47,7 +47,7 @@ def _run_dataset(peaks_hz, heights, f_max=1000.0):
     f = np.arange(0.0, f_max + 1.0, 1.0)
     amp = np.full(f.shape, 1e-10)
     for fp, h in zip(peaks_hz, heights, strict=True):
-        amp[int(round(fp))] = h
+        amp[round(fp)] = h
     t = np.linspace(0.0, 1.3, 500)
     attrs = {"fault.inner_axial_mm": 2.5, "fault.inner_circumferential_mm": 3.5,
              "fault.label": "de1", "fault.outer_width_mm": 1.0, "operation.speed_rpm": 1225.0,

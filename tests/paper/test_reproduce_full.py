@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from millvib.cli import main
+from millvib.reproduce.report import claim_rows
 
 #: Claims the model reproduces on the paper's grids (see the report for the others).
 REPRODUCED = [
@@ -23,8 +24,7 @@ REPRODUCED = [
 @pytest.mark.slow
 def test_full_reproduction(tmp_path: Path) -> None:
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
-    rows = [line for line in (tmp_path / "report.md").read_text().splitlines()
-            if line.startswith("| ") and not line.startswith("| #")]
+    rows = claim_rows((tmp_path / "report.md").read_text())
     for words in REPRODUCED:
         matching = [row for row in rows if words in row]
         assert matching, words

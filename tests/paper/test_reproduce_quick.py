@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from millvib.cli import main
+from millvib.reproduce.report import claim_rows
 
 FIGURES = ["fig02_release.png", "fig05_de1_100rpm.png", "fig06_in5_1225rpm.png",
            "fig07_in5_1470rpm.png", *(f"fig{8 + i:02d}_waterfall_in{i + 1}.png" for i in range(6)),
@@ -50,14 +51,13 @@ def test_every_figure_is_made(report: Path) -> None:
 
 
 def test_report_has_a_row_for_every_claim(report: Path) -> None:
-    rows = [line for line in (report / "report.md").read_text().splitlines()
-            if line.startswith("| ") and not line.startswith("| #")]
+    rows = claim_rows((report / "report.md").read_text())
     for where, words in CLAIMS:
         assert any(f"| {where} |" in row and words in row for row in rows), (where, words)
     for row in rows:
         assert any(f"| {v} |" in row for v in ("agree", "partly", "differ")), row
     html = (report / "report.html").read_text()
-    assert html.count("<tr style=") == len(rows)
+    assert html.count('<tr id="claim-') == len(rows)
 
 
 def test_rerun_reuses_finished_sweeps(report: Path, capsys: pytest.CaptureFixture[str]) -> None:

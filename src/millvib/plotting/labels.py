@@ -79,7 +79,7 @@ def renderer_of(fig: Figure) -> RendererBase:
     if not hasattr(canvas, "get_renderer"):
         canvas = FigureCanvasAgg(fig)
     canvas.draw()
-    return canvas.get_renderer()  # type: ignore[no-any-return]
+    return canvas.get_renderer()
 
 
 def _inside(box: Bbox, frame: Bbox) -> bool:
@@ -122,14 +122,14 @@ def place_labels(
     frame = ax.get_window_extent(renderer)
     taken = [t.get_window_extent(renderer) for t in avoid]
     placed: list[Text] = []
-    style = {"fontsize": 8, "gid": PEAK_GID,
+    style: dict[str, Any] = {"fontsize": 8, "gid": PEAK_GID,
              "bbox": {"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
                       "alpha": 0.7}} | text_kw
     for x, y, text in items:
         for n, (dx, dy, ha, va) in enumerate(candidates):
             # Beyond the first choice a thin leader line says which point the label names.
-            leader = None if n == 0 or not leaders else {"arrowstyle": "-", "lw": 0.5, "color": "0.45",
-                                          "shrinkA": 0, "shrinkB": 1}
+            leader = None if n == 0 or not leaders else {
+                "arrowstyle": "-", "lw": 0.5, "color": "0.45", "shrinkA": 0, "shrinkB": 1}
             t = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy),
                             ha=ha, va=va, annotation_clip=False, arrowprops=leader, **style)
             t.set_in_layout(False)
@@ -150,7 +150,7 @@ def marker_label(ax: Axes, x: float, text: str, renderer: RendererBase | None = 
     assert fig is not None
     renderer = renderer or renderer_of(fig)  # type: ignore[arg-type]
     frame = ax.get_window_extent(renderer)
-    style = {"fontsize": 9, "color": "0.35", "gid": MARKER_GID} | text_kw
+    style: dict[str, Any] = {"fontsize": 9, "color": "0.35", "gid": MARKER_GID} | text_kw
     for dx, ha in ((3, "left"), (-3, "right")):
         t = ax.annotate(text, (x, 1.0), xycoords=ax.get_xaxis_transform(),
                         textcoords="offset points", xytext=(dx, -3), ha=ha, va="top",

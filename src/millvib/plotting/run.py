@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from millvib.plotting.labels import mathtext, marker_label, place_labels, renderer_of
+from millvib.plotting.labels import marker_label, mathtext, place_labels, renderer_of
 
 if TYPE_CHECKING:
     import xarray as xr

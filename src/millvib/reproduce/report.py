@@ -1,14 +1,22 @@
-"""The reproduction report: one row per claim of the paper, as Markdown and HTML."""
+"""The reproduction report: one row per claim of the paper, as Markdown and HTML.
+
+Both forms carry a table of contents, the claims summary line (how many agree, partly agree,
+differ), the claims table with a link from each claim to the figure it is about, the
+millvib version and the parameters the reproduction ran with, and the figures. Text may use
+Markdown code spans (`like this`); the HTML renders them as ``<code>``.
+"""
 
 from __future__ import annotations
 
 import html
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 Verdict = Literal["agree", "partly", "differ"]
+VERDICTS: tuple[Verdict, ...] = ("agree", "partly", "differ")
 
 
 @dataclass(frozen=True)
@@ -32,61 +40,188 @@ class FigureEntry:
     caption: str
 
 
+# --------------------------------------------------------------------------- shared parts
+
+
+def summary_line(claims: Sequence[Claim]) -> str:
+    """``Claims: N; agree a, partly b, differ c.``"""
+    counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+    return (f"Claims: {len(claims)}; agree {counts['agree']}, partly {counts['partly']}, "
+            f"differ {counts['differ']}.")
+
+
+def figure_anchor(path: str) -> str:
+    """The anchor of a figure in the report, from its file name (``fig05_de1.png`` ->
+    ``fig05_de1``)."""
+    stem = Path(path).stem
+    return re.sub(r"[^A-Za-z0-9_-]", "-", stem)
+
+
+def _numbers(where: str) -> list[int]:
+    """Figure numbers a claim's "where" names: "Fig. 5" -> [5], "Figs. 8-11" -> 8..11."""
+    m = re.match(r"^\s*Figs?\.\s*(\d+)(?:\s*[-,]\s*(\d+))?", where)
+    if m is None:
+        return []
+    first = int(m.group(1))
+    last = int(m.group(2)) if m.group(2) else first
+    return list(range(first, max(first, last) + 1))
+
+
+def claim_figure(claim: Claim, figures: Sequence[FigureEntry]) -> FigureEntry | None:
+    """The figure a claim is about: the first figure file of the paper's figure number the
+    claim names ("Fig. 12" -> ``fig12_...``), or a figure whose file or caption names the
+    claim's place ("Preload study" -> ``preload_...``); None if there is none."""
+    numbers = _numbers(claim.figure)
+    for n in numbers:
+        for f in figures:
+            if re.match(rf"^fig0*{n}(?!\d)", Path(f.path).name):
+                return f
+    if numbers:
+        return None
+    word = claim.figure.split()[0].lower() if claim.figure.split() else ""
+    for f in figures:
+        if word and (word in Path(f.path).name.lower() or word in f.caption.lower()):
+            return f
+    return None
+
+
+def flat_parameters(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """A parameter object (nested dataclasses) as ``{"section.key": value}``."""
+    import dataclasses
+
+    out: dict[str, Any] = {}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            key = f"{prefix}.{f.name}" if prefix else f.name
+            out.update(flat_parameters(getattr(obj, f.name), key))
+    else:
+        out[prefix] = obj
+    return out
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return "not set" if v is None else str(v)
+
+
+# --------------------------------------------------------------------------- Markdown
+
+
 def _md_cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
 def render_markdown(title: str, intro: str, claims: Sequence[Claim],
-                    figures: Sequence[FigureEntry]) -> str:
-    counts = {v: sum(c.verdict == v for c in claims) for v in ("agree", "partly", "differ")}
-    lines = [f"# {title}", "", intro, "",
-             f"Claims: {len(claims)}; agree {counts['agree']}, partly {counts['partly']}, "
-             f"differ {counts['differ']}.", "", "## Claims", "",
-             "| # | where | claim | paper | millvib | verdict | reason |",
-             "|---|---|---|---|---|---|---|"]
+                    figures: Sequence[FigureEntry], version: str = "",
+                    parameters: Mapping[str, Any] | None = None) -> str:
+    """The report as Markdown."""
+    parameters = parameters or {}
+    lines = [f"# {title}", ""]
+    if version:
+        lines += [f"millvib {version}.", ""]
+    lines += [intro, "", summary_line(claims), "", "Contents: [claims](#claims)"
+              + (", [parameters](#parameters)" if parameters else "") + ", [figures](#figures)",
+              "", "## Claims", "",
+              "| # | where | claim | paper | millvib | verdict | reason |",
+              "|---|---|---|---|---|---|---|"]
     for i, c in enumerate(claims, start=1):
         lines.append("| " + " | ".join(_md_cell(x) for x in (
             str(i), c.figure, c.statement, c.paper, c.ours, c.verdict, c.reason)) + " |")
+    if parameters:
+        lines += ["", "## Parameters", "", "| key | value |", "|---|---|"]
+        lines += [f"| `{k}` | {_md_cell(_value(v))} |" for k, v in parameters.items()]
     lines += ["", "## Figures", ""]
     for f in figures:
-        lines += [f"### {f.caption}", "", f"![{f.caption}]({f.path})", ""]
+        lines += [f'<a id="{figure_anchor(f.path)}"></a>', "", f"### {f.caption}", "",
+                  f"![{f.caption}]({f.path})", ""]
     return "\n".join(lines) + "\n"
 
 
+def claim_rows(markdown: str) -> list[str]:
+    """The claim rows of a Markdown report (the table under "## Claims", header left out)."""
+    rows: list[str] = []
+    inside = False
+    for line in markdown.splitlines():
+        if line.startswith("## "):
+            inside = line == "## Claims"
+        elif inside and line.startswith("| ") and not line.startswith("| #"):
+            rows.append(line)
+    return rows
+
+
+# --------------------------------------------------------------------------- HTML
+
+
+def inline_html(text: str) -> str:
+    """Escape ``text`` for HTML and render its Markdown code spans as ``<code>``."""
+    parts = re.split(r"`([^`]+)`", text)
+    return "".join(f"<code>{html.escape(p)}</code>" if i % 2 else html.escape(p)
+                   for i, p in enumerate(parts))
+
+
+_COLOURS = {"agree": "#d8f0d8", "partly": "#f6edc8", "differ": "#f4d3d3"}
+
+
 def render_html(title: str, intro: str, claims: Sequence[Claim],
-                figures: Sequence[FigureEntry]) -> str:
-    e = html.escape
-    colours = {"agree": "#d8f0d8", "partly": "#f6edc8", "differ": "#f4d3d3"}
-    rows = "\n".join(
-        f'<tr style="background:{colours[c.verdict]}"><td>{i}</td><td>{e(c.figure)}</td>'
-        f"<td>{e(c.statement)}</td><td>{e(c.paper)}</td><td>{e(c.ours)}</td>"
-        f"<td>{e(c.verdict)}</td><td>{e(c.reason)}</td></tr>"
-        for i, c in enumerate(claims, start=1)
-    )
+                figures: Sequence[FigureEntry], version: str = "",
+                parameters: Mapping[str, Any] | None = None) -> str:
+    """The report as one HTML page (figures linked, not embedded)."""
+    e, t = html.escape, inline_html
+    parameters = parameters or {}
+    rows = []
+    for i, c in enumerate(claims, start=1):
+        fig = claim_figure(c, figures)
+        where = (f'<a href="#{e(figure_anchor(fig.path))}">{t(c.figure)}</a>' if fig
+                 else t(c.figure))
+        rows.append(
+            f'<tr id="claim-{i}" style="background:{_COLOURS[c.verdict]}"><td>{i}</td>'
+            f"<td>{where}</td><td>{t(c.statement)}</td><td>{t(c.paper)}</td>"
+            f"<td>{t(c.ours)}</td><td>{e(c.verdict)}</td><td>{t(c.reason)}</td></tr>")
+    toc = ['<li><a href="#claims">Claims</a></li>']
+    if parameters:
+        toc.append('<li><a href="#parameters">Parameters</a></li>')
+    toc.append('<li><a href="#figures">Figures</a><ul>' + "".join(
+        f'<li><a href="#{e(figure_anchor(f.path))}">{t(f.caption)}</a></li>' for f in figures)
+        + "</ul></li>")
+    params = "\n".join(f"<tr><td><code>{e(k)}</code></td><td>{e(_value(v))}</td></tr>"
+                       for k, v in parameters.items())
     figs = "\n".join(
-        f'<figure><img src="{e(f.path)}" alt="{e(f.caption)}" style="max-width:100%">'
-        f"<figcaption>{e(f.caption)}</figcaption></figure>" for f in figures
-    )
+        f'<figure id="{e(figure_anchor(f.path))}"><img src="{e(f.path)}" '
+        f'alt="{e(f.caption)}" style="max-width:100%"><figcaption>{t(f.caption)}</figcaption>'
+        "</figure>" for f in figures)
+    version_line = f'<p class="version">millvib {e(version)}</p>' if version else ""
+    params_section = ('<h2 id="parameters">Parameters</h2><table><tr><th>key</th>'
+                      f"<th>value</th></tr>\n{params}\n</table>" if parameters else "")
+    rows_html = "\n".join(rows)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{e(title)}</title>
 <style>body{{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em}}
 table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:4px;vertical-align:top;
-font-size:90%}}figure{{margin:2em 0}}</style></head><body>
-<h1>{e(title)}</h1><p>{e(intro)}</p>
-<h2>Claims</h2><table><tr><th>#</th><th>where</th><th>claim</th><th>paper</th>
+font-size:90%}}figure{{margin:2em 0}}code{{background:#f2f2f2;padding:0 2px}}</style>
+</head><body>
+<h1>{e(title)}</h1>{version_line}<p>{t(intro)}</p>
+<p class="summary"><strong>{e(summary_line(claims))}</strong></p>
+<nav><h2>Contents</h2><ul>{"".join(toc)}</ul></nav>
+<h2 id="claims">Claims</h2><table><tr><th>#</th><th>where</th><th>claim</th><th>paper</th>
 <th>millvib</th><th>verdict</th><th>reason</th></tr>
-{rows}
-</table><h2>Figures</h2>
+{rows_html}
+</table>
+{params_section}
+<h2 id="figures">Figures</h2>
 {figs}
 </body></html>
 """
 
 
 def write_report(out_dir: Path, title: str, intro: str, claims: Sequence[Claim],
-                 figures: Sequence[FigureEntry]) -> tuple[Path, Path]:
+                 figures: Sequence[FigureEntry], version: str = "",
+                 parameters: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir`` (each atomically)."""
     from millvib.io import write_text
 
-    md = write_text(out_dir / "report.md", render_markdown(title, intro, claims, figures))
-    page = write_text(out_dir / "report.html", render_html(title, intro, claims, figures))
+    md = write_text(out_dir / "report.md", render_markdown(title, intro, claims, figures,
+                                                           version, parameters))
+    page = write_text(out_dir / "report.html", render_html(title, intro, claims, figures,
+                                                           version, parameters))
     return md, page

@@ -273,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(argv)
     except KeyboardInterrupt:
         err_console.print("error: interrupted")
-        return 130
+        return INTERRUPTED
     except BrokenPipeError:  # e.g. millvib ... | head: the reader has gone
         try:
             sys.stdout = open(os.devnull, "w")
@@ -281,6 +281,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return 1
 
+
+#: Exit status after Ctrl-C (128 + SIGINT).
+INTERRUPTED = 130
 
 #: Global options accepted anywhere on the command line (moved in front of the command).
 _GLOBAL_FLAGS = re.compile(r"^(-q|--quiet|--verbose|-v+)$")
@@ -311,7 +314,7 @@ def _run(argv: Sequence[str] | None) -> int:
         return 2
     except (typer.Abort, _Abort, KeyboardInterrupt):
         err_console.print("error: interrupted")
-        return 130
+        return INTERRUPTED
     except (typer.Exit, _Exit) as exc:
         return int(getattr(exc, "exit_code", 1))
     except MillvibError as exc:
@@ -333,4 +336,6 @@ def _run(argv: Sequence[str] | None) -> int:
             raise
         err_console.print(f"error: {name_flags(format_validation_error(exc))}")
         return 2
+    if rv == INTERRUPTED:  # typer turns a KeyboardInterrupt into a silent exit 130
+        err_console.print("error: interrupted")
     return rv if isinstance(rv, int) else 0

@@ -11,13 +11,18 @@ from __future__ import annotations
 import sys
 import types
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("millvib")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree not installed
-    __version__ = "0+unknown"
+
+def _version() -> str:
+    """The installed distribution's version (one source of truth: the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("millvib")
+    except PackageNotFoundError:  # pragma: no cover - a source tree that is not installed
+        return "0+unknown"
+
 
 #: Public name -> module that defines it.
 _LAZY = {
@@ -33,6 +38,8 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:
+    __version__: str
+
     from millvib.parameters import (
         BearingGeometry,
         CompoundFault,
@@ -72,6 +79,10 @@ sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value: Any = _version()
+        globals()[name] = value
+        return value
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'millvib' has no attribute {name!r}")

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from pydantic import ValidationError
+if TYPE_CHECKING:  # only for annotations: importing errors stays cheap
+    from pydantic import ValidationError
 
 
 class MillvibError(ValueError):

@@ -1,8 +1,32 @@
-"""Signal analysis on plain arrays: spectra, indicators, fault-line labelling."""
+"""Signal analysis on plain arrays: spectra, indicators, fault-line labelling.
 
-from millvib.analysis.indicators import Indicators, indicators
-from millvib.analysis.peaks import Peak, fault_lines, label_frequency, labelled_peaks
-from millvib.analysis.spectrum import amplitude_spectrum
+Modules: ``spectrum`` (amplitude spectra), ``indicators`` (peak, RMS, crest factor,
+kurtosis), ``peaks`` (peak picking and labelling with fault lines) and ``resonance``
+(resonance-risk speeds). The names below load on first use, so that importing one module
+(``millvib.analysis.resonance`` for ``millvib frequencies``) does not import scipy.stats.
+"""
+
+from __future__ import annotations
+
+import sys
+import types
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from millvib.analysis.indicators import Indicators, indicators
+    from millvib.analysis.peaks import Peak, fault_lines, label_frequency, labelled_peaks
+    from millvib.analysis.spectrum import amplitude_spectrum
+
+_LAZY = {
+    "Indicators": "millvib.analysis.indicators",
+    "indicators": "millvib.analysis.indicators",
+    "Peak": "millvib.analysis.peaks",
+    "fault_lines": "millvib.analysis.peaks",
+    "label_frequency": "millvib.analysis.peaks",
+    "labelled_peaks": "millvib.analysis.peaks",
+    "amplitude_spectrum": "millvib.analysis.spectrum",
+}
 
 __all__ = [
     "Indicators",
@@ -13,3 +37,25 @@ __all__ = [
     "label_frequency",
     "labelled_peaks",
 ]
+
+
+class _Package(types.ModuleType):
+    """Keeps ``millvib.analysis.indicators`` the function when the submodule of the same name
+    is imported (the import system then sets the package attribute to the module)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _LAZY and isinstance(value, types.ModuleType):
+            value = getattr(value, name, value)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'millvib.analysis' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value

@@ -29,12 +29,12 @@ from rich.text import Text
 from millvib.cli.app import app, check_writable, err_console, one_line_warnings, out, replace
 from millvib.cli.commands import ConfigOption, load, with_speed
 from millvib.errors import MillvibError
-from millvib.parameters import CompoundFault, Parameters, SolverSettings
 
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
+    from millvib.parameters import CompoundFault, Parameters, SolverSettings
     from millvib.sweep import Axis, SweepProgress, SweepSpec
 
 

@@ -314,6 +314,35 @@ class SimulationResult:
             save_figure(fig, path)
         return fig
 
+    def __repr__(self) -> str:
+        """One line: the run and its headline numbers (not the arrays)."""
+        d = self.displacement()
+        return (f"<SimulationResult {self.params.fault.label or 'custom'} at "
+                f"{self.params.operation.speed_rpm:g} r/min: {self.plan.n_steps} steps of "
+                f"{self.plan.dt_s:.3g} s, {self.settings.backend} backend, x2 p2p "
+                f"{d['p2p_m']:.3e} m, a2 rms {self.indicators().rms:.3g} m/s^2>")
+
+    def _repr_html_(self) -> str:
+        """A short summary table for notebooks: the run, the indicators, the largest lines."""
+        import html
+
+        s = self.summary(peaks=5)
+        d, a = s["displacement"], s["acceleration"]
+        rows = [("fault", html.escape(str(s["severity"]))),
+                ("speed [r/min]", f"{s['speed_rpm']:g}"),
+                ("time step [s]", f"{s['dt_s']:.4g}"),
+                ("simulated / discarded [s]", f"{s['duration_s']:.4g} / {s['settle_s']:.4g}"),
+                ("backend", html.escape(str(s["backend"]))),
+                ("x2 mean / peak-to-peak [m]", f"{d['mean_m']:.4g} / {d['p2p_m']:.4g}"),
+                ("a2 peak / RMS [m/s²]", f"{a['peak']:.4g} / {a['rms']:.4g}"),
+                ("crest factor / kurtosis", f"{a['crest']:.4g} / {a['kurtosis']:.4g}"),
+                ("largest x2 lines", ", ".join(
+                    f"{p['frequency_hz']:.1f} Hz ({html.escape(p['label'] or '?')})"
+                    for p in s["peaks"]) or "none")]
+        body = "".join(f"<tr><th style='text-align:left'>{k}</th><td>{v}</td></tr>"
+                       for k, v in rows)
+        return f"<table><caption>millvib run</caption>{body}</table>"
+
 
 
 @dataclass(frozen=True, eq=False)

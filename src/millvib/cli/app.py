@@ -103,9 +103,11 @@ class ProgressDisplay:
     ``simulating: 30% (2.1 s)``. With ``--quiet``: nothing.
     """
 
-    def __init__(self, bar: Any | None, plain: bool) -> None:
+    def __init__(self, bar: Any | None, plain: bool,
+                 step_percent: int = PLAIN_PROGRESS_STEP_PERCENT) -> None:
         self._bar = bar
         self._plain = plain
+        self._step = step_percent
         self._start = time.perf_counter()
 
     def task(self, label: str) -> Callable[..., None]:
@@ -129,7 +131,7 @@ class ProgressDisplay:
 
         def update_plain(done: float, total: float, detail: str = "") -> None:
             percent = 100.0 * done / total if total else 100.0
-            step = int(percent // PLAIN_PROGRESS_STEP_PERCENT) * PLAIN_PROGRESS_STEP_PERCENT
+            step = int(percent // self._step) * self._step
             if step <= printed[0]:
                 return
             printed[0] = step
@@ -153,15 +155,17 @@ class ProgressDisplay:
 
 
 @contextmanager
-def progress_display(terminal: bool | None = None) -> Iterator[ProgressDisplay]:
+def progress_display(terminal: bool | None = None,
+                     step_percent: int = PLAIN_PROGRESS_STEP_PERCENT
+                     ) -> Iterator[ProgressDisplay]:
     """A :class:`ProgressDisplay` for the commands; ``terminal`` overrides the detection of
-    whether stderr is a terminal."""
+    whether stderr is a terminal; ``step_percent`` spaces the plain lines."""
     is_tty = err_console.is_terminal if terminal is None else terminal
     if _verbosity[0] < 0:
         yield ProgressDisplay(None, plain=False)
         return
     if not is_tty:
-        yield ProgressDisplay(None, plain=True)
+        yield ProgressDisplay(None, plain=True, step_percent=step_percent)
         return
     from rich.progress import (
         BarColumn,

@@ -36,7 +36,8 @@ def reproduce(
                            "not writable")
     from millvib.reproduce.pipeline import reproduce as run_reproduction
 
-    with progress_display() as display:
+    # Some thirty sweeps: in a log, one line per quarter of each is enough.
+    with progress_display(step_percent=25) as display:
 
         def progress(name: str) -> Callable[[SweepProgress], None]:
             update = display.task(name)

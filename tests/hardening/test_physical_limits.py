@@ -99,7 +99,7 @@ def test_step_coarser_than_the_rule_warns() -> None:
 def test_cli_refuses_unstable_step_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["simulate", "--dt", "1e-3"])
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
-    assert code == 2 and len(err) == 1 and "dt_s" in err[0]
+    assert code == 2 and len(err) == 1 and "--dt" in err[0]  # the flag the user typed
 
 
 def test_non_finite_state_stops_the_integration_with_time_and_state() -> None:

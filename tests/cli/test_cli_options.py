@@ -183,3 +183,19 @@ def test_plot_keeps_out_as_a_hidden_alias(run_file, tmp_path, millvib_cli):
     assert figure.exists()
     both = millvib_cli(["plot", str(run_file), "--out", str(figure), "--plot", str(figure)])
     assert both.code == 2
+
+
+def test_plot_of_an_incomplete_file_is_one_line(run_file, tmp_path, millvib_cli):
+    import xarray as xr
+
+    with xr.open_dataset(run_file, engine="h5netcdf") as ds:
+        damaged = ds.load()
+    del damaged.attrs["bpfo_hz"]
+    path = tmp_path / "incomplete.nc"
+    damaged.to_netcdf(path, engine="h5netcdf")
+    figure = tmp_path / "f.png"
+    result = millvib_cli(["plot", str(path), "--plot", str(figure)])
+    assert result.code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "incomplete.nc" in lines[0] and "Traceback" not in result.stderr
+    assert not figure.exists()

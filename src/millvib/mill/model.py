@@ -195,7 +195,7 @@ def bearing_force_at(t: ArrayLike, u_m: ArrayLike, c: ModelConstants,
         phi_de = faults.inner_fault_angle(t_arr, c.omega_s, c.inner_start)[..., None]  # (4)
     else:  # eqs. (4), (22) with the integrated angles
         roll, cage = schedule.angles(t_arr)
-        phi = kinematics.roller_angles(0.0, c.rollers, 0.0)[0] + cage[..., None]
+        phi = kinematics.roller_angles(0.0, c.rollers, 0.0) + cage[..., None]
         phi_de = np.mod(c.inner_start + roll, faults.TWO_PI)[..., None]
     length = faults.effective_contact_length(  # eqs. (6), (8)
         phi, phi_de, c.roller_length, c.inner_axial, c.inner_circ, c.outer_race_diameter

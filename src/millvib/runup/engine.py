@@ -1,0 +1,76 @@
+"""Plan and integrate a run-up with either engine.
+
+The time grid follows the resolution rule of :func:`millvib.simulate.plan_run` at the
+profile's highest speed (the shortest pit passages), over the whole profile with no settling
+part: samples t_k = k*dt for k = 0..n_steps, n_steps*dt = the profile's duration (or a user
+dt_s, with n_steps = round(duration/dt_s)). The roll and cage angles are the integrals of the
+profile's speeds (eqs. 4, 22, 23; :class:`millvib.mill.model.SpeedSchedule`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time as _time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib.integrate import kernels, rk4
+from millvib.mill import model
+from millvib.parameters import Parameters, SolverSettings
+from millvib.runup.profile import SpeedProfile
+from millvib.runup.result import RunupResult
+from millvib.simulate import RunPlan, plan_run
+
+Array = NDArray[np.float64]
+
+
+def plan_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettings) -> RunPlan:
+    """The time grid of a run-up (see the module docstring); ``settings.duration_s`` and
+    ``settings.settle_s`` are ignored: the profile sets the duration, nothing is discarded."""
+    top = params.with_speed(profile.max_rpm)
+    flat = dataclasses.replace(settings, duration_s=profile.duration_s, settle_s=0.0)
+    return plan_run(top, flat)
+
+
+def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, plan: RunPlan,
+                        progress: Callable[[int], None] | None = None) -> tuple[Array, Array]:
+    """Readable RK4 on :func:`millvib.mill.model.rhs` along ``schedule``: states
+    (n_steps + 1, 6) [m, m/s] and the bearing force at each sample [N]."""
+    states = rk4.integrate(lambda t, y: model.rhs(t, y, c, schedule), np.zeros(6), plan.dt_s,
+                           plan.n_steps, progress=progress)
+    t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
+    u = states[:, 1] - states[:, 2]
+    force = np.empty_like(t)
+    chunk = 20000
+    for i in range(0, t.size, chunk):
+        force[i:i + chunk] = model.bearing_force_at(t[i:i + chunk], u[i:i + chunk], c, schedule)
+    return states, force
+
+
+def run_up(params: Parameters | None, profile: SpeedProfile,
+           settings: SolverSettings | None = None,
+           progress: Callable[[float, float], None] | None = None) -> RunupResult:
+    """Simulate the mill from rest along ``profile`` with the fault, mill and bearing of
+    ``params`` (its own speed is not used) and return the whole run.
+
+    ``progress(simulated_s, total_s)`` is called now and then during the integration.
+    """
+    params = Parameters() if params is None else params
+    settings = SolverSettings() if settings is None else settings
+    plan = plan_runup(params, profile, settings)
+    c = model.prepare(params.with_speed(float(profile.speed_rpm[0])))
+    schedule = profile.schedule(params.bearing)
+    total = plan.duration_s
+    cb = None if progress is None else (lambda k: progress(k * plan.dt_s, total))
+    start = _time.perf_counter()
+    if settings.backend == "reference":
+        states, force = integrate_reference(c, schedule, plan, cb)
+    else:
+        states, force = kernels.integrate_one(c, plan, schedule, progress=cb)
+    elapsed = _time.perf_counter() - start
+    if progress is not None:
+        progress(total, total)
+    return RunupResult(params=params, settings=settings, profile=profile, plan=plan,
+                       states=states, bearing_force=force, elapsed_s=elapsed)

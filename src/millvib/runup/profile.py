@@ -1,0 +1,146 @@
+"""Speed profiles of a run-up: roll speed [r/min] against time [s], linear between points.
+
+A profile holds its points (time_s, speed_rpm), from t = 0 to its end; after the last point
+the speed stays at its last value. Speeds are positive (the order analysis needs a shaft angle
+that grows).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from millvib.errors import MillvibError
+from millvib.mill.model import SpeedSchedule
+from millvib.parameters import BearingGeometry
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class SpeedProfile:
+    """Roll speed ``speed_rpm`` [r/min] at the times ``time_s`` [s] (t_0 = 0, strictly
+    increasing), linear in between; at least two points. Validated on construction."""
+
+    time_s: Array
+    speed_rpm: Array
+
+    def __post_init__(self) -> None:
+        t = np.array(self.time_s, dtype=float, ndmin=1)
+        n = np.array(self.speed_rpm, dtype=float, ndmin=1)
+        if t.ndim != 1 or n.shape != t.shape:
+            raise MillvibError(f"speed profile: {t.size} times but {n.size} speeds; they must "
+                               "pair up")
+        if t.size < 2:
+            raise MillvibError("speed profile: needs at least two (time_s, speed_rpm) points")
+        if not np.all(np.isfinite(t)) or t[0] != 0.0:
+            raise MillvibError(f"speed profile: time_s = {t[0]:g} at the first point; it must "
+                               "start at 0 and be finite")
+        bad = np.flatnonzero(np.diff(t) <= 0.0)
+        if bad.size:
+            raise MillvibError(f"speed profile: time_s = {t[bad[0] + 1]:g} after {t[bad[0]]:g};"
+                               " times must increase strictly")
+        wrong = np.flatnonzero(~np.isfinite(n) | (n <= 0.0))
+        if wrong.size:
+            raise MillvibError(f"speed profile: speed_rpm = {n[wrong[0]]:g} at time_s = "
+                               f"{t[wrong[0]]:g}; allowed: positive finite speeds [r/min]")
+        t.setflags(write=False)
+        n.setflags(write=False)
+        object.__setattr__(self, "time_s", t)
+        object.__setattr__(self, "speed_rpm", n)
+
+    @classmethod
+    def ramp(cls, from_rpm: float, to_rpm: float, ramp_s: float, hold_before_s: float = 0.0,
+             hold_after_s: float = 0.0) -> SpeedProfile:
+        """Constant ``from_rpm`` for ``hold_before_s``, linear to ``to_rpm`` over ``ramp_s``,
+        then constant for ``hold_after_s`` [r/min, s]. A coast-down has to_rpm < from_rpm."""
+        for name, value, positive in (("from_rpm", from_rpm, True), ("to_rpm", to_rpm, True),
+                                      ("ramp_s", ramp_s, True),
+                                      ("hold_before_s", hold_before_s, False),
+                                      ("hold_after_s", hold_after_s, False)):
+            if not isinstance(value, int | float) or not math.isfinite(value) or (
+                    value <= 0.0 if positive else value < 0.0):
+                allowed = "positive" if positive else "zero or positive"
+                raise MillvibError(f"{name} = {value!r}: allowed: {allowed} finite numbers")
+        times = [0.0]
+        speeds = [float(from_rpm)]
+        if hold_before_s > 0.0:
+            times.append(hold_before_s)
+            speeds.append(float(from_rpm))
+        times.append(hold_before_s + ramp_s)
+        speeds.append(float(to_rpm))
+        if hold_after_s > 0.0:
+            times.append(hold_before_s + ramp_s + hold_after_s)
+            speeds.append(float(to_rpm))
+        return cls(np.array(times), np.array(speeds))
+
+    @classmethod
+    def constant(cls, speed_rpm: float, duration_s: float) -> SpeedProfile:
+        """The same speed from 0 to ``duration_s`` (a run-up that is a steady run)."""
+        return cls(np.array([0.0, duration_s]), np.array([speed_rpm, speed_rpm]))
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike[str]) -> SpeedProfile:
+        """Read a table with columns ``time_s`` and ``speed_rpm`` (a header line names them;
+        comma separated; lines starting with # are comments)."""
+        p = Path(path)
+        if not p.is_file():
+            raise MillvibError(f"speed table {str(p)!r}: no such file")
+        with p.open(newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+        if not rows:
+            raise MillvibError(f"speed table {str(p)!r}: empty; needs a header time_s,speed_rpm")
+        header = [h.strip() for h in rows[0]]
+        if "time_s" not in header or "speed_rpm" not in header:
+            raise MillvibError(f"speed table {str(p)!r}: header {','.join(header)!r}; it must "
+                               "name the columns time_s and speed_rpm")
+        it, isp = header.index("time_s"), header.index("speed_rpm")
+        times, speeds = [], []
+        for line, row in enumerate(rows[1:], start=2):
+            try:
+                times.append(float(row[it]))
+                speeds.append(float(row[isp]))
+            except (ValueError, IndexError):
+                raise MillvibError(f"speed table {str(p)!r}, row {line}: {','.join(row)!r} is "
+                                   "not two numbers time_s, speed_rpm") from None
+        try:
+            return cls(np.array(times), np.array(speeds))
+        except MillvibError as exc:
+            raise MillvibError(f"speed table {str(p)!r}: {exc}") from None
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last point [s]."""
+        return float(self.time_s[-1])
+
+    @property
+    def max_rpm(self) -> float:
+        return float(self.speed_rpm.max())
+
+    @property
+    def min_rpm(self) -> float:
+        return float(self.speed_rpm.min())
+
+    @property
+    def is_constant(self) -> bool:
+        return bool(np.all(self.speed_rpm == self.speed_rpm[0]))
+
+    def speed_at(self, t: ArrayLike) -> Array:
+        """Roll speed at times ``t`` [r/min] (linear between points, constant after)."""
+        return np.interp(np.asarray(t, dtype=float), self.time_s, self.speed_rpm)
+
+    def schedule(self, bearing: BearingGeometry) -> SpeedSchedule:
+        """The model's speed schedule (roll and cage speeds by eqs. 5, 23 at each point)."""
+        return SpeedSchedule.from_rpm(bearing, self.time_s, self.speed_rpm)
+
+    def describe(self) -> str:
+        if self.is_constant:
+            return f"constant {self.speed_rpm[0]:g} r/min for {self.duration_s:g} s"
+        return (f"{self.speed_rpm[0]:g} -> {self.speed_rpm[-1]:g} r/min over "
+                f"{self.duration_s:g} s ({self.time_s.size} points)")

@@ -256,6 +256,10 @@ def plot_file(
 
 
 def _figure_of(ds: Any, max_frequency: float) -> Any:
+    if ds.attrs.get("millvib_kind") == "runup":
+        from millvib.plotting.runup import plot_runup
+
+        return plot_runup(ds)
     kind = ds.attrs.get("sweep_kind")
     if kind is None and "time" in ds.dims:
         from millvib.analysis import fault_lines, labelled_peaks

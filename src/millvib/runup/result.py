@@ -100,13 +100,15 @@ class RunupResult:
                                           max_order)
 
     def track(self, line: str = "BPFI", name: str = "x2",
-              revolutions: float = TRACK_REVOLUTIONS) -> analysis.Track:
+              revolutions: float = TRACK_REVOLUTIONS, step_revolutions: float = 0.5
+              ) -> analysis.Track:
         """Amplitude of a bearing line (f_axis, FTF, BPFO, BPFI, 2BSF) over the run-up."""
         if line not in self.orders:
             raise MillvibError(f"line = {line!r}: allowed {', '.join(self.orders)}")
         return analysis.track_order(self.angle_signal(name), self.orders[line],
                                     (self.profile.time_s, self.profile.speed_rpm),
-                                    revolutions=revolutions)
+                                    revolutions=revolutions,
+                                    step_revolutions=step_revolutions)
 
     def to_xarray(self, window_s: float = WINDOW_S, max_frequency_hz: float = MAX_FREQUENCY_HZ,
                   max_order: float = MAX_ORDER) -> xr.Dataset:

@@ -99,6 +99,12 @@ class RunupResult:
         return analysis.resample_to_angle(self.signal(name), self.time, self.roll_angle,
                                           max_order)
 
+    @property
+    def track_revolutions(self) -> float:
+        """Tracking window of the stored tracks: TRACK_REVOLUTIONS, or half the run's
+        revolutions if it has fewer than twice that."""
+        return min(TRACK_REVOLUTIONS, 0.25 * float(self.roll_angle[-1]) / np.pi)
+
     def track(self, line: str = "BPFI", name: str = "x2",
               revolutions: float = TRACK_REVOLUTIONS, step_revolutions: float = 0.5
               ) -> analysis.Track:
@@ -137,7 +143,7 @@ class RunupResult:
             "elapsed_s": self.elapsed_s,
         }
         for line in ("BPFO", "BPFI"):
-            tr = self.track(line)
+            tr = self.track(line, revolutions=self.track_revolutions)
             i = int(np.argmax(tr.amplitude))
             out[f"{line.lower()}_peak"] = {"amplitude_m": float(tr.amplitude[i]),
                                            "speed_rpm": float(tr.speed_rpm[i]),
@@ -180,7 +186,7 @@ def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
                              "second half of the revolutions")):
         data[key] = ("order", spec, {"units": "m", "long_name": "work roll displacement order "
                                      f"spectrum, {what} (Hann, single-sided peak)"})
-    revs = min(TRACK_REVOLUTIONS, 0.5 * n_rev)
+    revs = r.track_revolutions
     tracks = {line: analysis.track_order(sig, r.orders[line],
                                          (r.profile.time_s, r.profile.speed_rpm), revs)
               for line in ("BPFO", "BPFI")}

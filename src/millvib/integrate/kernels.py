@@ -57,7 +57,6 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from millvib.errors import IntegrationError, MillvibError
 from millvib.integrate.loops import forces_loop, integrate_loop
@@ -70,6 +69,7 @@ from millvib.integrate.packing import (
     P_OMEGA_C,
     P_Z,
     POW_REL_ERROR_BOUND,
+    Array,
     pack,
     schedule_table,
     tableau_arrays,
@@ -81,7 +81,6 @@ from millvib.mill.model import ModelConstants, SpeedSchedule
 if TYPE_CHECKING:
     from millvib.simulate import RunPlan
 
-Array = NDArray[np.float64]
 _T = TypeVar("_T")
 
 

@@ -229,7 +229,7 @@ def accelerations(
 ) -> tuple[Array, Array, Array]:
     """Accelerations (x1'', x2'', x3'') of eq. (25) [m/s^2]; ``x`` and ``v`` have the three
     coordinates on their first axis, ``force`` is F_b [N]."""
-    return eom(x[0], x[1], x[2], v[0], v[1], v[2], np.asarray(force),  # type: ignore[no-any-return]
+    return eom(x[0], x[1], x[2], v[0], v[1], v[2], np.asarray(force),
                c.m1, c.m2, c.m3, c.k0, c.k1, c.k2, c.k3, c.c1, c.c2, c.c3)
 
 

@@ -149,7 +149,7 @@ def order_spectrum(sig: AngleSignal, start_rev: float = 0.0, stop_rev: float | N
     if max_order is not None:
         keep = orders <= max_order
         orders, spec = orders[keep], spec[keep]
-    return orders, spec
+    return np.asarray(orders, dtype=np.float64), spec
 
 
 @dataclass(frozen=True)

@@ -54,11 +54,19 @@ def spectrogram(x: ArrayLike, dt: float, speed_rpm: ArrayLike, window_s: float =
     """Short-time spectrum of ``x`` sampled every ``dt`` [s], with ``speed_rpm`` the roll
     speed at each sample. Frames of ``window_s`` (periodic Hann), every ``hop_s`` (default a
     quarter window), FFT of ``zero_pad`` times the window length, each frame's mean removed;
-    only frames wholly inside the signal. Frequencies up to ``max_frequency_hz``."""
+    only frames wholly inside the signal. Frequencies up to ``max_frequency_hz``; where the
+    sampling rate is over 9 times that, the signal is first low-passed (zero-phase, 8-pole
+    Butterworth at 1.5 x max_frequency_hz: below 0.2 % loss in the map) and decimated."""
     sig = np.asarray(x, dtype=float)
     speed = np.asarray(speed_rpm, dtype=float)
     if speed.shape != sig.shape:
         raise MillvibError(f"spectrogram: {sig.size} samples but {speed.size} speeds")
+    q = 1 if max_frequency_hz is None else int(1.0 / dt // (4.5 * max_frequency_hz))
+    if q >= 2:
+        sos = scipy.signal.butter(8, 1.5 * max_frequency_hz, fs=1.0 / dt, output="sos")
+        sig = scipy.signal.sosfiltfilt(sos, sig)[::q]
+        speed = speed[::q]
+        dt = dt * q
     n = round(window_s / dt)
     if n < 4 or n > sig.size:
         raise MillvibError(f"window_s = {window_s:g}: must span 4 samples to the whole signal "

@@ -1,0 +1,66 @@
+"""Fast == reference on the variants a split engine could get wrong: inner pit only, outer
+pit only, a horizontal preload y0, non-default rows, contact-law coefficient and pitch
+diameter, and a run in which the inner pit enters and leaves the load zone (whole runs,
+states and force within 1e-9 of their scale)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from millvib.bearing import faults
+from millvib.parameters import (
+    BearingGeometry,
+    CompoundFault,
+    Operation,
+    Parameters,
+    SolverSettings,
+)
+from millvib.simulate import simulate
+
+REL = 1e-9
+
+CASES = {
+    "inner only": Parameters(fault=CompoundFault(outer_width_mm=0.0, label="inner"),
+                             operation=Operation(speed_rpm=1500.0, inner_fault_start_deg=240.0)),
+    "outer only": Parameters(fault=CompoundFault(outer_width_mm=3.0, inner_axial_mm=0.0,
+                                                 label="outer"),
+                             operation=Operation(speed_rpm=1500.0)),
+    "y0 and consistent": Parameters(fault=CompoundFault.preset("de4"), formulation="consistent",
+                                    operation=Operation(speed_rpm=1500.0, preload_y0_mm=0.02,
+                                                        inner_fault_start_deg=250.0)),
+    "rows, coefficient, pitch": Parameters(
+        fault=CompoundFault.preset("de2"),
+        bearing=BearingGeometry(rows=4, stiffness_coefficient=6e4, pitch_diameter_mm=790.0,
+                                rollers=39),
+        operation=Operation(speed_rpm=1500.0, inner_fault_start_deg=260.0)),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_variant(name: str) -> None:
+    p = CASES[name]
+    settings = {b: SolverSettings(duration_s=0.006, settle_s=0.001, backend=b)
+                for b in ("reference", "fast")}
+    ref, fast = simulate(p, settings["reference"]), simulate(p, settings["fast"])
+    scale = np.max(np.abs(ref.states), axis=0)
+    assert np.all(scale > 0.0), name
+    assert np.all(np.abs(fast.states - ref.states) <= REL * scale), name
+    f_scale = float(np.max(np.abs(ref.bearing_force)))
+    assert float(np.max(np.abs(fast.bearing_force - ref.bearing_force))) <= REL * f_scale
+
+
+def test_inner_pit_crosses_both_load_zone_edges() -> None:
+    p = Parameters(fault=CompoundFault.preset("de6"),
+                   operation=Operation(speed_rpm=2300.0, inner_fault_start_deg=200.0))
+    duration = 0.012  # the pit turns 200 -> 366 deg: in at 225, out at 315
+    swept = math.radians(200.0) + 2 * math.pi * 2300.0 / 60.0 * duration
+    assert math.radians(200.0) < faults.LOAD_ZONE[0] and swept > faults.LOAD_ZONE[1]
+    ref = simulate(p, SolverSettings(duration_s=duration, settle_s=0.002, backend="reference"))
+    fast = simulate(p, SolverSettings(duration_s=duration, settle_s=0.002, backend="fast"))
+    scale = np.max(np.abs(ref.states), axis=0)
+    assert np.all(np.abs(fast.states - ref.states) <= REL * scale)
+    f_scale = float(np.max(np.abs(ref.bearing_force)))
+    assert float(np.max(np.abs(fast.bearing_force - ref.bearing_force))) <= REL * f_scale

@@ -133,3 +133,13 @@ def test_equations_of_motion_once_and_as_matrices() -> None:
         np.testing.assert_allclose(ref, expect, rtol=1e-9, atol=1e-12 * np.abs(expect).max())
         got = compiled(*x, *v, fb, c.m1, c.m2, c.m3, c.k0, c.k1, c.k2, c.k3, c.c1, c.c2, c.c3)
         assert tuple(got) == tuple(ref)  # the same function: the same floats
+
+
+def test_small_angle_cos_sin_twin() -> None:
+    d = np.concatenate([RNG.uniform(-0.05, 0.05, 5000), [0.0, -0.0, 0.0499999, -0.05, 0.05,
+                                                          0.3, -2.0, np.nan]])
+    got = np.array([scalars.small_cos_sin(float(x)) for x in d])
+    finite = ~np.isnan(d)
+    np.testing.assert_allclose(got[finite, 0], np.cos(d[finite]), rtol=0, atol=2.3e-16)
+    np.testing.assert_allclose(got[finite, 1], np.sin(d[finite]), rtol=0, atol=2.3e-16)
+    assert np.all(np.isnan(got[~finite]))

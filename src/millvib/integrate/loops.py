@@ -6,9 +6,11 @@ is :func:`millvib.mill.model.eom` itself, compiled.
 The roll and cage angles come from a speed-schedule table (rows t_i, omega_s, accel_s,
 angle_s, omega_c, accel_c, angle_c; :meth:`millvib.mill.model.SpeedSchedule.table`). With one
 constant piece the loops run the constant-speed arithmetic (cage angle omega_c*t_k per step,
-rotated by the fixed stage increments omega_c*c_i*dt); otherwise each distinct stage time
-gets its angles from its piece in closed form (:func:`~millvib.integrate.scalars.piece_angle`)
-and its own sin/cos.
+rotated by the fixed stage increments omega_c*c_i*dt). Otherwise the pit tests take each
+stage time's angles from its piece in closed form (:func:`~millvib.integrate.scalars.piece_angle`),
+and the smooth part rotates sin/cos of the cage angle at t_k by the stage increment
+omega_c(t_k)*h + a_c*h^2/2 (h = c_i*dt, :func:`~millvib.integrate.scalars.small_cos_sin`);
+a stage beyond the next knot takes sin/cos of its own angle.
 """
 
 from __future__ import annotations
@@ -79,6 +81,7 @@ from millvib.integrate.scalars import (
     jit,
     piece_angle,
     release_terms,
+    small_cos_sin,
 )
 from millvib.mill.model import eom as _eom_py
 
@@ -254,11 +257,22 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
     status = -1
     done = False
     ct0 = st0 = ct = st = 0.0
+    n_pieces = sched.shape[0]
+    t_next = w_k = a_k = 0.0
     for k in range(k_start, n_steps + 1):
         t = k * dt
         if constant:
             theta0 = oc * t
             ct0, st0 = math.cos(theta0), math.sin(theta0)
+        else:  # cage angle, speed and acceleration at t_k, and where the piece ends
+            hint = piece_index(sched, t, hint)
+            t_h = sched[hint, S_T]
+            theta0 = piece_angle(t, t_h, sched[hint, S_WC], sched[hint, S_AC],
+                                 sched[hint, S_ANG_C])
+            ct0, st0 = math.cos(theta0), math.sin(theta0)
+            a_k = sched[hint, S_AC]
+            w_k = sched[hint, S_WC] + a_k * (t - t_h)
+            t_next = sched[hint + 1, S_T] if hint + 1 < n_pieces else math.inf
         if not full and k == n_steps and not first <= k < first + n_win:
             break  # the last sample is not needed
         for i in range(n_stages):
@@ -270,18 +284,23 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
                 yi[m] = y[m] + dt * acc
             if constant:
                 ct, st = _rotate(ct0, st0, rot_c[i], rot_s[i])
+            elif ti < t_next:
+                h = tab_c[i] * dt
+                cd, sd = small_cos_sin(w_k * h + (0.5 * a_k * h) * h)
+                ct, st = _rotate(ct0, st0, cd, sd)
             if ti != t_marked:
                 if constant:
                     theta = oc * ti  # omega_c*t of eq. (22), rounded as in the reference
                     phase = start + os_ * ti
                 else:
-                    hint = piece_index(sched, ti, hint)
-                    t_i = sched[hint, S_T]
-                    phase = start + piece_angle(ti, t_i, sched[hint, S_WS], sched[hint, S_AS],
-                                                sched[hint, S_ANG_S])
-                    theta = piece_angle(ti, t_i, sched[hint, S_WC], sched[hint, S_AC],
-                                        sched[hint, S_ANG_C])
-                    ct, st = math.cos(theta), math.sin(theta)
+                    hs = piece_index(sched, ti, hint)
+                    t_i = sched[hs, S_T]
+                    phase = start + piece_angle(ti, t_i, sched[hs, S_WS], sched[hs, S_AS],
+                                                sched[hs, S_ANG_S])
+                    theta = piece_angle(ti, t_i, sched[hs, S_WC], sched[hs, S_AC],
+                                        sched[hs, S_ANG_C])
+                    if not ti < t_next:
+                        ct, st = math.cos(theta), math.sin(theta)
                 n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
                 t_marked = ti
             fb = force_sum(so, co, kj, qj, rj, terms, part, ct, st, yi[1] - yi[2], to_mm,

@@ -240,6 +240,24 @@ def piece_angle(t: float, t_i: float, omega: float, accel: float, angle_i: float
     return angle_i + (omega * tau + (0.5 * accel * tau) * tau)
 
 
+#: Below this |angle| [rad], :func:`small_cos_sin` uses its polynomials (truncation below
+#: 0.05^10/10! = 3e-20); above it, the library functions.
+SMALL_ANGLE = 0.05
+
+
+@_jit(inline=True)
+def small_cos_sin(d: float) -> tuple[float, float]:
+    """(cos d, sin d) of a small stage increment of the cage angle [rad]: Taylor polynomials
+    to d^9 for |d| < SMALL_ANGLE, math.cos/sin beyond. Twin of ``np.cos``/``np.sin``."""
+    if not abs(d) < SMALL_ANGLE:
+        return math.cos(d), math.sin(d)
+    d2 = d * d
+    c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))))
+    s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0
+                                                               - d2 * (1.0 / 362880.0)))))
+    return c, s
+
+
 @_jit(inline=True)
 def in_load_zone(phi_de: float, lo: float, hi: float) -> bool:
     """lo < phi_de < hi, the load zone of eq. (6). Twin of

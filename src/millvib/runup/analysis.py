@@ -62,7 +62,7 @@ def spectrogram(x: ArrayLike, dt: float, speed_rpm: ArrayLike, window_s: float =
     if speed.shape != sig.shape:
         raise MillvibError(f"spectrogram: {sig.size} samples but {speed.size} speeds")
     q = 1 if max_frequency_hz is None else int(1.0 / dt // (4.5 * max_frequency_hz))
-    if q >= 2:
+    if q >= 2 and max_frequency_hz is not None:
         sos = scipy.signal.butter(8, 1.5 * max_frequency_hz, fs=1.0 / dt, output="sos")
         sig = scipy.signal.sosfiltfilt(sos, sig)[::q]
         speed = speed[::q]

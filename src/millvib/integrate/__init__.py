@@ -1,1 +1,12 @@
-"""Fixed-step integrators: the readable reference RK4 and its compiled twin."""
+"""Time integration: the readable reference and its compiled twin.
+
+- :mod:`.rk4`: the classical RK4 tableau and a readable fixed-step integrator (the reference).
+- :mod:`.kernels`: the compiled engine's Python entry points (one run, batches, the bearing
+  force at given (t, u)) and its documented deviations from the reference.
+- :mod:`.packing`: the model constants as one float64 vector (the ``P_*`` layout), the speed
+  schedule's table, and the numerical constants the compiled parts share.
+- :mod:`.scalars`: scalar twins of the reference functions (contact law, angles, pit
+  geometry, release terms, roller stiffness), each naming the function it twins.
+- :mod:`.loops`: the roller workspace, pit marks, the roller sum of eq. (21), the RK4 time
+  loop around eq. (25) and the force loop.
+"""

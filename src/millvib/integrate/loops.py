@@ -11,6 +11,11 @@ stage time's angles from its piece in closed form (:func:`~millvib.integrate.sca
 and the smooth part rotates sin/cos of the cage angle at t_k by the stage increment
 omega_c(t_k)*h + a_c*h^2/2 (h = c_i*dt, :func:`~millvib.integrate.scalars.small_cos_sin`);
 a stage beyond the next knot takes sin/cos of its own angle.
+
+numba's disk cache is keyed on the source file of each compiled function, not on the files
+of the functions it inlines: after editing :mod:`.scalars`, :mod:`.packing` or
+:func:`millvib.mill.model.eom`, remove ``src/millvib/integrate/__pycache__/*.nb*`` (or touch
+this file) so the loops are compiled again.
 """
 
 from __future__ import annotations

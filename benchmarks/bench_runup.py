@@ -1,5 +1,5 @@
 """Run-up benchmark: a 30 s run-up from 100 to 2300 r/min for de3 (the command of the
-README), integration and analysis timed separately, against a steady run of the same
+README), integration (the better of two) and analysis timed separately, against a steady run of the same
 simulated length measured in this process.
 
     python benchmarks/bench_runup.py [--quick]
@@ -34,9 +34,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{load:.2f} at start")
     run_up(params, SpeedProfile.ramp(100.0, 2300.0, 0.01))  # compile or load the kernels
 
-    start = time.perf_counter()
-    result = run_up(params, profile)
-    t_int = time.perf_counter() - start
+    t_int = float("inf")
+    for _ in range(2):  # the better of two: the machine is shared
+        start = time.perf_counter()
+        result = run_up(params, profile)
+        t_int = min(t_int, time.perf_counter() - start)
     start = time.perf_counter()
     ds = result.to_xarray()
     t_ana = time.perf_counter() - start
@@ -49,9 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  total: {t_int + t_ana:.2f} s on one core for the integration")
 
     steady_settings = SolverSettings(dt_s=result.plan.dt_s, duration_s=ramp_s, settle_s=0.3)
-    start = time.perf_counter()
-    simulate(params.with_speed(2300.0), steady_settings)
-    t_steady = time.perf_counter() - start
+    t_steady = float("inf")
+    for _ in range(2):
+        start = time.perf_counter()
+        simulate(params.with_speed(2300.0), steady_settings)
+        t_steady = min(t_steady, time.perf_counter() - start)
     print(f"  steady run at 2300 r/min, same dt and length: {t_steady:.2f} s; run-up "
           f"integration / steady run = {t_int / t_steady:.2f}")
     return 0

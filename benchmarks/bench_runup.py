@@ -1,6 +1,6 @@
 """Run-up benchmark: a 30 s run-up from 100 to 2300 r/min for de3 (the command of the
-README), integration (the better of two) and analysis timed separately, against a steady run of the same
-simulated length measured in this process.
+README), integration (the better of two) and analysis timed separately, against a steady run
+of the same simulated length measured in this process.
 
     python benchmarks/bench_runup.py [--quick]
 

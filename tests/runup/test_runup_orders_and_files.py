@@ -157,3 +157,16 @@ def test_runup_command_errors(run_millvib, tmp_path: Path, args: list[str], mess
     assert res.code == 2
     assert message in res.stderr and "Traceback" not in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_runup_command_with_a_speed_table(run_millvib, tmp_path: Path) -> None:
+    (tmp_path / "coast.csv").write_text("time_s,speed_rpm\n0,700\n0.3,700\n1.3,400\n")
+    res = run_millvib(["runup", "--speed-table", "coast.csv", "--severity", "in2", "--json"])
+    assert res.code == 0, res.stderr
+    import json
+
+    summary = json.loads(res.stdout)
+    assert summary["profile"] == "700 -> 400 r/min over 1.3 s (3 points)"
+    assert 400.0 <= summary["bpfo_peak"]["speed_rpm"] <= 700.0
+    res = run_millvib(["runup", "--speed-table", "coast.csv", "--from-rpm", "100"])
+    assert res.code == 2 and "not both" in res.stderr

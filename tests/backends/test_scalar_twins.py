@@ -143,3 +143,26 @@ def test_small_angle_cos_sin_twin() -> None:
     np.testing.assert_allclose(got[finite, 0], np.cos(d[finite]), rtol=0, atol=2.3e-16)
     np.testing.assert_allclose(got[finite, 1], np.sin(d[finite]), rtol=0, atol=2.3e-16)
     assert np.all(np.isnan(got[~finite]))
+
+
+def test_pits_near_is_exactly_when_mark_pits_can_mark() -> None:
+    """The loops skip mark_pits when pits_near is False and nothing is marked: it must then
+    have marked nothing (and it does find a candidate whenever it marks a roller)."""
+    from millvib.integrate import packing
+    from millvib.parameters import CompoundFault
+
+    p = packing.pack(model.prepare(Parameters(fault=CompoundFault.preset("de6"))))
+    args = (int(p[packing.P_Z]), True, p[packing.P_OUT_CENTRE], p[packing.P_OUT_HALF], True,
+            p[packing.P_IN_HALF], p[packing.P_ZONE_LO], p[packing.P_ZONE_HI])
+    ws0, touched = loops.workspace(p)
+    near_count = marked_count = 0
+    for theta, phase in zip(RNG.uniform(0, 200.0, 20000), RNG.uniform(0, 200.0, 20000),
+                            strict=True):
+        ws = ws0.copy()
+        n = loops.mark_pits(p, ws, touched, 0, float(theta), float(phase))
+        near = loops.pits_near(float(theta), float(phase), *args)
+        near_count += near
+        marked_count += n > 0
+        if not near:
+            assert n == 0 and np.array_equal(ws, ws0)
+    assert 0 < marked_count <= near_count < 20000

@@ -116,7 +116,7 @@ def workspace(p: Array) -> tuple[Array, NDArray[np.int64]]:
     return ws, np.zeros(2 * z, dtype=np.int64)
 
 
-@jit(inline=True)
+@jit()
 def mark_pits(p: Array, ws: Array, touched: NDArray[np.int64], n_touched: int, theta: float,
               phase: float) -> int:
     """Restore the rollers marked before, then mark those over a pit when the cage angle is
@@ -166,6 +166,29 @@ def mark_pits(p: Array, ws: Array, touched: NDArray[np.int64], n_touched: int, t
                         touched[n_touched] = jj
                         n_touched += 1
     return n_touched
+
+
+@jit(inline=True)
+def pits_near(theta: float, phase: float, z: int, has_outer: bool, out_centre: float,
+              out_half: float, has_inner: bool, in_half: float, zone_lo: float,
+              zone_hi: float) -> bool:
+    """Whether :func:`mark_pits` would find a candidate roller at cage angle ``theta`` with
+    the inner pit at ``phase`` [rad] (the same candidate ranges and zone tests). When it is
+    False and no roller is marked, :func:`mark_pits` would change nothing, and the loops skip
+    the call (most instants: no roller is near a pit)."""
+    if has_outer:
+        j0, j1 = _candidate_range(out_centre, out_half, theta, z)
+        if j1 >= j0:
+            return True
+    if has_inner:
+        approx = phase - TWO_PI * math.floor(phase * INV_TWO_PI)
+        if zone_lo - ZONE_MARGIN < approx < zone_hi + ZONE_MARGIN:
+            phi_de = phase % TWO_PI
+            if in_load_zone(phi_de, zone_lo, zone_hi):
+                j0, j1 = _candidate_range(phi_de, in_half, theta, z)
+                if j1 >= j0:
+                    return True
+    return False
 
 
 @jit(inline=True)
@@ -244,6 +267,10 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
     start, to_mm = p[P_IN_START], p[P_M_TO_MM]
     constant = is_constant(sched)
     oc, os_ = sched[0, S_WC], sched[0, S_WS]
+    z = int(p[P_Z])
+    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
+    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
+    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[W_SO], ws[W_CO], ws[W_K], ws[W_Q], ws[W_R], ws[W_TERM]
     part = np.zeros(LANES)
@@ -306,7 +333,9 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
                                         sched[hs, S_ANG_C])
                     if not ti < t_next:
                         ct, st = math.cos(theta), math.sin(theta)
-                n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
+                if n_touched > 0 or pits_near(theta, phase, z, has_outer, out_centre, out_half,
+                                              has_inner, in_half, zone_lo, zone_hi):
+                    n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
                 t_marked = ti
             fb = force_sum(so, co, kj, qj, rj, terms, part, ct, st, yi[1] - yi[2], to_mm,
                            y0_ca, ca, p_0, rows_ca, consistent)
@@ -352,6 +381,10 @@ def forces_loop(p: Array, sched: Array, t_query: Array, u_query: Array, out: Arr
     start, to_mm = p[P_IN_START], p[P_M_TO_MM]
     constant = is_constant(sched)
     oc, os_ = sched[0, S_WC], sched[0, S_WS]
+    z = int(p[P_Z])
+    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
+    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
+    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[W_SO], ws[W_CO], ws[W_K], ws[W_Q], ws[W_R], ws[W_TERM]
     part = np.zeros(LANES)
@@ -375,7 +408,9 @@ def forces_loop(p: Array, sched: Array, t_query: Array, u_query: Array, out: Arr
                 theta = piece_angle(ti, t_i, sched[hint, S_WC], sched[hint, S_AC],
                                     sched[hint, S_ANG_C])
                 ct, st = math.cos(theta), math.sin(theta)
-            n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
+            if n_touched > 0 or pits_near(theta, phase, z, has_outer, out_centre, out_half,
+                                          has_inner, in_half, zone_lo, zone_hi):
+                n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
             t_marked = ti
         out[k] = force_sum(so, co, kj, qj, rj, terms, part, ct, st, u_query[k], to_mm,
                            y0_ca, ca, p_0, rows_ca, consistent)

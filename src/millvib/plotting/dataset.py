@@ -1,5 +1,5 @@
 """The figure of a saved result file: a run (Fig. 5 pair), a waterfall (Figs. 8-19), an
-indicator sweep (Fig. 20) or a design map (Fig. 21), chosen from what the Dataset holds."""
+indicator sweep (Fig. 20), a design map (Fig. 21) or a run-up, chosen from what the Dataset holds."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
-DatasetKind = Literal["run", "waterfall", "design", "indicators"]
+DatasetKind = Literal["run", "runup", "waterfall", "design", "indicators"]
 
 #: Peaks labelled in the spectrum of a run figure.
 RUN_FIGURE_PEAKS = 8
@@ -21,6 +21,8 @@ def dataset_kind(ds: xr.Dataset) -> DatasetKind:
     """What a millvib Dataset holds: one run, or the kind of sweep.
 
     Raises :class:`MillvibError` for a Dataset that is neither."""
+    if ds.attrs.get("millvib_kind") == "runup":
+        return "runup"
     kind = ds.attrs.get("sweep_kind")
     if kind is None:
         if "time" in ds.dims:
@@ -43,6 +45,10 @@ def figure_of_dataset(ds: xr.Dataset, max_frequency_hz: float = 1000.0) -> Figur
     """
     kind = dataset_kind(ds)
     a = ds.attrs
+    if kind == "runup":
+        from millvib.plotting.runup import plot_runup
+
+        return plot_runup(ds)
     if kind == "run":
         from millvib.analysis import fault_lines, labelled_peaks
         from millvib.plotting.run import plot_run

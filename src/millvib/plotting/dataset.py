@@ -1,5 +1,6 @@
 """The figure of a saved result file: a run (Fig. 5 pair), a waterfall (Figs. 8-19), an
-indicator sweep (Fig. 20), a design map (Fig. 21) or a run-up, chosen from what the Dataset holds."""
+indicator sweep (Fig. 20), a design map (Fig. 21) or a run-up, chosen from what the Dataset
+holds."""
 
 from __future__ import annotations
 

@@ -1,15 +1,25 @@
-"""Result files: runs and sweeps as xarray Datasets in NetCDF (h5netcdf) or zarr, written
-atomically, with a schema version checked on reading; figures saved atomically too."""
+"""Result files: runs and sweeps as xarray Datasets in NetCDF (h5netcdf) or zarr.
+
+* The suffix decides the format, compared without case: ``.nc`` is NetCDF (h5netcdf),
+  ``.zarr`` a zarr store; any other suffix is refused (:func:`file_format`).
+* Every result file carries the marker attribute ``millvib_file`` and a manifest of its
+  variables (dims, shape, dtype) with a SHA-256 over their values (``millvib_checksum``).
+  An existing ``--out`` that is not a millvib result of the same format is refused, never
+  replaced (:func:`check_output_path`), and reading verifies the file
+  (:func:`read_dataset`): a missing chunk, a flipped byte, a truncated file or a missing
+  variable is refused naming the file.
+* Writes are atomic (:mod:`millvib.files`): the new file or store is written and synced
+  under a temporary name in the target folder, then renamed in; free space is checked
+  first, and a full disk is one line naming the path, the old file kept.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import shutil
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,6 +27,7 @@ import numpy as np
 
 from millvib import __version__
 from millvib.errors import MillvibError
+from millvib.files import atomic_folder, atomic_path, recover_folder
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -26,8 +37,13 @@ if TYPE_CHECKING:
     from millvib.simulate import SimulationResult
 
 #: Version of the layout of millvib's result files; bumped on incompatible changes.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 SUFFIXES = (".nc", ".zarr")
+#: Value of the ``millvib_file`` attribute that marks a file millvib wrote.
+MARKER = "millvib result file"
+#: Free space kept beyond a file's estimated size [bytes], and the estimate's factor.
+SPACE_MARGIN_BYTES = 1 << 20
+SPACE_FACTOR = 1.25
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
@@ -117,85 +133,236 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
     return ds
 
 
+def file_format(path: str | os.PathLike[str], option: str = "path") -> str:
+    """``"netcdf"`` for a ``.nc`` path, ``"zarr"`` for ``.zarr`` (either case); any other
+    suffix is refused naming the path and the allowed suffixes."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".nc":
+        return "netcdf"
+    if suffix == ".zarr":
+        return "zarr"
+    raise MillvibError(f"{option} = {str(p)!r}: unknown format; allowed suffixes: "
+                       f"{', '.join(SUFFIXES)} (NetCDF or zarr, any case)")
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError, AttributeError):
+        return 255
+
+
+def _stored_attrs(path: Path) -> dict[str, Any] | None:
+    """The global attributes of an existing result file or store, None if unreadable."""
+    try:
+        if path.is_dir():
+            meta = path / "zarr.json"
+            if meta.is_file():
+                return dict(json.loads(meta.read_text(encoding="utf-8")).get("attributes", {}))
+            legacy = path / ".zattrs"
+            return dict(json.loads(legacy.read_text(encoding="utf-8"))) if legacy.is_file() \
+                else None
+        import h5netcdf
+
+        with h5netcdf.File(path, "r") as fh:
+            return dict(fh.attrs)
+    except Exception:  # anything unreadable is not a millvib file
+        return None
+
+
+def is_millvib_output(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a result file or store millvib wrote (it carries the marker)."""
+    p = Path(path)
+    attrs = _stored_attrs(p)
+    return attrs is not None and attrs.get("millvib_file") == MARKER and (
+        p.is_dir() == (file_format(p) == "zarr"))
+
+
 def check_output_path(path: str | os.PathLike[str], option: str = "--out",
-                      suffixes: tuple[str, ...] = SUFFIXES) -> Path:
-    """Refuse, before any computing, an output path millvib cannot write or whose suffix is
-    not one of ``suffixes`` (result files by default; :data:`FIGURE_SUFFIXES` for figures)."""
+                      suffixes: tuple[str, ...] = SUFFIXES, *, parts: bool = False) -> Path:
+    """Refuse, before any computing, an output path millvib cannot or must not write: a
+    suffix not in ``suffixes`` (result files by default; :data:`FIGURE_SUFFIXES` for
+    figures), a missing or unwritable folder, a name too long for the file system (with the
+    ``.parts`` suffix of a sweep's folder when ``parts``), or an existing file or folder
+    that is not a millvib result of that format (it is never replaced)."""
     p = Path(path)
     if p.suffix.lower() not in suffixes:
         raise MillvibError(f"{option} = {str(p)!r}: unknown format; allowed suffixes: "
                            f"{', '.join(suffixes)}")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
+        why = "is not a folder" if parent.exists() else "does not exist"
+        raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} {why}")
+    if not os.access(parent, os.W_OK | os.X_OK):
         raise MillvibError(f"{option} = {str(p)!r}: folder {str(parent)!r} is not writable")
+    longest = len(p.name.encode()) + (len(".parts") if parts else 0)
+    limit = _name_max(parent)
+    if longest > limit:
+        extra = " with the '.parts' suffix of its folder of finished runs" if parts else ""
+        raise MillvibError(f"{option} = {str(p)!r}: the name is {longest} bytes long{extra}; "
+                           f"allowed: at most {limit} bytes; choose a shorter name")
+    if suffixes == SUFFIXES:
+        recover_folder(p)
+        if p.exists() or p.is_symlink():
+            kind = "folder" if p.is_dir() else "file"
+            if not is_millvib_output(p):
+                raise MillvibError(f"{option} = {str(p)!r}: an existing {kind} that is not a "
+                                   f"{'zarr store' if file_format(p) == 'zarr' else 'NetCDF file'}"
+                                   " millvib wrote; it is left untouched; choose another name "
+                                   "or remove it yourself")
+    elif p.is_dir():
+        raise MillvibError(f"{option} = {str(p)!r}: an existing folder; it is left "
+                           "untouched; choose a file name")
     return p
 
 
-@contextmanager
-def atomic_file(path: Path, suffix: str = ".tmp") -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success it is renamed over ``path``, on
-    any error (or interruption) it is removed, so ``path`` is never half-written."""
-    parent = path.parent if str(path.parent) else Path(".")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
+def _canonical(values: np.ndarray) -> bytes:
+    if values.dtype.kind in "OUST":
+        return "\x1f".join(str(v) for v in values.ravel()).encode("utf-8")
+    return np.ascontiguousarray(values).tobytes()
+
+
+def content_manifest(ds: xr.Dataset) -> tuple[dict[str, Any], str]:
+    """Every variable's dims, shape and dtype kind, and a SHA-256 over their values, in the
+    form stored in the ``millvib_variables_json`` and ``millvib_checksum`` attributes."""
+    manifest: dict[str, Any] = {}
+    h = hashlib.sha256()
+    for name in sorted(str(n) for n in ds.variables):
+        var = ds.variables[name]
+        values = np.asarray(var.values)
+        kind = "str" if values.dtype.kind in "OUST" else values.dtype.str.lstrip("<>=|")
+        manifest[name] = {"dims": list(var.dims), "shape": list(values.shape), "dtype": kind}
+        h.update(f"{name}|{kind}|{values.shape}|".encode())
+        if kind != "str":
+            values = values.astype(values.dtype.newbyteorder("<"), copy=False)
+        h.update(_canonical(values))
+    return manifest, h.hexdigest()
+
+
+def estimated_size(ds: xr.Dataset) -> int:
+    """Bytes a file of ``ds`` may take on disk (data, attributes, a margin)."""
+    data = sum(int(np.asarray(v.values).nbytes) for v in ds.variables.values())
+    attrs = len(json.dumps({k: str(v) for k, v in ds.attrs.items()}))
+    return int(SPACE_FACTOR * (data + attrs)) + 64 * 1024
+
+
+def _check_space(ds: xr.Dataset, p: Path, parent: Path) -> None:
+    need = estimated_size(ds)
     try:
-        yield tmp
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        free = shutil.disk_usage(parent).free
+    except OSError:
+        return
+    if free < need + SPACE_MARGIN_BYTES:
+        raise MillvibError(f"cannot write {str(p)!r}: about {need / 2**20:.3g} MiB needed but "
+                           f"{free / 2**20:.3g} MiB free in {str(parent)!r}; nothing was "
+                           "written; free some space")
 
 
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
-    """Write ``ds`` to NetCDF (.nc, h5netcdf) or zarr (.zarr) atomically: into a temporary
-    file beside the target, then renamed over it."""
+    """Write ``ds`` to NetCDF (.nc, h5netcdf) or zarr (.zarr), either case, atomically: a
+    temporary file or store in the target folder, synced, then renamed in (a zarr store is
+    swapped: old one aside, new one in, old one removed). The marker, the manifest and the
+    checksum are added to the attributes of what is written. An existing target that is not
+    a millvib result is refused; so is a write that would not fit on the disk."""
     p = Path(path)
+    fmt = file_format(p, "path")
     parent = p.parent if str(p.parent) else Path(".")
-    if p.suffix == ".zarr":
-        tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", dir=parent))
-        try:
+    check_output_path(p, "path")
+    ds = ds.copy(deep=False)
+    for key in _INTEGRITY:
+        ds.attrs.pop(key, None)
+    manifest, checksum = content_manifest(ds)
+    ds.attrs.update({"millvib_file": MARKER, "millvib_variables_json": json.dumps(manifest),
+                     "millvib_checksum": checksum})
+    _check_space(ds, p, parent)
+    if fmt == "zarr":
+        with atomic_folder(p) as tmp:
             ds.to_zarr(tmp, mode="w", consolidated=False)
-            if p.exists():
-                shutil.rmtree(p)
-            os.replace(tmp, p)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
         return p
-    with atomic_file(p) as tmp:
+    with atomic_path(p) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
     return p
 
 
+#: Attributes that make a file verifiable; added on writing, removed after reading.
+_INTEGRITY = ("millvib_file", "millvib_variables_json", "millvib_checksum")
+
+
+def _damaged(p: Path, why: str) -> MillvibError:
+    return MillvibError(f"{str(p)!r}: damaged or incomplete result file ({why}); write it "
+                        "again with the command that made it")
+
+
+def verify_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> None:
+    """Check a loaded Dataset against the manifest and checksum recorded at write time."""
+    p = Path(path)
+    try:
+        expected = json.loads(str(ds.attrs.get("millvib_variables_json", "")))
+    except ValueError:
+        raise _damaged(p, "no readable manifest of its variables") from None
+    manifest, checksum = content_manifest(ds)
+    for name, info in expected.items():
+        if name not in manifest:
+            raise _damaged(p, f"variable {name!r} is missing")
+        if manifest[name]["shape"] != info["shape"] or manifest[name]["dims"] != info["dims"]:
+            raise _damaged(p, f"variable {name!r} has shape {tuple(manifest[name]['shape'])}, "
+                           f"expected {tuple(info['shape'])}")
+    if checksum != ds.attrs.get("millvib_checksum"):
+        raise _damaged(p, "its data do not match the checksum recorded when it was written")
+
+
 def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
-    """Open a millvib result file, refusing one of another schema version."""
+    """Open a millvib result file, load it and verify it (see :func:`verify_dataset`);
+    refuse one of another schema version, another format than its suffix says, or a
+    damaged one, naming the file (:class:`~millvib.errors.MillvibError`)."""
     import xarray as xr
 
     p = Path(path)
     if not p.exists():
         raise MillvibError(f"file {str(p)!r} does not exist")
-    ds = (xr.open_zarr(p, consolidated=False) if p.suffix == ".zarr"
-          else xr.open_dataset(p, engine="h5netcdf"))
+    fmt = file_format(p, "file")
+    try:
+        if fmt == "zarr":
+            if not p.is_dir():
+                raise _damaged(p, "a .zarr name but not a zarr store (folder)")
+            ds = xr.open_zarr(p, consolidated=False)
+        else:
+            if p.is_dir():
+                raise _damaged(p, "a .nc name but a folder")
+            ds = xr.open_dataset(p, engine="h5netcdf")
+    except MillvibError:
+        raise
+    except Exception as exc:  # any failure to open is a damaged file
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise _damaged(p, f"cannot be opened: {first[:120]}") from None
     version = ds.attrs.get("millvib_schema_version")
     if version != SCHEMA_VERSION:
         ds.close()
+        how = ("; it was written by an older millvib: write it again with the command that "
+               "made it" if isinstance(version, int | np.integer) and version < SCHEMA_VERSION
+               else "")
         raise MillvibError(
             f"{str(p)!r}: result schema version {version!r} is not supported by millvib "
-            f"{__version__} (expects {SCHEMA_VERSION})"
+            f"{__version__} (expects {SCHEMA_VERSION}){how}"
         )
-    return ds
+    try:
+        loaded = ds.load()
+    except Exception as exc:  # a chunk that cannot be read
+        ds.close()
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise _damaged(p, f"data cannot be read: {first[:120]}") from None
+    ds.close()
+    verify_dataset(loaded, p)
+    for key in _INTEGRITY:  # recorded for the file, not part of its content
+        loaded.attrs.pop(key, None)
+    return loaded
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> Path:
     """Save a figure atomically; the format follows the suffix (.png, .pdf, .svg)."""
     p = Path(path)
-    with atomic_file(p, suffix=p.suffix) as tmp:
+    with atomic_path(p, suffix=p.suffix) as tmp:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
     return p
 
@@ -203,6 +370,6 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> Pa
 def write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write a text file atomically (temporary file beside it, then rename)."""
     p = Path(path)
-    with atomic_file(p) as tmp:
+    with atomic_path(p) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return p

@@ -9,6 +9,7 @@ import xarray as xr
 
 from millvib import Parameters, SolverSettings, simulate
 from millvib.cli import main
+from millvib.errors import MillvibError
 from millvib.io import SCHEMA_VERSION, read_dataset, write_dataset
 
 SHORT = SolverSettings(duration_s=0.05, settle_s=0.02, backend="fast")
@@ -57,7 +58,7 @@ def test_failed_write_leaves_no_file(run_file: Path, tmp_path: Path,
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(xr.Dataset, "to_netcdf", fail)
-    with pytest.raises(OSError):
+    with pytest.raises(MillvibError, match=r"^cannot write '.*broken\.nc': No space left"):
         write_dataset(ds, target)
     assert list(tmp_path.iterdir()) == []
 

@@ -128,7 +128,7 @@ def test_worker_killed_mid_sweep(cluster: Cluster, local: xr.Dataset, spec: Swee
 
 
 def test_unreachable_scheduler_is_one_line() -> None:
-    with pytest.raises(MillvibError, match=r"^--scheduler = 'tcp://127.0.0.1:9': cannot "
+    with pytest.raises(MillvibError, match=r"^scheduler = 'tcp://127.0.0.1:9': cannot "
                                            r"connect to the dask scheduler"):
         connect_dask("tcp://127.0.0.1:9", timeout_s=1.0)
 

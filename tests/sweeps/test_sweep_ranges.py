@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from millvib.cli.ranges import parse_range, parse_severities
 from millvib.errors import MillvibError
-from millvib.sweep import fault_label, parse_range, parse_severities
+from millvib.sweep import fault_label
 
 
 def test_speed_range_includes_stop() -> None:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from millvib.cli.ranges import parse_severities
 from millvib.errors import MillvibError
 from millvib.io import read_dataset, write_dataset
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
@@ -19,7 +20,6 @@ from millvib.sweep import (
     Axis,
     SweepSpec,
     make_spec,
-    parse_severities,
     plan_sweep,
     run_sweep,
 )
@@ -62,7 +62,7 @@ def test_layout(waterfall: xr.Dataset) -> None:
 def test_provenance(waterfall: xr.Dataset, spec: SweepSpec) -> None:
     attrs = waterfall.attrs
     assert attrs["backend"] == "reference"
-    assert attrs["millvib_schema_version"] == 1
+    assert attrs["millvib_schema_version"] == 2
     assert attrs["sweep_kind"] == "waterfall"
     assert attrs["sweep_digest"] == spec.digest
     assert attrs["settings.duration_s"] == 0.35 and attrs["settings.settle_s"] == 0.25
@@ -153,10 +153,11 @@ def test_digest_follows_everything_that_changes_results() -> None:
     assert digest(base=Parameters().with_fault(CompoundFault.preset("de2"))) != first
 
 
-def test_invalid_point_names_the_flag() -> None:
+def test_invalid_point_names_the_parameter() -> None:
+    # The library names the parameter; the command line maps it to its flag (test_sweep_cli).
     spec = SweepSpec(base=Parameters(), settings=dataclasses.replace(TINY, duration_s=0.2),
-                     axes=(Axis("rollers", (34, 2), "--rollers"),))
-    with pytest.raises(MillvibError, match=r"^--rollers value 2: rollers = 2: .*3"):
+                     axes=(Axis("rollers", (34, 2)),))
+    with pytest.raises(MillvibError, match=r"^rollers value 2: rollers = 2: .*3"):
         plan_sweep(spec)
 
 
@@ -168,7 +169,7 @@ def test_spec_needs_a_fixed_duration() -> None:
 def test_max_frequency_beyond_nyquist_is_refused() -> None:
     spec = make_spec(Parameters(), TINY, {"speed_rpm": [100]}, 1e6, duration_s=0.2,
                      settle_s=0.1)
-    with pytest.raises(MillvibError, match=r"^--max-frequency = 1e\+06: above the Nyquist"):
+    with pytest.raises(MillvibError, match=r"^max_frequency_hz = 1e\+06: above the Nyquist"):
         plan_sweep(spec)
 
 
@@ -194,5 +195,5 @@ def test_severity_axis_takes_preset_names() -> None:
     axis = Axis("severity", ("de1", "in2", "2/2.5/3.5", CompoundFault.preset("healthy")))
     assert axis.coordinate() == ["de1", "in2", "2/2.5/3.5", "healthy"]
     assert axis.values[1] == CompoundFault.preset("in2")
-    with pytest.raises(MillvibError, match="unknown severity 'de9'"):
+    with pytest.raises(MillvibError, match="severity = 'de9': unknown severity"):
         Axis("severity", ("de9",))

@@ -26,8 +26,17 @@ from rich.progress import (
 from rich.table import Table
 from rich.text import Text
 
-from millvib.cli.app import app, check_writable, err_console, one_line_warnings, out, replace
+from millvib.cli.app import (
+    app,
+    check_writable,
+    emit_json,
+    err_console,
+    one_line_warnings,
+    out,
+    replace,
+)
 from millvib.cli.commands import ConfigOption, load, with_speed
+from millvib.cli.ranges import flag_names, parse_range, parse_severities
 from millvib.errors import MillvibError
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 
@@ -35,7 +44,7 @@ if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
-    from millvib.sweep import Axis, SweepProgress, SweepSpec
+    from millvib.sweep import Axis, SweepDivergedError, SweepProgress, SweepSpec
 
 
 OutOption = Annotated[Path, typer.Option(
@@ -44,7 +53,7 @@ OutOption = Annotated[Path, typer.Option(
 PlotOption = Annotated[Path | None, typer.Option(
     "--plot", help="Also write the figure (.png, .pdf, .svg).")]
 BackendOption = Annotated[str | None, typer.Option(
-    "--backend", help="reference or fast (default: the config's, else reference).")]
+    "--backend", help="fast or reference (default: the config's, else fast).")]
 MaxFrequencyOption = Annotated[float, typer.Option(
     "--max-frequency", help="Upper end of the stored spectra [Hz].")]
 SchedulerOption = Annotated[str | None, typer.Option(
@@ -64,6 +73,34 @@ WorkersOption = Annotated[int | None, typer.Option(
 ChunkOption = Annotated[int | None, typer.Option(
     "--chunk-size", help="Runs per task handed to run_many (default: 1 for the reference "
     "backend, a batch for the fast one).")]
+JsonOption = Annotated[bool, typer.Option(
+    "--json", help="Print a JSON summary of what was written (path, dims, sizes, and each "
+    "point's results) instead of the tables.")]
+MaxPointsOption = Annotated[int, typer.Option(
+    "--max-points", help="Refuse a sweep of more points than this.")]
+MaxStepsOption = Annotated[float, typer.Option(
+    "--max-steps", help="Refuse a sweep of more integration steps (all points) than this.")
+    ]
+MaxMemoryOption = Annotated[float, typer.Option(
+    "--max-memory", help="Refuse a sweep whose estimated memory exceeds this [GiB].")]
+DaskTimeoutOption = Annotated[float, typer.Option(
+    "--dask-timeout", help="Give up a dask sweep after this long without any connected "
+    "worker [s]; finished runs are kept.")]
+
+
+class Limits:
+    """The work bounds and the dask timeout of one sweep command."""
+
+    def __init__(self, max_points: int, max_steps: float, max_memory_gib: float,
+                 dask_timeout_s: float) -> None:
+        for flag, value in (("--max-points", max_points), ("--max-steps", max_steps),
+                            ("--max-memory", max_memory_gib),
+                            ("--dask-timeout", dask_timeout_s)):
+            if not (math.isfinite(value) and value > 0):
+                raise MillvibError(f"{flag} = {value:g}: must be a positive finite number")
+        self.max_points, self.max_steps = max_points, max_steps
+        self.max_memory_bytes = max_memory_gib * 2**30
+        self.dask_timeout_s = dask_timeout_s
 
 
 # --------------------------------------------------------------------------- shared steps
@@ -100,8 +137,6 @@ def _settings(settings: SolverSettings, backend: str | None, duration: float | N
 
 def _single_fault(text: str | None, base: CompoundFault, flag: str = "--severity"
                   ) -> CompoundFault:
-    from millvib.sweep import parse_severities
-
     if text is None:
         return base
     faults = parse_severities(text, flag)
@@ -112,9 +147,10 @@ def _single_fault(text: str | None, base: CompoundFault, flag: str = "--severity
 
 
 def _check_paths(out_file: Path, plot: Path | None) -> None:
+    from millvib.io import check_output_path
     from millvib.sweep import parts_folder
 
-    check_writable(out_file, "--out")
+    check_output_path(out_file, "--out", parts=True)
     parts = parts_folder(out_file)
     if parts.exists() and not parts.is_dir():
         raise MillvibError(f"--out = {str(out_file)!r}: {str(parts)!r} (where finished runs "
@@ -138,9 +174,16 @@ def _spec(base: Parameters, settings: SolverSettings, axes: list[Axis], max_freq
                      max_frequency_hz=max_frequency, kind=kind)
 
 
+def _diverged(exc: SweepDivergedError) -> MillvibError:
+    return MillvibError(
+        f"sweep point {exc.point or exc.index}: {exc.detail}; the sweep commands have no "
+        "--dt: set a smaller dt_s, or a larger steps_per_period or steps_per_event, in the "
+        "[run] section of a --config file (or sweep a smaller range)")
+
+
 def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str | None,
-             scheduler_file: Path | None, workers: int | None, chunk_size: int | None
-             ) -> tuple[xr.Dataset, float]:
+             scheduler_file: Path | None, workers: int | None, chunk_size: int | None,
+             limits: Limits) -> tuple[xr.Dataset, float]:
     """Validate, run with a progress bar, write; returns the Dataset and the wall time [s]."""
     from millvib import sweep
 
@@ -149,18 +192,21 @@ def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str 
     _positive_int(chunk_size, "--chunk-size")
     if scheduler is not None and scheduler_file is not None:
         raise MillvibError("give either --scheduler or --scheduler-file, not both")
-    with one_line_warnings():
-        plan = sweep.plan_sweep(spec)
+    with one_line_warnings(), flag_names():
+        plan = sweep.plan_sweep(spec, max_points=limits.max_points,
+                                max_steps=limits.max_steps,
+                                max_memory_bytes=limits.max_memory_bytes)
     client = None
     if scheduler is not None or scheduler_file is not None:
-        client = sweep.connect_dask(scheduler, scheduler_file)
+        with flag_names():
+            client = sweep.connect_dask(scheduler, scheduler_file)
     start = time.perf_counter()
     try:
         columns = (TextColumn(f"{spec.kind} ({spec.settings.backend})"), BarColumn(),
                    TaskProgressColumn(), TextColumn("{task.fields[runs]}"),
                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
-        with one_line_warnings(), Progress(*columns, console=err_console,
-                                           transient=True) as bar:
+        with one_line_warnings(), flag_names(), Progress(*columns, console=err_console,
+                                                         transient=True) as bar:
             task: list[TaskID] = []
 
             def progress(p: SweepProgress) -> None:
@@ -177,13 +223,16 @@ def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str 
             try:
                 ds, _ = sweep.run_to_file(spec, out_file, plan=plan, workers=workers,
                                           chunk_size=chunk_size, client=client,
-                                          progress=progress, notify=notify)
+                                          progress=progress, notify=notify,
+                                          dask_timeout_s=limits.dask_timeout_s)
             except sweep.SweepInterrupted as exc:
                 bar.stop()
                 where = f" in {exc.folder}" if exc.folder is not None else ""
                 err_console.print(f"interrupted: {exc.kept} of {exc.total} runs kept{where}; "
                                   "run the same command again to resume", markup=False)
                 raise SystemExit(130) from None
+            except sweep.SweepDivergedError as exc:
+                raise _diverged(exc) from None
     finally:
         if client is not None:
             client.close()
@@ -199,7 +248,11 @@ def _save_plot(fig: Figure, plot: Path | None) -> None:
     save_figure(fig, plot)
 
 
-def _wrote(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float) -> None:
+def _wrote(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float,
+           json: bool) -> None:
+    if json:
+        emit_json(summary(ds, out_file, plot, elapsed))
+        return
     n = int(ds["p2p"].size)
     out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "
               f"{ds.attrs['settings.duration_s']:g} s simulated each (first "
@@ -208,6 +261,40 @@ def _wrote(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float) ->
               markup=False)
     if plot is not None:
         out.print(f"wrote {plot}", markup=False)
+
+
+#: The per-point results of the JSON summary: variable -> JSON key (with its unit).
+_JSON_POINT = {"p2p": "x2_p2p_m", "mean": "x2_mean_m", "peak": "a2_peak_m_s2",
+               "rms": "a2_rms_m_s2", "crest": "a2_crest", "kurtosis": "a2_kurtosis",
+               "dt_s": "dt_s", "n_steps": "n_steps"}
+
+
+def summary(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float
+            ) -> dict[str, Any]:
+    """What a sweep command wrote, as JSON-ready data: the file, its dims and sizes, the
+    swept coordinates, and each point's scalar results (C order over the dims)."""
+    import numpy as np
+
+    dims = [str(d) for d in ds["p2p"].dims]
+    points = []
+    for index in np.ndindex(*ds["p2p"].shape):
+        point: dict[str, Any] = {d: ds[d].values[k].item() for d, k in zip(dims, index,
+                                                                             strict=True)}
+        for name, key in _JSON_POINT.items():
+            if name in ds:
+                point[key] = ds[name].values[index].item()
+        points.append(point)
+    return {
+        "path": str(out_file), "format": "zarr" if out_file.suffix.lower() == ".zarr"
+        else "netcdf", "plot": None if plot is None else str(plot),
+        "kind": ds.attrs.get("sweep_kind"), "backend": ds.attrs.get("backend"),
+        "dims": dims, "sizes": {str(k): int(v) for k, v in ds.sizes.items()},
+        "coords": {d: ds[d].values.tolist() for d in dims},
+        "duration_s": ds.attrs.get("settings.duration_s"),
+        "settle_s": ds.attrs.get("settings.settle_s"), "window_s": ds.attrs.get("window_s"),
+        "max_frequency_hz": ds.attrs.get("max_frequency_hz"), "wall_s": elapsed,
+        "points": points,
+    }
 
 
 def _where(ds: xr.Dataset, name: str, index: tuple[int, ...]) -> str:
@@ -247,23 +334,33 @@ def waterfall(
     settle: SettleOption = None,
     workers: WorkersOption = None,
     chunk_size: ChunkOption = None,
+    json: JsonOption = False,
+    max_points: MaxPointsOption = 100_000,
+    max_steps: MaxStepsOption = 2e10,
+    max_memory: MaxMemoryOption = 8.0,
+    dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
     """Spectra of the work roll displacement against roll speed (Figs. 8-19)."""
-    from millvib.sweep import Axis, largest_near, parse_range, reference_lines
+    from millvib.sweep import Axis, largest_near, reference_lines
 
+    limits = Limits(max_points, max_steps, max_memory, dask_timeout)
     params, settings = load(config)
     params = replace(params, {}, fault=_single_fault(severity, params.fault))
     settings = _settings(settings, backend, duration, settle)
-    axis = Axis("speed_rpm", parse_range(speeds, "--speeds", example="100:2300:10"), "--speeds")
-    spec = _spec(params, settings, [axis], max_frequency, "waterfall")
-    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    with flag_names():
+        axis = Axis("speed_rpm", parse_range(speeds, "--speeds", example="100:2300:10"))
+        spec = _spec(params, settings, [axis], max_frequency, "waterfall")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
+                           limits)
     lines = reference_lines(params)
     if plot is not None:
         from millvib.plotting.waterfall import plot_waterfall
 
         _save_plot(plot_waterfall(ds, lines["slopes_hz_per_rpm"],
                                   lines["natural_frequencies_hz"]), plot)
-    _wrote(ds, out_file, plot, elapsed)
+    _wrote(ds, out_file, plot, elapsed, json)
+    if json:
+        return
     t = Table(title=f"Largest amplitudes, fault {params.fault.label or 'custom'}")
     for col in ("near", "amplitude [m]", "speed [r/min]", "frequency [Hz]"):
         t.add_column(Text(col), justify="right" if col != "near" else "left")
@@ -306,22 +403,32 @@ def indicators(
     settle: SettleOption = None,
     workers: WorkersOption = None,
     chunk_size: ChunkOption = None,
+    json: JsonOption = False,
+    max_points: MaxPointsOption = 100_000,
+    max_steps: MaxStepsOption = 2e10,
+    max_memory: MaxMemoryOption = 8.0,
+    dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
     """Peak, RMS, crest factor and kurtosis of the work roll acceleration against fault
     severity (Fig. 20)."""
-    from millvib.sweep import Axis, parse_severities
+    from millvib.sweep import Axis
 
+    limits = Limits(max_points, max_steps, max_memory, dask_timeout)
     params, settings = load(config)
     params = with_speed(params, speed)
     settings = _settings(settings, backend, duration, settle)
-    axis = Axis("severity", parse_severities(severities, "--severities"), "--severities")
-    spec = _spec(params, settings, [axis], max_frequency, "indicators")
-    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    with flag_names():
+        axis = Axis("severity", parse_severities(severities, "--severities"))
+        spec = _spec(params, settings, [axis], max_frequency, "indicators")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
+                           limits)
     if plot is not None:
         from millvib.plotting.indicators import plot_indicators
 
         _save_plot(plot_indicators(ds), plot)
-    _wrote(ds, out_file, plot, elapsed)
+    _wrote(ds, out_file, plot, elapsed, json)
+    if json:
+        return
     t = Table(title=f"Work roll acceleration at {params.operation.speed_rpm:g} r/min "
                     "(steady window)")
     for col in ("severity", "peak [m/s^2]", "RMS [m/s^2]", "crest", "kurtosis", "x2 p2p [m]"):
@@ -355,28 +462,38 @@ def design(
     settle: SettleOption = None,
     workers: WorkersOption = None,
     chunk_size: ChunkOption = None,
+    json: JsonOption = False,
+    max_points: MaxPointsOption = 100_000,
+    max_steps: MaxStepsOption = 2e10,
+    max_memory: MaxMemoryOption = 8.0,
+    dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
     """Work roll displacement fluctuation (peak-to-peak) over roller count and contact angle
     (Fig. 21)."""
     import numpy as np
 
-    from millvib.sweep import Axis, parse_range
+    from millvib.sweep import Axis
 
+    limits = Limits(max_points, max_steps, max_memory, dask_timeout)
     params, settings = load(config)
     params = with_speed(params, speed)
     params = replace(params, {}, fault=_single_fault(severity, params.fault))
     settings = _settings(settings, backend, duration, settle)
-    axes = [Axis("rollers", parse_range(rollers, "--rollers", integer=True, example="34:46"),
-                 "--rollers"),
-            Axis("contact_angle_deg", parse_range(angles, "--angles", example="10:14:0.5"),
-                 "--angles")]
-    spec = _spec(params, settings, axes, max_frequency, "design")
-    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size)
+    with flag_names():
+        axes = [Axis("rollers", parse_range(rollers, "--rollers", integer=True,
+                                            example="34:46")),
+                Axis("contact_angle_deg", parse_range(angles, "--angles",
+                                                      example="10:14:0.5"))]
+        spec = _spec(params, settings, axes, max_frequency, "design")
+    ds, elapsed = _execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
+                           limits)
     if plot is not None:
         from millvib.plotting.design import plot_design
 
         _save_plot(plot_design(ds), plot)
-    _wrote(ds, out_file, plot, elapsed)
+    _wrote(ds, out_file, plot, elapsed, json)
+    if json:
+        return
     p2p = ds["p2p"].values
     lo = np.unravel_index(int(np.nanargmin(p2p)), p2p.shape)
     hi = np.unravel_index(int(np.nanargmax(p2p)), p2p.shape)

@@ -1,0 +1,180 @@
+"""One atomic writer for every file millvib writes (result files, figures, text, sweep parts).
+
+A file is written under a temporary name in its target folder, flushed and fsynced, then
+renamed over the target and the folder fsynced: a reader or a kill at any moment sees either
+the old file whole or the new one whole. A folder (a zarr store) is swapped the same way: the
+new store is written and synced under a temporary name, the old one renamed aside, the new
+one renamed in, the old one removed. A failure of the operating system (a full disk, ENOSPC)
+becomes one :class:`~millvib.errors.MillvibError` line naming the user's path, with the
+temporary file removed and the old file kept.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from millvib.errors import MillvibError
+
+
+def fsync_dir(folder: Path) -> None:
+    """Flush a folder's entries (renames) to disk; ignored where a file system cannot."""
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def fsync_tree(root: Path) -> None:
+    """fsync every file and folder below ``root`` (and ``root``)."""
+    for here, _dirs, names in os.walk(root):
+        for name in names:
+            fd = os.open(os.path.join(here, name), os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        fsync_dir(Path(here))
+
+
+def _parent(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
+class WriteError(MillvibError):
+    """A file millvib could not write (full disk, vanished folder, no permission): one line
+    naming the user's path; ``errno`` and ``strerror`` come from the OSError."""
+
+    def __init__(self, path: Path | str, exc: OSError) -> None:
+        self.path = str(path)
+        self.errno = exc.errno
+        self.strerror = exc.strerror or str(exc) or type(exc).__name__
+        super().__init__(f"cannot write {self.path!r}: {self.strerror}; nothing was changed "
+                         "there")
+
+
+def os_error(path: Path | str, exc: OSError) -> WriteError:
+    """One line for a failed write of ``path`` (the user's path, not a temporary one)."""
+    return WriteError(path, exc)
+
+
+def _public_mode(path: Path) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
+    """Yield a temporary path in the folder of ``path`` for a writer to fill; on success the
+    file is fsynced, renamed over ``path`` and the folder fsynced. On any error or
+    interruption the temporary file is removed and ``path`` is left as it was; an OSError
+    (ENOSPC included) is raised as one MillvibError line naming ``path``."""
+    target = Path(path)
+    parent = _parent(target)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name[:200]}.", suffix=suffix,
+                                        dir=parent)
+    except OSError as exc:
+        raise os_error(target, exc) from None
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        _public_mode(tmp)
+        os.replace(tmp, target)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise os_error(target, exc) from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    fsync_dir(parent)
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None]) -> Path:
+    """Write ``path`` atomically through ``write(binary_file)`` (see :func:`atomic_path`)."""
+    target = Path(path)
+    with atomic_path(target) as tmp, open(tmp, "wb") as fh:
+        write(fh)
+        fh.flush()
+    return target
+
+
+def _aside(target: Path) -> Path:
+    """Where a swap renames the old store: ``.<name>.<hash>.old`` beside it (the name cut
+    to fit the file system's limit, the hash keeping it unique)."""
+    tag = hashlib.sha256(target.name.encode()).hexdigest()[:8]
+    return target.with_name(f".{target.name[:200]}.{tag}.old")
+
+
+@contextmanager
+def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary folder beside ``path`` for a writer to fill (a zarr store); on
+    success it is fsynced, the old ``path`` (if any) renamed aside, the new one renamed in and
+    the old one removed. A kill at any moment leaves the old store whole (under its name or,
+    between the two renames, as ``.<name>.<hash>.old``, which :func:`recover_folder` puts back) or
+    the new store whole."""
+    target = Path(path)
+    parent = _parent(target)
+    recover_folder(target)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name[:200]}.", suffix=".tmp",
+                                    dir=parent))
+    except OSError as exc:
+        raise os_error(target, exc) from None
+    try:
+        yield tmp
+        fsync_tree(tmp)
+        aside = _aside(target)
+        if target.exists():
+            os.replace(target, aside)
+            fsync_dir(parent)
+        os.replace(tmp, target)
+        fsync_dir(parent)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise os_error(target, exc) from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+    fsync_dir(parent)
+
+
+def recover_folder(path: str | os.PathLike[str]) -> None:
+    """After a kill between the two renames of :func:`atomic_folder`: put the old store
+    back when the target is missing, or remove the leftover old store when the new one is in
+    place."""
+    target = Path(path)
+    aside = _aside(target)
+    if not aside.exists():
+        return
+    if target.exists():
+        shutil.rmtree(aside, ignore_errors=True)
+    else:
+        os.replace(aside, target)
+    fsync_dir(_parent(target))
+
+
+def remove_stale_temporaries(folder: Path, name: str) -> None:
+    """Remove temporary files or folders of ``name`` left in ``folder`` by a killed write."""
+    for p in folder.glob(f".{name[:200]}.*.tmp"):
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)

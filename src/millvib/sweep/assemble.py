@@ -1,0 +1,147 @@
+"""A sweep's result as an xarray Dataset, and the helpers that read it.
+
+:func:`assemble` lays the finished runs out over the grid: ``amplitude`` over (swept
+dims..., frequency_hz), the per-run scalars over the swept dims, coordinates with units and
+provenance in the attributes. :func:`reference_lines` gives the fault-line slopes and natural
+frequencies a waterfall is drawn with; :func:`largest_near` finds the largest amplitude near
+a frequency.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from millvib.errors import MillvibError
+from millvib.parameters import CompoundFault, Parameters
+from millvib.simulate import PointResult
+from millvib.sweep.spec import AXES
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from millvib.sweep.plan import SweepPlan
+
+_PER_RUN: dict[str, tuple[str, str]] = {
+    "p2p": ("m", "peak-to-peak of the steady work roll displacement x2"),
+    "mean": ("m", "mean of the steady work roll displacement x2"),
+    "peak": ("m/s^2", "peak of the steady work roll acceleration, max|a2 - mean|"),
+    "rms": ("m/s^2", "RMS of the steady work roll acceleration (mean removed)"),
+    "crest": ("1", "crest factor of the steady work roll acceleration, peak/RMS"),
+    "kurtosis": ("1", "kurtosis (Pearson, normal = 3) of the steady work roll acceleration"),
+    "dt_s": ("s", "integration time step"),
+    "n_steps": ("1", "number of integration steps from rest"),
+}
+
+
+def reference_lines(params: Parameters) -> dict[str, Any]:
+    """Data for waterfall plots: the slopes of f_axis, BPFO and BPFI against speed
+    [Hz per r/min] and the natural frequencies of the mill structure [Hz]."""
+    from millvib.bearing.kinematics import characteristic_frequencies
+    from millvib.simulate import natural_frequencies
+
+    fr = characteristic_frequencies(params.bearing, 1.0)
+    return {
+        "slopes_hz_per_rpm": {"f_axis": fr.f_axis, "BPFO": fr.bpfo, "BPFI": fr.bpfi},
+        "natural_frequencies_hz": [float(f) for f in
+                                   natural_frequencies(params)],
+    }
+
+
+def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
+    """The sweep as a Dataset: ``amplitude`` over (swept dims..., frequency_hz), the per-run
+    scalars over the swept dims, coordinates with units, provenance in the attributes."""
+    import xarray as xr
+
+    from millvib.io import provenance_attrs
+
+    spec = plan.spec
+    if len(results) != spec.size:
+        raise MillvibError(f"{len(results)} results for {spec.size} points")
+    shape, dims = spec.shape, spec.dims
+    amplitude = np.stack([np.asarray(r.amplitude, dtype=float) for r in results])
+    columns: dict[str, Any] = {
+        "p2p": [r.p2p for r in results],
+        "mean": [r.x2_mean for r in results],
+        "peak": [r.indicators.peak for r in results],
+        "rms": [r.indicators.rms for r in results],
+        "crest": [r.indicators.crest for r in results],
+        "kurtosis": [r.indicators.kurtosis for r in results],
+        "dt_s": [r.dt_s for r in results],
+        "n_steps": [r.n_steps for r in results],
+    }
+    data_vars: dict[str, Any] = {
+        "amplitude": (
+            (*dims, "frequency_hz"), amplitude.reshape((*shape, plan.n_bins)),
+            {"units": "m", "long_name": "work roll displacement amplitude spectrum (steady "
+             "window, Hann, single-sided peak)"},
+        ),
+    }
+    for name, values in columns.items():
+        units, long_name = _PER_RUN[name]
+        dtype = np.int64 if name == "n_steps" else np.float64
+        data_vars[name] = (dims, np.asarray(values, dtype=dtype).reshape(shape),
+                           {"units": units, "long_name": long_name})
+    coords: dict[str, Any] = {
+        "frequency_hz": ("frequency_hz", plan.frequency_hz,
+                         {"units": "Hz", "long_name": "frequency"}),
+    }
+    for axis in spec.axes:
+        info = AXES[axis.name]
+        # Labels as variable-length strings (fixed-width ones have no zarr v3 spec).
+        values = np.asarray(axis.coordinate(),
+                            dtype=object if axis.name == "severity" else None)
+        coords[axis.name] = (axis.name, values,
+                             {"units": info.units, "long_name": info.long_name})
+        if axis.name == "severity":
+            faults = [v for v in axis.values if isinstance(v, CompoundFault)]
+            for field, units, long_name in (
+                ("outer_width_mm", "mm", "outer pit width b"),
+                ("inner_axial_mm", "mm", "inner pit semi-axis a (along the roller)"),
+                ("inner_circumferential_mm", "mm", "inner pit semi-axis b (along the raceway)"),
+            ):
+                coords[field] = ("severity", np.array([getattr(f, field) for f in faults]),
+                                 {"units": units, "long_name": long_name})
+            coords["inner_area_mm2"] = ("severity",
+                                        np.array([f.inner_area_mm2 for f in faults]),
+                                        {"units": "mm^2", "long_name": "inner pit area S"})
+    if "speed_rpm" not in dims:
+        coords["speed_rpm"] = ((), spec.base.operation.speed_rpm,
+                               {"units": "r/min", "long_name": "roll speed n"})
+    ds = xr.Dataset(data_vars, coords=coords)
+    attrs = provenance_attrs(spec.base, spec.settings)
+    lines = reference_lines(spec.base)
+    attrs.update({
+        "sweep_kind": spec.kind,
+        "sweep_dims": " ".join(dims),
+        "sweep_spec_json": spec.to_json(),
+        "sweep_digest": spec.digest,
+        "max_frequency_hz": spec.max_frequency_hz,
+        "window_s": plan.window_s,
+        "natural_frequencies_hz": np.asarray(lines["natural_frequencies_hz"]),
+    })
+    if not {"rollers", "contact_angle_deg"} & set(dims):
+        for name, slope in lines["slopes_hz_per_rpm"].items():
+            attrs[f"{name.lower()}_hz_per_rpm"] = slope
+    ds.attrs.update(attrs)
+    return ds
+
+
+def largest_near(ds: xr.Dataset, frequency_hz: float, rel_width: float = 0.05
+                 ) -> dict[str, Any] | None:
+    """The largest amplitude within ``frequency_hz`` * (1 +- ``rel_width``) over the whole
+    sweep: its amplitude [m], frequency [Hz] and swept coordinates; None when out of range."""
+    f = ds["frequency_hz"].values
+    half = max(rel_width * frequency_hz, float(f[1] - f[0]) if f.size > 1 else 0.0)
+    band = (f >= frequency_hz - half) & (f <= frequency_hz + half)
+    if not band.any():
+        return None
+    amp = ds["amplitude"].isel(frequency_hz=np.flatnonzero(band))
+    values = amp.values
+    where = np.unravel_index(int(np.nanargmax(values)), values.shape)
+    out: dict[str, Any] = {"amplitude_m": float(values[where])}
+    for dim, k in zip(amp.dims, where, strict=True):
+        out[str(dim)] = amp[dim].values[int(k)].item()
+    return out

@@ -1,0 +1,322 @@
+"""The sweep spec: a base parameter set, one solver setting, and a grid of swept parameters.
+
+Every point is built from the base with :func:`dataclasses.replace`, so it is exactly
+traceable. All points share one total duration and settling time, hence one steady-window
+length and one frequency grid of their spectra. Errors name the swept parameter
+(``speed_rpm``, ``severity``, ...) in a :class:`SweepValueError`; the command line maps the
+parameter to its flag.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import ValidationError
+
+from millvib import __version__
+from millvib.errors import MillvibError, format_validation_error
+from millvib.parameters import (
+    INNER_SERIES,
+    PRESETS,
+    SEVERITIES,
+    CompoundFault,
+    Parameters,
+    SolverSettings,
+)
+from millvib.simulate import DEFAULT_SETTLE_S
+
+#: Steady-window length of a sweep when no duration is given [s] (1 Hz spectral bins).
+DEFAULT_WINDOW_S = 1.0
+#: Upper end of the spectra a sweep keeps, unless the user sets another [Hz].
+DEFAULT_MAX_FREQUENCY_HZ = 1000.0
+#: Most values one swept parameter may take (a guard against typing mistakes).
+MAX_AXIS_VALUES = 100_000
+#: Layout version of the parts files; part of the spec digest.
+PARTS_VERSION = 2
+
+AxisName = Literal["speed_rpm", "severity", "rollers", "contact_angle_deg", "preload_y0_mm",
+                   "preload_z0_mm"]
+AxisValue = float | int | str | CompoundFault
+
+
+class SweepValueError(MillvibError):
+    """A bad value of a swept parameter or a sweep argument; ``parameter`` is its name (the
+    message starts with it), so that a front end can show its own spelling (a flag)."""
+
+    def __init__(self, parameter: str, message: str) -> None:
+        super().__init__(f"{parameter}{message}")
+        self.parameter = parameter
+        self.rest = message
+
+
+@dataclass(frozen=True)
+class AxisInfo:
+    """What a swept parameter is: its unit, its long name, and the parameter it sets."""
+
+    units: str
+    long_name: str
+    integer: bool = False
+
+
+#: The parameters a sweep can vary, in the order they are documented.
+AXES: dict[str, AxisInfo] = {
+    "speed_rpm": AxisInfo("r/min", "roll speed n"),
+    "severity": AxisInfo("1", "compound fault (preset name, or outer width/inner semi-axes "
+                              "a/b [mm])"),
+    "rollers": AxisInfo("1", "number of rollers Z", integer=True),
+    "contact_angle_deg": AxisInfo("deg", "contact angle alpha"),
+    "preload_y0_mm": AxisInfo("mm", "initial horizontal contact deformation y0"),
+    "preload_z0_mm": AxisInfo("mm", "initial axial contact deformation z0"),
+}
+
+#: The forms of one fault in text.
+FAULT_FORMS = (f"presets {', '.join(PRESETS)}, or explicit sizes OUTER/A/B in mm (outer pit "
+               "width, inner semi-axes along the roller and the raceway), e.g. 2/2.5/3.5")
+
+
+def fault_label(fault: CompoundFault) -> str:
+    """The coordinate value of a fault: its label, else its sizes ``outer/a/b`` [mm]."""
+    if fault.label:
+        return fault.label
+    return f"{fault.outer_width_mm:g}/{fault.inner_axial_mm:g}/{fault.inner_circumferential_mm:g}"
+
+
+def preset_level(name: str) -> tuple[str, int] | None:
+    """(series, level) of a preset name such as ``"de3"`` or ``"in2"``; None otherwise."""
+    key = name.strip().lower()
+    if key in SEVERITIES or key in INNER_SERIES:
+        return key[:2], int(key[2:])
+    return None
+
+
+def parse_fault(text: str, parameter: str = "severity") -> CompoundFault:
+    """One fault from a preset name (``"de3"``, ``"healthy"``) or sizes ``"OUTER/A/B"``
+    [mm]; the label is the preset name or the sizes. Errors name ``parameter``."""
+    item = text.strip()
+    if "/" in item:
+        parts = item.split("/")
+        if len(parts) != 3:
+            raise SweepValueError(parameter, f" = {text!r}: must give three sizes OUTER/A/B; "
+                                  f"allowed: {FAULT_FORMS}")
+        try:
+            sizes = [float(p) for p in parts]
+        except ValueError:
+            raise SweepValueError(parameter, f" = {text!r}: sizes must be numbers; allowed: "
+                                  f"{FAULT_FORMS}") from None
+        try:
+            return CompoundFault(outer_width_mm=sizes[0], inner_axial_mm=sizes[1],
+                                 inner_circumferential_mm=sizes[2],
+                                 label="/".join(f"{s:g}" for s in sizes))
+        except ValidationError as exc:
+            raise SweepValueError(parameter, f" = {text!r}: {format_validation_error(exc)}"
+                                  ) from None
+    if item.lower() == "healthy":
+        return CompoundFault.preset("healthy")
+    level = preset_level(item)
+    if level is None:
+        raise SweepValueError(parameter, f" = {text!r}: unknown severity; allowed: "
+                              f"{FAULT_FORMS}")
+    return CompoundFault.preset(f"{level[0]}{level[1]}")
+
+
+def _as_int(value: Any) -> int:
+    return int(value)
+
+
+def _as_float(value: Any) -> float:
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept parameter: its name (a key of :data:`AXES`) and its values in sweep order.
+    Severity values are :class:`~millvib.parameters.CompoundFault` objects or the text
+    :func:`parse_fault` reads (``"de3"``, ``"2/2.5/3.5"``). Errors name the parameter."""
+
+    name: str
+    values: tuple[AxisValue, ...]
+
+    def __post_init__(self) -> None:
+        if self.name not in AXES:
+            raise SweepValueError("sweep axis", f" {self.name!r}: unknown; allowed: "
+                                  f"{', '.join(AXES)}")
+        if not self.values:
+            raise SweepValueError(self.name, ": no values to sweep")
+        if self.name == "severity":
+            faults: list[CompoundFault] = []
+            for v in self.values:
+                if isinstance(v, str):
+                    faults.append(parse_fault(v, self.name))
+                elif isinstance(v, CompoundFault):
+                    faults.append(v)
+                else:
+                    raise SweepValueError(self.name, ": values must be preset names, sizes "
+                                          "OUTER/A/B or CompoundFault objects")
+            object.__setattr__(self, "values", tuple(faults))
+        elif AXES[self.name].integer:
+            if not all(isinstance(v, int | np.integer) and not isinstance(v, bool)
+                       for v in self.values):
+                raise SweepValueError(self.name, ": values must be integers")
+            # One spelling of every value, so that equal grids give equal digests.
+            object.__setattr__(self, "values", tuple(_as_int(v) for v in self.values))
+        else:
+            if not all(isinstance(v, int | float | np.integer | np.floating)
+                       and not isinstance(v, bool) and math.isfinite(_as_float(v))
+                       for v in self.values):
+                raise SweepValueError(self.name, ": values must be finite numbers")
+            object.__setattr__(self, "values", tuple(_as_float(v) for v in self.values))
+        if len(self.values) > MAX_AXIS_VALUES:
+            raise SweepValueError(self.name, f": {len(self.values)} values, more than "
+                                  f"{MAX_AXIS_VALUES}")
+        coords = self.coordinate()
+        if len(set(coords)) != len(coords):
+            raise SweepValueError(self.name, ": values must not repeat")
+
+    def coordinate(self) -> list[Any]:
+        """Coordinate values: fault labels for ``severity``, numbers otherwise."""
+        if self.name == "severity":
+            return [fault_label(v) for v in self.values if isinstance(v, CompoundFault)]
+        if AXES[self.name].integer:
+            return [int(v) for v in self.values if not isinstance(v, CompoundFault)]
+        return [float(v) for v in self.values if not isinstance(v, CompoundFault)]
+
+    def to_dict(self) -> dict[str, Any]:
+        values = [dataclasses.asdict(v) if isinstance(v, CompoundFault) else v
+                  for v in self.values]
+        return {"name": self.name, "values": values}
+
+
+def _apply(params: Parameters, name: str, value: AxisValue) -> Parameters:
+    """``params`` with one swept parameter set, via :func:`dataclasses.replace`."""
+    op, bearing = params.operation, params.bearing
+    if name == "severity":
+        assert isinstance(value, CompoundFault)
+        return dataclasses.replace(params, fault=value)
+    assert not isinstance(value, CompoundFault)
+    if name in ("speed_rpm", "preload_y0_mm", "preload_z0_mm"):
+        return dataclasses.replace(
+            params, operation=dataclasses.replace(op, **{name: float(value)}))
+    if name == "rollers":
+        return dataclasses.replace(params, bearing=dataclasses.replace(bearing, rollers=int(value)))
+    if name == "contact_angle_deg":
+        return dataclasses.replace(
+            params, bearing=dataclasses.replace(bearing, contact_angle_deg=float(value)))
+    raise SweepValueError("sweep axis", f" {name!r}: unknown; allowed: {', '.join(AXES)}")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep: base parameters, settings (with a fixed ``duration_s``), the grid, and the
+    upper end of the stored spectra [Hz]. Points run over the grid in C order (the last axis
+    fastest). ``kind`` names the figure family (waterfall, indicators, design) for files."""
+
+    base: Parameters
+    settings: SolverSettings
+    axes: tuple[Axis, ...]
+    max_frequency_hz: float = DEFAULT_MAX_FREQUENCY_HZ
+    kind: str = "sweep"
+
+    def __post_init__(self) -> None:
+        names = [a.name for a in self.axes]
+        if not names:
+            raise MillvibError("a sweep needs at least one swept parameter")
+        if len(set(names)) != len(names):
+            raise MillvibError(f"sweep axes {names}: a parameter is swept twice")
+        if self.settings.duration_s is None:
+            raise MillvibError("sweep settings need a fixed duration_s, so that all spectra "
+                               "share one frequency grid (see sweep_settings)")
+        if not (math.isfinite(self.max_frequency_hz) and self.max_frequency_hz > 0):
+            raise SweepValueError("max_frequency_hz", f" = {self.max_frequency_hz:g}: must "
+                                  "be a positive finite frequency in Hz")
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.axes)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a.values) for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        return math.prod(self.shape)
+
+    def coordinates(self, index: int) -> dict[str, Any]:
+        """The swept values of point ``index``: ``{parameter: value}`` (fault labels)."""
+        where = np.unravel_index(index, self.shape)
+        return {axis.name: axis.coordinate()[int(k)]
+                for axis, k in zip(self.axes, where, strict=True)}
+
+    def describe_point(self, index: int) -> str:
+        """Point ``index`` in words: ``speed_rpm = 1200, severity = de3``."""
+        return ", ".join(f"{name} = {value:g}" if isinstance(value, float)
+                         else f"{name} = {value}"
+                         for name, value in self.coordinates(index).items())
+
+    def point(self, index: int) -> Parameters:
+        """The exact parameters of point ``index`` (C order over the grid)."""
+        params = self.base
+        for axis, k in zip(self.axes, np.unravel_index(index, self.shape), strict=True):
+            value = axis.values[int(k)]
+            try:
+                params = _apply(params, axis.name, value)
+            except ValidationError as exc:
+                shown = fault_label(value) if isinstance(value, CompoundFault) else f"{value:g}"
+                raise SweepValueError(axis.name, f" value {shown}: "
+                                      f"{format_validation_error(exc)}") from None
+        return params
+
+    def points(self) -> list[Parameters]:
+        return [self.point(i) for i in range(self.size)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Everything that determines the results (not ``kind``), as JSON-ready data."""
+        return {
+            "parts_version": PARTS_VERSION,
+            "millvib_version": __version__,
+            "base": dataclasses.asdict(self.base),
+            "settings": dataclasses.asdict(self.settings),
+            "axes": [a.to_dict() for a in self.axes],
+            "max_frequency_hz": self.max_frequency_hz,
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of :meth:`to_json`: equal digests mean bit-identical results."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()
+
+
+def sweep_settings(settings: SolverSettings, duration_s: float | None = None,
+                   settle_s: float | None = None) -> SolverSettings:
+    """``settings`` with a fixed settling time and duration [s]: the given ones, else those
+    already set, else settle 0.3 s and a 1.0 s steady window."""
+    settle = settle_s if settle_s is not None else settings.settle_s
+    settle = DEFAULT_SETTLE_S if settle is None else settle
+    duration = duration_s if duration_s is not None else settings.duration_s
+    duration = settle + DEFAULT_WINDOW_S if duration is None else duration
+    try:
+        return dataclasses.replace(settings, duration_s=float(duration), settle_s=float(settle))
+    except ValidationError as exc:
+        raise MillvibError(format_validation_error(exc)) from None
+
+
+def make_spec(base: Parameters, settings: SolverSettings,
+              grid: Mapping[str, Sequence[AxisValue]] | Sequence[Axis],
+              max_frequency_hz: float = DEFAULT_MAX_FREQUENCY_HZ, *, kind: str = "sweep",
+              duration_s: float | None = None, settle_s: float | None = None) -> SweepSpec:
+    """A spec from a grid ``{name: values}`` (or :class:`Axis` objects), forcing one
+    duration and settling time on the settings (see :func:`sweep_settings`)."""
+    axes = (tuple(grid) if not isinstance(grid, Mapping)
+            else tuple(Axis(name, tuple(values)) for name, values in grid.items()))
+    return SweepSpec(base=base, settings=sweep_settings(settings, duration_s, settle_s),
+                     axes=axes, max_frequency_hz=max_frequency_hz, kind=kind)

@@ -81,9 +81,10 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     (ENOSPC included) is raised as one MillvibError line naming ``path``."""
     target = Path(path)
     parent = _parent(target)
+    remove_stale_temporaries(target)
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name[:200]}.", suffix=suffix,
-                                        dir=parent)
+        fd, tmp_name = tempfile.mkstemp(prefix=f"{_prefix(target)}{os.getpid()}.",
+                                        suffix=suffix, dir=parent)
     except OSError as exc:
         raise os_error(target, exc) from None
     os.close(fd)
@@ -132,8 +133,9 @@ def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
     target = Path(path)
     parent = _parent(target)
     recover_folder(target)
+    remove_stale_temporaries(target)
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name[:200]}.", suffix=".tmp",
+        tmp = Path(tempfile.mkdtemp(prefix=f"{_prefix(target)}{os.getpid()}.", suffix=".tmp",
                                     dir=parent))
     except OSError as exc:
         raise os_error(target, exc) from None
@@ -171,9 +173,34 @@ def recover_folder(path: str | os.PathLike[str]) -> None:
     fsync_dir(_parent(target))
 
 
-def remove_stale_temporaries(folder: Path, name: str) -> None:
-    """Remove temporary files or folders of ``name`` left in ``folder`` by a killed write."""
-    for p in folder.glob(f".{name[:200]}.*.tmp"):
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _prefix(target: Path) -> str:
+    return f".{target.name[:200]}."
+
+
+def remove_stale_temporaries(target: Path) -> None:
+    """Remove the temporary files or folders of ``target`` left by a killed write (those of
+    processes no longer running; a write in progress elsewhere is left alone)."""
+    parent = _parent(target)
+    prefix = _prefix(target)
+    try:
+        names = [n for n in os.listdir(parent) if n.startswith(prefix)]
+    except OSError:
+        return
+    for name in names:
+        pid_text = name[len(prefix):].split(".", 1)[0]
+        if not pid_text.isdigit() or _alive(int(pid_text)):
+            continue
+        p = parent / name
         if p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
         else:

@@ -319,9 +319,11 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     import xarray as xr
 
     p = Path(path)
+    fmt = file_format(p, "file")
+    if fmt == "zarr":
+        recover_folder(p)  # a swap killed between its two renames
     if not p.exists():
         raise MillvibError(f"file {str(p)!r} does not exist")
-    fmt = file_format(p, "file")
     try:
         if fmt == "zarr":
             if not p.is_dir():

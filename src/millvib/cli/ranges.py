@@ -179,13 +179,12 @@ SWEEP_FLAGS: dict[str, str] = {
 
 
 def with_flags(message: str, flags: Mapping[str, str]) -> str:
-    """``message`` with a leading parameter name (and ``parameter = `` mentions of the
-    others, such as a limit it says to raise) replaced by its flag."""
+    """``message`` with a leading parameter name, and the name of a limit it says to raise,
+    replaced by its flag."""
     for name, flag in sorted(flags.items(), key=lambda kv: -len(kv[0])):
         if message.startswith(name + " ") or message.startswith(name + ":"):
             message = flag + message[len(name):]
         message = message.replace(f"raise {name} ", f"raise {flag} ")
-        message = message.replace(f"({name} ", f"({flag} ").replace(f", {name})", f", {flag})")
     return message
 
 

@@ -174,11 +174,14 @@ def _spec(base: Parameters, settings: SolverSettings, axes: list[Axis], max_freq
                      max_frequency_hz=max_frequency, kind=kind)
 
 
-def _diverged(exc: SweepDivergedError) -> MillvibError:
+def _diverged(exc: SweepDivergedError, settings: SolverSettings) -> MillvibError:
+    """A diverged sweep point, with the advice this command can follow (it has no --dt)."""
+    change = ("a smaller dt_s" if settings.dt_s is not None
+              else "a larger steps_per_period or steps_per_event")
     return MillvibError(
-        f"sweep point {exc.point or exc.index}: {exc.detail}; the sweep commands have no "
-        "--dt: set a smaller dt_s, or a larger steps_per_period or steps_per_event, in the "
-        "[run] section of a --config file (or sweep a smaller range)")
+        f"sweep point {exc.index} ({exc.point}) diverged: {exc.detail}; this command takes "
+        f"its time step from a --config file: set {change} in its [run] section, or sweep "
+        "a smaller range")
 
 
 def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str | None,
@@ -232,7 +235,7 @@ def _execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str 
                                   "run the same command again to resume", markup=False)
                 raise SystemExit(130) from None
             except sweep.SweepDivergedError as exc:
-                raise _diverged(exc) from None
+                raise _diverged(exc, spec.settings) from None
     finally:
         if client is not None:
             client.close()

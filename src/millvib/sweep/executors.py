@@ -243,8 +243,8 @@ def run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSetti
                         raise MillvibError(
                             f"no dask worker has been connected for {idle_timeout_s:g} s with "
                             f"{left} chunks left (the workers died?); finished runs are kept, "
-                            "start workers and run the same command again to resume "
-                            "(the wait is set by dask_timeout_s, --dask-timeout)")
+                            "start workers and run the same command again to resume, or "
+                            "raise dask_timeout_s to wait longer")
                 else:
                     lonely_since = None
                 time.sleep(poll_s)

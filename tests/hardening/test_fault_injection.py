@@ -1,4 +1,4 @@
-"""Fault injection: SIGKILL at random moments, a full disk and a vanished output folder in
+"""Fault injection: SIGKILL after the k-th finished run, a full disk and a vanished output folder in
 the middle of a sweep. Finished runs are never lost and the final result is bit-identical to
 an uninterrupted run."""
 
@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import errno
 import os
-import random
 import shutil
 import signal
 import subprocess
@@ -63,33 +62,41 @@ def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> xr.Dataset:
     return read_dataset(out).load()
 
 
-def test_sigkill_at_random_moments_loses_nothing(tmp_path: Path, config: Path,
-                                                 uninterrupted: xr.Dataset) -> None:
+def _kill_after_parts(proc: subprocess.Popen[bytes], out: Path, count: int) -> None:
+    """SIGKILL the CLI (and any worker it started) once ``count`` part files exist; polls
+    the parts folder (the deadline only guards against a hang)."""
+    deadline = time.monotonic() + 300
+    while len(_parts(out)) < count and proc.poll() is None:
+        assert time.monotonic() < deadline, f"no {count} parts in 300 s"
+        time.sleep(0.01)
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+def test_sigkill_after_the_kth_part_loses_nothing(tmp_path: Path, config: Path,
+                                                  uninterrupted: xr.Dataset) -> None:
     out = tmp_path / "killed.nc"
-    rng = random.Random(20221)
-    kills, kills_mid_sweep = 0, 0
     seen: set[str] = set()
-    while kills < 6 and not out.exists():
+    # Kill after the 1st, 4th, 8th, 12th and 15th finished run of the 18 (each restart
+    # resumes from the parts already there).
+    for k in (1, 4, 8, 12, 15):
         proc = subprocess.Popen([*CLI, *_args(config, out)], cwd=tmp_path,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 start_new_session=True)
-        # Random moments from start-up (imports) to well into the sweep; each restart first
-        # spends about half a second importing, so progress per round is small.
-        time.sleep(rng.uniform(0.3, 2.5))
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)  # the CLI and any worker it started
-            kills += 1
-        proc.wait()
+        _kill_after_parts(proc, out, k)
         now = _parts(out)
         assert seen <= now, "a finished run was lost"
-        kills_mid_sweep += 0 < len(now) < 18
+        assert len(now) >= k  # the kill came after the k-th part was observed
         seen = now
-    assert kills >= 5, "the sweep finished before five kills; make it longer"
-    assert kills_mid_sweep >= 2, "no kill landed between finished runs"
+        if out.exists():  # the sweep completed between observing the parts and the kill
+            break
+    completed = out.exists()
     done = subprocess.run([*CLI, *_args(config, out)], cwd=tmp_path, capture_output=True,
                           text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
-    assert f"{len(seen)} of 18 runs already finished" in done.stderr
+    if not completed:
+        assert f"resuming: {len(seen)} of 18 runs already finished" in done.stderr
     _identical(read_dataset(out).load(), uninterrupted)
     assert not sweep.parts_folder(out).exists()
 

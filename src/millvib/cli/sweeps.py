@@ -272,6 +272,10 @@ _JSON_POINT = {"p2p": "x2_p2p_m", "mean": "x2_mean_m", "peak": "a2_peak_m_s2",
                "dt_s": "dt_s", "n_steps": "n_steps"}
 
 
+def _plain(value: Any) -> Any:
+    return value.item() if hasattr(value, "item") else value
+
+
 def summary(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float
             ) -> dict[str, Any]:
     """What a sweep command wrote, as JSON-ready data: the file, its dims and sizes, the
@@ -281,18 +285,18 @@ def summary(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float
     dims = [str(d) for d in ds["p2p"].dims]
     points = []
     for index in np.ndindex(*ds["p2p"].shape):
-        point: dict[str, Any] = {d: ds[d].values[k].item() for d, k in zip(dims, index,
-                                                                             strict=True)}
+        point: dict[str, Any] = {d: _plain(ds[d].values[k]) for d, k in zip(dims, index,
+                                                                               strict=True)}
         for name, key in _JSON_POINT.items():
             if name in ds:
-                point[key] = ds[name].values[index].item()
+                point[key] = _plain(ds[name].values[index])
         points.append(point)
     return {
         "path": str(out_file), "format": "zarr" if out_file.suffix.lower() == ".zarr"
         else "netcdf", "plot": None if plot is None else str(plot),
         "kind": ds.attrs.get("sweep_kind"), "backend": ds.attrs.get("backend"),
         "dims": dims, "sizes": {str(k): int(v) for k, v in ds.sizes.items()},
-        "coords": {d: ds[d].values.tolist() for d in dims},
+        "coords": {d: [_plain(v) for v in ds[d].values] for d in dims},
         "duration_s": ds.attrs.get("settings.duration_s"),
         "settle_s": ds.attrs.get("settings.settle_s"), "window_s": ds.attrs.get("window_s"),
         "max_frequency_hz": ds.attrs.get("max_frequency_hz"), "wall_s": elapsed,

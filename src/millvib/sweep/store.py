@@ -135,7 +135,7 @@ class PartStore:
     def _load(self, path: Path, index: int) -> PointResult | None:
         """The run stored in ``path``, or None when the part does not verify."""
         try:
-            with np.load(path, allow_pickle=False) as data:
+            with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as data:
                 digest = str(data["digest"])
                 stored_index = int(data["index"])
                 amplitude = np.array(data["amplitude"], dtype=float)

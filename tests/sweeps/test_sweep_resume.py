@@ -218,16 +218,16 @@ def test_cli_survives_ctrl_c_and_sigkill(tmp_path: Path, tiny_config: Path, cli)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=60)
     kept_after_kill = _parts(out)
-    # Observed progress only: at least one more part than before. (The kill may land after
-    # a pending run finished too; the resume below counts what is on disk.)
-    assert kept < kept_after_kill <= 6
+    completed = out.exists()  # the last runs finished before the kill landed
+    # Observed progress only: at least one more part than before (the resume below counts
+    # what is on disk).
+    assert completed or kept < kept_after_kill <= 6
     deadline = time.monotonic() + 10
     while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(_alive(pid) for pid in workers), "worker processes outlived the sweep"
 
     # The same command finishes the rest.
-    completed = out.exists()
     done = cli.run([*args, "--out", str(out), "--workers", "1"], tmp_path)
     assert done.returncode == 0, done.stderr
     if not completed:

@@ -18,14 +18,14 @@ Modules, one job each:
   watchdog, or dask (with a timeout when the last worker dies); divergence names the point.
 * :mod:`~millvib.sweep.run` -- :func:`run_sweep` and :func:`run_to_file`: plan, resume,
   execute, assemble, write.
-* :mod:`~millvib.sweep.assemble` -- the result Dataset, the reference lines of a waterfall and
-  :func:`largest_near`.
+* :mod:`~millvib.sweep.assemble` -- the result Dataset, the reference lines of a waterfall,
+  :func:`largest_near` and the JSON-ready :func:`summarise`.
 
 Parsing of ``START:STOP:STEP`` text belongs to the command line
 (:mod:`millvib.cli.ranges`). Files are written through :mod:`millvib.files`.
 """
 
-from millvib.sweep.assemble import assemble, largest_near, reference_lines
+from millvib.sweep.assemble import assemble, largest_near, reference_lines, summarise
 from millvib.sweep.executors import (
     DASK_CONNECT_TIMEOUT_S,
     DASK_IDLE_TIMEOUT_S,
@@ -100,5 +100,6 @@ __all__ = [
     "reference_lines",
     "run_sweep",
     "run_to_file",
+    "summarise",
     "sweep_settings",
 ]

@@ -4,7 +4,7 @@
 dims..., frequency_hz), the per-run scalars over the swept dims, coordinates with units and
 provenance in the attributes. :func:`reference_lines` gives the fault-line slopes and natural
 frequencies a waterfall is drawn with; :func:`largest_near` finds the largest amplitude near
-a frequency.
+a frequency; :func:`summarise` gives a result's JSON-ready summary.
 """
 
 from __future__ import annotations
@@ -145,3 +145,37 @@ def largest_near(ds: xr.Dataset, frequency_hz: float, rel_width: float = 0.05
     for dim, k in zip(amp.dims, where, strict=True):
         out[str(dim)] = amp[dim].values[int(k)].item()
     return out
+
+
+#: The per-point results of :func:`summarise`: variable -> JSON key (with its unit).
+_JSON_POINT = {"p2p": "x2_p2p_m", "mean": "x2_mean_m", "peak": "a2_peak_m_s2",
+               "rms": "a2_rms_m_s2", "crest": "a2_crest", "kurtosis": "a2_kurtosis",
+               "dt_s": "dt_s", "n_steps": "n_steps"}
+
+
+def _plain(value: Any) -> Any:
+    return value.item() if hasattr(value, "item") else value
+
+
+def summarise(ds: xr.Dataset) -> dict[str, Any]:
+    """A sweep result as JSON-ready data: kind, backend, dims and sizes, the swept
+    coordinates, the time settings, and each point's scalar results (C order over the dims,
+    keys with units)."""
+    dims = [str(d) for d in ds["p2p"].dims]
+    points = []
+    for index in np.ndindex(*ds["p2p"].shape):
+        point: dict[str, Any] = {d: _plain(ds[d].values[k]) for d, k in zip(dims, index,
+                                                                               strict=True)}
+        for name, key in _JSON_POINT.items():
+            if name in ds:
+                point[key] = _plain(ds[name].values[index])
+        points.append(point)
+    return {
+        "kind": ds.attrs.get("sweep_kind"), "backend": ds.attrs.get("backend"),
+        "dims": dims, "sizes": {str(k): int(v) for k, v in ds.sizes.items()},
+        "coords": {d: [_plain(v) for v in ds[d].values] for d in dims},
+        "duration_s": ds.attrs.get("settings.duration_s"),
+        "settle_s": ds.attrs.get("settings.settle_s"), "window_s": ds.attrs.get("window_s"),
+        "max_frequency_hz": ds.attrs.get("max_frequency_hz"),
+        "points": points,
+    }

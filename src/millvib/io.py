@@ -67,8 +67,15 @@ def flat_attrs(prefix: str, obj: Any) -> dict[str, Any]:
 
 
 def provenance_attrs(params: Parameters, settings: SolverSettings) -> dict[str, Any]:
-    """Attributes every result file carries: schema, version, backend and every parameter."""
+    """Attributes every result file carries: the CF global attributes (``Conventions``,
+    ``title``, ``source`` with the millvib version, ``history``), schema, version, backend
+    and every parameter."""
     attrs: dict[str, Any] = {
+        "Conventions": "CF-1.10",
+        "title": "millvib run: vertical vibration of a four-high strip mill with a compound "
+                 "work-roll bearing fault",
+        "source": f"millvib {__version__}",
+        "history": f"created by millvib {__version__}",
         "millvib_schema_version": SCHEMA_VERSION,
         "millvib_version": __version__,
         "backend": settings.backend,
@@ -172,11 +179,15 @@ def _stored_attrs(path: Path) -> dict[str, Any] | None:
 
 
 def is_millvib_output(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a result file or store millvib wrote (it carries the marker)."""
+    """Whether ``path`` is a result file or store millvib wrote, of the format its suffix
+    says (it carries the marker, or the schema version of older files)."""
     p = Path(path)
     attrs = _stored_attrs(p)
-    return attrs is not None and attrs.get("millvib_file") == MARKER and (
-        p.is_dir() == (file_format(p) == "zarr"))
+    if attrs is None or p.is_dir() != (file_format(p) == "zarr"):
+        return False
+    # Files of schema version 1 carry no marker but their schema version, also written
+    # at write time.
+    return attrs.get("millvib_file") == MARKER or "millvib_schema_version" in attrs
 
 
 def check_output_path(path: str | os.PathLike[str], option: str = "--out",
@@ -341,11 +352,12 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     version = ds.attrs.get("millvib_schema_version")
     if version != SCHEMA_VERSION:
         ds.close()
+        shown = version.item() if isinstance(version, np.generic) else version
         how = ("; it was written by an older millvib: write it again with the command that "
                "made it" if isinstance(version, int | np.integer) and version < SCHEMA_VERSION
                else "")
         raise MillvibError(
-            f"{str(p)!r}: result schema version {version!r} is not supported by millvib "
+            f"{str(p)!r}: result schema version {shown!r} is not supported by millvib "
             f"{__version__} (expects {SCHEMA_VERSION}){how}"
         )
     try:

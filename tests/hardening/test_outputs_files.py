@@ -302,3 +302,28 @@ def test_unwritable_folder_is_refused(tmp_path: Path,
         assert "is not writable" in _one_line(capsys)
     finally:
         locked.chmod(0o700)
+
+
+# --------------------------------------------------------------------------- versions, CF
+
+
+def test_previous_schema_version_is_refused_with_how_to_regenerate(tmp_path: Path) -> None:
+    old = tmp_path / "old.nc"
+    ds = _dataset(1.0)
+    ds.attrs["millvib_schema_version"] = 1
+    ds.to_netcdf(old, engine="h5netcdf")  # as millvib 1 wrote it: no marker, no checksum
+    with pytest.raises(MillvibError, match=r"schema version 1 .* write it again"):
+        read_dataset(old)
+    write_dataset(_dataset(2.0), old)  # a millvib file of version 1 may be replaced
+    assert float(read_dataset(old)["amplitude"].values[0]) == 2.0
+
+
+def test_files_carry_cf_global_attributes(good: dict[str, Path]) -> None:
+    from millvib import __version__
+
+    with xr.open_dataset(good["nc"], engine="h5netcdf") as ds:  # read without millvib
+        assert ds.attrs["Conventions"].startswith("CF-")
+        assert ds.attrs["source"] == f"millvib {__version__}"
+        assert __version__ in ds.attrs["history"] and ds.attrs["title"]
+        assert ds.attrs["millvib_file"] == "millvib result file"
+        assert ds["x2"].attrs["units"] == "m"

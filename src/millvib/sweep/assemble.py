@@ -114,6 +114,8 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     attrs = provenance_attrs(spec.base, spec.settings)
     lines = reference_lines(spec.base)
     attrs.update({
+        "title": f"millvib {spec.kind} sweep over {', '.join(dims)}: vertical vibration of a "
+                 "four-high strip mill with a compound work-roll bearing fault",
         "sweep_kind": spec.kind,
         "sweep_dims": " ".join(dims),
         "sweep_spec_json": spec.to_json(),

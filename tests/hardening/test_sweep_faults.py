@@ -119,6 +119,17 @@ def test_divergence_names_the_point_in_the_api(monkeypatch: pytest.MonkeyPatch) 
     assert "try a smaller dt_s" not in str(info.value)
 
 
+def test_sweep_errors_survive_the_trip_from_a_worker_process() -> None:
+    import pickle
+
+    from millvib.sweep import SweepValueError
+
+    for error in (SweepDivergedError(4, "integration diverged at t = 0.1 s", "speed_rpm = 9"),
+                  SweepValueError("speed_rpm", " value 9: too slow")):
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is type(error) and str(back) == str(error)
+
+
 def test_divergence_in_a_batch_finds_the_point(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(sweep_executors, "run_many", _diverge_at(200.0))
     points = [Parameters().with_speed(s) for s in SPEEDS]

@@ -65,6 +65,9 @@ class SweepDivergedError(IntegrationError):
         super().__init__(f"{where}: {detail}; use a smaller time step (settings dt_s, or a "
                          "larger steps_per_period / steps_per_event)")
 
+    def __reduce__(self) -> tuple[Any, ...]:  # raised in worker processes: must pickle
+        return (type(self), (self.index, self.detail, self.point))
+
 
 def _detail(exc: IntegrationError) -> str:
     text = str(exc)
@@ -222,7 +225,7 @@ def run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSetti
              idle_timeout_s: float = DASK_IDLE_TIMEOUT_S, poll_s: float = 1.0) -> Runner:
     """Chunks as tasks on a dask cluster; stops when no worker is connected for
     ``idle_timeout_s`` seconds while tasks are pending."""
-    from distributed import as_completed
+    from distributed import wait as dask_wait
 
     futures = {}
     for chunk in chunks:
@@ -231,26 +234,27 @@ def run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSetti
                             chunk, key=key, pure=False)
         futures[fut.key] = (fut, chunk)
     try:
-        pending = as_completed([f for f, _ in futures.values()])
+        pending = [f for f, _ in futures.values()]
         lonely_since: float | None = None
-        left = len(futures)
-        while left:
-            batch = pending.next_batch(block=False)
-            if not batch:
+        while pending:
+            try:
+                done = dask_wait(pending, timeout=poll_s, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = set()
+            if not done:
                 if _workers(client) == 0:
                     lonely_since = lonely_since or time.monotonic()
                     if time.monotonic() - lonely_since > idle_timeout_s:
                         raise MillvibError(
                             f"no dask worker has been connected for {idle_timeout_s:g} s with "
-                            f"{left} chunks left (the workers died?); finished runs are kept, "
-                            "start workers and run the same command again to resume, or "
-                            "raise dask_timeout_s to wait longer")
+                            f"{len(pending)} chunks left (the workers died?); finished runs "
+                            "are kept, start workers and run the same command again to "
+                            "resume, or raise dask_timeout_s to wait longer")
                 else:
                     lonely_since = None
-                time.sleep(poll_s)
                 continue
-            for fut in batch:
-                left -= 1
+            pending = [f for f in pending if f not in done]
+            for fut in sorted(done, key=lambda f: futures[f.key][1][0]):
                 yield futures[fut.key][1], fut.result()
     except BaseException:
         client.cancel([f for f, _ in futures.values()])

@@ -7,7 +7,7 @@ one beyond these documented limits (each can be raised with an argument of
 
 * :data:`MAX_POINTS` = 100,000 points in the grid (the paper's largest sweep has 221);
 * :data:`MAX_TOTAL_STEPS` = 2e10 integration steps over all points (the paper's 221-speed
-  waterfall needs about 1e9);
+  waterfall needs about 7e7);
 * :data:`MAX_MEMORY_BYTES` = 8 GiB of estimated memory: the result arrays (points x bins of
   the spectra, and the per-point scalars) plus the arrays of the runs in progress at once
   (the whole state history of a reference run, the steady windows of a fast one).
@@ -57,7 +57,8 @@ class WorkEstimate:
     memory_bytes: int
 
     def describe(self) -> str:
-        return (f"{self.points:,} points, {self.total_steps:.3g} integration steps, about "
+        return (f"{self.points:,} point{'s' if self.points != 1 else ''}, "
+                f"{self.total_steps:.3g} integration steps, about "
                 f"{_size(self.memory_bytes)} of memory")
 
 

@@ -55,6 +55,9 @@ class SweepValueError(MillvibError):
         self.parameter = parameter
         self.rest = message
 
+    def __reduce__(self) -> tuple[Any, ...]:  # may be raised in a worker process
+        return (type(self), (self.parameter, self.rest))
+
 
 @dataclass(frozen=True)
 class AxisInfo:

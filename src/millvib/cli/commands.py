@@ -79,9 +79,9 @@ def fault_from_flags(
 ) -> CompoundFault:
     """The fault of ``--severity`` (a preset or sizes OUTER/A/B, parsed as by the sweeps)
     with ``--outer-width`` / ``--inner-axes`` overriding it."""
-    from millvib.cli.sweeps import _single_fault
+    from millvib.cli.sweep_steps import single_fault
 
-    fault = _single_fault(severity, base)
+    fault = single_fault(severity, base)
     if outer_width is None and inner_axes is None:
         return fault
     changes: dict[str, Any] = {"outer_width_mm": outer_width}

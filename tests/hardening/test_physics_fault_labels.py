@@ -10,9 +10,10 @@ import pytest
 
 from millvib import CompoundFault, Parameters
 from millvib.cli import main
+from millvib.cli.ranges import parse_severities
 from millvib.config import parse_config
 from millvib.parameters import PRESETS
-from millvib.sweep import fault_label, parse_severities
+from millvib.sweep import fault_label
 
 
 def test_api_built_faults_carry_their_own_label() -> None:

@@ -11,6 +11,8 @@ import scipy.io.wavfile
 import xarray as xr
 from bearing_signals import bearing_signal
 
+from millvib.io import SCHEMA_VERSION, write_dataset
+
 FS, SPEED = 25600.0, 1200.0
 TOP_KEYS = {"speed_rpm", "fs_hz", "duration_s", "quantity", "band_hz", "indicators",
             "detected", "lines"}
@@ -37,15 +39,13 @@ def _write(fmt: str, x: np.ndarray, folder) -> tuple[str, list[str]]:
         scipy.io.wavfile.write(p, int(FS), np.round(x / full * 30000).astype(np.int16))
         return str(p), ["--scale", repr(full / 30000)]
     if fmt in ("nc", "zarr"):
-        # The layout of a 'millvib simulate' result file, written here with xarray alone.
+        # The layout of a 'millvib simulate' result file (built here with xarray), written
+        # by millvib's writer so that it carries the marker and checksum every reader checks.
         p = folder / f"rec.{fmt}"
         ds = xr.Dataset({"a2": ("time", x, {"units": "m/s^2"})},
                         coords={"time": ("time", t, {"units": "s"})},
-                        attrs={"millvib_schema_version": 1, "settle_s": 0.0})
-        if fmt == "nc":
-            ds.to_netcdf(p, engine="h5netcdf")
-        else:
-            ds.to_zarr(p, consolidated=False)
+                        attrs={"millvib_schema_version": SCHEMA_VERSION, "settle_s": 0.0})
+        write_dataset(ds, p)
         return str(p), []
     p = folder / "rec.npy"
     np.save(p, x)

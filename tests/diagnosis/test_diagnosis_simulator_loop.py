@@ -25,6 +25,7 @@ import pytest
 import xarray as xr
 
 from millvib.analysis.spectrum import amplitude_spectrum
+from millvib.io import write_dataset
 
 RUN = ["--speed", "1000", "--duration", "1.6", "--settle", "0.3"]
 
@@ -74,7 +75,7 @@ def _with_sensor_noise(path, folder, seed):
     noisy = a + 0.1 * rms * np.random.default_rng(seed).standard_normal(a.size)
     ds["a2"] = ("time", noisy, ds["a2"].attrs)
     out = folder / f"noisy-{path.stem}-{seed}.nc"
-    ds.to_netcdf(out, engine="h5netcdf")
+    write_dataset(ds, out)  # a new checksum for the changed data
     return out
 
 

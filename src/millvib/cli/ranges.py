@@ -15,8 +15,9 @@ from typing import Any
 
 from millvib.errors import MillvibError
 from millvib.parameters import PRESETS, CompoundFault
-from millvib.sweep import MAX_AXIS_VALUES, SweepValueError, fault_label, parse_fault
-from millvib.sweep.spec import preset_level
+
+# The sweep package (numpy, xarray) loads when a grid is parsed, not when the command line
+# starts: the functions below import what they use from it.
 
 _RANGE_FORMS = ("START:STOP:STEP or START:STOP (STOP included, START <= STOP, STEP > 0, "
                 "default 1), "
@@ -56,6 +57,8 @@ def _decimal_range(item: str, flag: str, text: str, allowed: str) -> list[Decima
         raise _refuse(flag, text, f"stop {parts[1].strip()} is below start {parts[0].strip()}",
                       allowed)
     count = int((stop - start) / step) + 1
+    from millvib.sweep import MAX_AXIS_VALUES
+
     if count > MAX_AXIS_VALUES:
         raise _refuse(flag, text, f"{count} values, more than {MAX_AXIS_VALUES}", allowed)
     return [start + k * step for k in range(count)]
@@ -77,6 +80,8 @@ def _no_repeats(values: Sequence[Any], shown: Sequence[str], flag: str, text: st
         if value in seen:
             raise _refuse(flag, text, f"{name} appears twice", allowed)
         seen.add(value)
+    from millvib.sweep import MAX_AXIS_VALUES
+
     if len(values) > MAX_AXIS_VALUES:
         raise _refuse(flag, text, f"{len(values)} values, more than {MAX_AXIS_VALUES}", allowed)
 
@@ -105,6 +110,8 @@ def parse_range(text: str, flag: str = "--values", integer: bool = False,
 
 
 def _level(name: str, flag: str, text: str) -> tuple[str, int]:
+    from millvib.sweep.spec import preset_level
+
     level = preset_level(name)
     if level is None:
         raise _refuse(flag, text, f"unknown severity {name.strip()!r}", _SEVERITY_FORMS)
@@ -112,6 +119,8 @@ def _level(name: str, flag: str, text: str) -> tuple[str, int]:
 
 
 def _one_fault(item: str, flag: str, text: str) -> CompoundFault:
+    from millvib.sweep import SweepValueError, parse_fault
+
     if "/" in item:
         parts = item.split("/")
         if len(parts) != 3:
@@ -132,6 +141,8 @@ def parse_severities(text: str, flag: str = "--severities") -> tuple[CompoundFau
     """Faults from presets (``"de3"``), ranges within one series (``"de1:de6"``,
     ``"in2:in6:2"``), explicit sizes ``"OUTER/A/B"`` [mm], or a comma-separated list of these.
     Each fault's label is its preset name or its sizes; labels must not repeat."""
+    from millvib.sweep import fault_label
+
     faults: list[CompoundFault] = []
     for item in _items(text, flag, _SEVERITY_FORMS):
         parts = item.split(":")

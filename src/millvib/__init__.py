@@ -15,13 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 
 def _version() -> str:
-    """The installed distribution's version (one source of truth: the package metadata)."""
-    from importlib.metadata import PackageNotFoundError, version
+    """The installed distribution's version (from the package metadata)."""
+    from millvib.version import __version__
 
-    try:
-        return version("millvib")
-    except PackageNotFoundError:  # pragma: no cover - a source tree that is not installed
-        return "0+unknown"
+    return __version__
 
 
 #: Public name -> module that defines it.

@@ -48,13 +48,6 @@ def require_type(value: object, cls: type, name: str, what: str) -> None:
         raise TypeError(f"{name}: expected {what}, got {shown}")
 
 
-def require_params(params: object, name: str = "params") -> None:
-    from millvib.parameters import Parameters
-
-    require_type(params, Parameters, name, "a millvib.Parameters (for a preset: "
-             "Parameters(fault=CompoundFault.preset('de1')))")
-
-
 def require_count(count: object, name: str) -> int:
     if isinstance(count, bool) or not isinstance(count, int):
         raise TypeError(f"{name}: expected an integer >= 0, got {count!r}")

@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from millvib import __version__
 from millvib.errors import MillvibError
 from millvib.files import atomic_folder, atomic_path, recover_folder
+from millvib.version import __version__
 
 if TYPE_CHECKING:
     import xarray as xr

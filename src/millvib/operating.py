@@ -21,10 +21,9 @@ from millvib.errors import (
     NoMotionWarning,
     ResolutionWarning,
     ShortWindowWarning,
-    require_params,
 )
 from millvib.mill import structure
-from millvib.parameters import Parameters
+from millvib.parameters import Parameters, require_params
 
 if TYPE_CHECKING:
     from millvib.simulate import RunPlan

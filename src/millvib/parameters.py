@@ -16,7 +16,7 @@ from typing import Annotated, Literal
 from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, require_type
 from millvib.limits import (
     DEFAULT_MAX_MEMORY_MB,
     DEFAULT_MAX_STEPS,
@@ -397,3 +397,9 @@ class SolverSettings:
                 f"{self.duration_s:g} (duration is the total simulated time)"
             )
         return self
+
+
+def require_params(params: object, name: str = "params") -> None:
+    """TypeError naming the argument unless ``params`` is a :class:`Parameters`."""
+    require_type(params, Parameters, name, "a millvib.Parameters (for a preset: "
+                 "Parameters(fault=CompoundFault.preset('de1')))")

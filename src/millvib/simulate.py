@@ -24,7 +24,6 @@ from millvib.bearing import faults, kinematics
 from millvib.errors import MillvibError, ResolutionWarning
 from millvib.errors import require_count as _require_count
 from millvib.errors import require_frequency as _require_frequency
-from millvib.errors import require_params as _require_params
 from millvib.errors import require_type as _require
 from millvib.integrate import rk4
 from millvib.mill import model
@@ -38,6 +37,7 @@ from millvib.operating import (
     slowest_fault_line,
 )
 from millvib.parameters import Parameters, SolverSettings
+from millvib.parameters import require_params as _require_params
 
 if TYPE_CHECKING:
     import xarray as xr

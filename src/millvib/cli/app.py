@@ -71,7 +71,7 @@ def note(message: str, level: int = 0) -> None:
 
 def _show_version(value: bool) -> None:
     if value:
-        from millvib import __version__
+        from millvib.version import __version__
 
         out.print(f"millvib {__version__}", markup=False)
         raise typer.Exit(0)

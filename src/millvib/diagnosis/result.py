@@ -112,8 +112,8 @@ class AnalysisResult:
         """Spectra, envelope spectrum, kurtogram, every line and the parameters."""
         import xarray as xr
 
-        from millvib import __version__
         from millvib.io import SCHEMA_VERSION
+        from millvib.version import __version__
 
         f, a = self.spectrum
         fe, ae = self.envelope

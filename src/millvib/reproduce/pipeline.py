@@ -274,9 +274,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     """Reproduce the paper into ``out_dir``: figures in ``figures/``, sweeps in ``data/``,
     and ``report.md`` / ``report.html`` with one row per claim. Returns the reproduction and
     the two report paths."""
-    from millvib import __version__
     from millvib.reproduce.claims import evaluate_claims
     from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
+    from millvib.version import __version__
 
     profile = QUICK if quick else FULL
     rep = Reproducer(Path(out_dir), profile, backend=backend, notify=notify, progress=progress)

@@ -20,7 +20,6 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import ValidationError
 
-from millvib import __version__
 from millvib.errors import MillvibError, format_validation_error
 from millvib.parameters import (
     INNER_SERIES,
@@ -31,6 +30,7 @@ from millvib.parameters import (
     SolverSettings,
 )
 from millvib.simulate import DEFAULT_SETTLE_S
+from millvib.version import __version__
 
 #: Steady-window length of a sweep when no duration is given [s] (1 Hz spectral bins).
 DEFAULT_WINDOW_S = 1.0

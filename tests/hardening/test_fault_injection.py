@@ -20,6 +20,7 @@ import xarray as xr
 from millvib import sweep
 from millvib.cli import main
 from millvib.io import read_dataset
+from progress_lines import error_lines
 
 TINY_TOML = '[run]\nbackend = "reference"\nsteps_per_period = 8\nsteps_per_event = 4\n'
 #: 18 speeds of a coarse, quick-to-integrate sweep (a run takes a few tenths of a second).
@@ -117,7 +118,7 @@ def test_full_disk_is_reported_and_resumed(tmp_path: Path, config: Path,
 
     monkeypatch.setattr(sweep.PartStore, "save", save_until_full)
     assert main(_args(config, out)) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert len(err) == 1 and "No space left on device" in err[0]
     assert "4 of 18 runs are kept" in err[0]
     assert len(_parts(out)) == 4 and not out.exists()

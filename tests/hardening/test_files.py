@@ -11,6 +11,7 @@ from millvib import Parameters, SolverSettings, simulate
 from millvib.cli import main
 from millvib.errors import MillvibError
 from millvib.io import SCHEMA_VERSION, read_dataset, write_dataset
+from progress_lines import error_lines
 
 SHORT = SolverSettings(duration_s=0.05, settle_s=0.02, backend="fast")
 
@@ -30,7 +31,7 @@ def test_other_schema_version_is_refused(run_file: Path, tmp_path: Path,
     ds.to_netcdf(old, engine="h5netcdf")
     figure = tmp_path / "f.png"
     assert main(["plot", str(old), "--out", str(figure)]) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert len(err) == 1 and "schema version" in err[0] and "not supported" in err[0]
     assert not figure.exists()
 
@@ -78,6 +79,6 @@ def test_wrong_output_format_is_refused_before_computing(
         capsys: pytest.CaptureFixture[str]) -> None:
     argv = [a.replace("{dir}", str(tmp_path)).replace("{run}", str(run_file)) for a in args]
     assert main(argv) == 2
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert len(err) == 1 and err[0].startswith(f"error: {flag} = ") and "unknown format" in err[0]
     assert list(tmp_path.iterdir()) == []

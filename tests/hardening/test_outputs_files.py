@@ -18,6 +18,7 @@ import xarray as xr
 from millvib.cli import main
 from millvib.errors import MillvibError
 from millvib.io import SCHEMA_VERSION, read_dataset, write_dataset
+from progress_lines import error_lines
 
 #: A short simulate command (fast backend, a few hundredths of a second simulated).
 SIMULATE = ["simulate", "--speed", "1000", "--duration", "0.05", "--settle", "0.02"]
@@ -33,7 +34,7 @@ def _dataset(value: float) -> xr.Dataset:
 
 
 def _one_line(capsys: pytest.CaptureFixture[str]) -> str:
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert len(err) == 1, err
     assert "Traceback" not in err[0]
     return err[0]

@@ -17,6 +17,7 @@ from millvib.errors import IntegrationError, MillvibError, NoMotionWarning
 from millvib.integrate import rk4
 from millvib.parameters import BearingGeometry, Operation
 from millvib.simulate import ResolutionWarning, plan_run
+from progress_lines import error_lines
 
 SHORT = SolverSettings(duration_s=0.04, settle_s=0.01, backend="reference")
 
@@ -101,7 +102,7 @@ def test_step_coarser_than_the_rule_warns() -> None:
 
 def test_cli_refuses_unstable_step_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["simulate", "--dt", "1e-3"])
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert code == 2 and len(err) == 1 and "--dt" in err[0]  # the flag the user typed
 
 

@@ -22,6 +22,7 @@ from millvib.sweep import (
     run_sweep,
 )
 from millvib.sweep import executors as sweep_executors
+from progress_lines import error_lines
 
 #: Coarse and quick (see tests/sweeps/conftest.py); the tests compare sweeps with sweeps.
 TINY = SolverSettings(backend="reference", steps_per_period=8, steps_per_event=4)
@@ -35,7 +36,7 @@ def _spec():  # type: ignore[no-untyped-def]
 
 
 def _one_line(capsys: pytest.CaptureFixture[str]) -> str:
-    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    err = error_lines(capsys.readouterr().err)
     assert len(err) == 1, err
     assert "Traceback" not in err[0]
     return err[0]

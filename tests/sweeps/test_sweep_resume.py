@@ -30,6 +30,7 @@ from millvib.sweep import (
     run_sweep,
     run_to_file,
 )
+from progress_lines import message_lines
 
 VARIABLES = ("amplitude", "p2p", "mean", "peak", "rms", "crest", "kurtosis", "dt_s", "n_steps")
 
@@ -206,7 +207,7 @@ def test_cli_survives_ctrl_c_and_sigkill(tmp_path: Path, tiny_config: Path, cli)
     assert proc.returncode == 130, stderr
     kept = _parts(out)
     assert 1 <= kept < 6 and not out.exists()
-    lines = [line for line in stderr.splitlines() if line.strip()]
+    lines = message_lines(stderr)  # the plain progress lines aside
     assert len(lines) == 1, stderr
     assert lines[0].startswith(f"interrupted: {kept} of 6 runs kept in ")
     assert "run the same command again to resume" in lines[0]

@@ -13,15 +13,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.progress import (
-    BarColumn,
-    Progress,
-    TaskID,
-    TaskProgressColumn,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from millvib.cli.app import (
     check_writable,
@@ -29,6 +20,7 @@ from millvib.cli.app import (
     err_console,
     one_line_warnings,
     out,
+    progress_display,
     replace,
 )
 from millvib.cli.ranges import flag_names, parse_severities
@@ -200,23 +192,14 @@ def execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str |
             client = sweep.connect_dask(scheduler, scheduler_file)
     start = time.perf_counter()
     try:
-        columns = (TextColumn(f"{spec.kind} ({spec.settings.backend})"), BarColumn(),
-                   TaskProgressColumn(), TextColumn("{task.fields[runs]}"),
-                   TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
-        with one_line_warnings(), flag_names(), Progress(*columns, console=err_console,
-                                                         transient=True) as bar:
-            task: list[TaskID] = []
+        with one_line_warnings(), flag_names(), progress_display() as display:
+            update = display.task(f"{spec.kind} ({spec.settings.backend})")
 
             def progress(p: SweepProgress) -> None:
-                runs = f"{p.done}/{p.total} runs"
-                if not task:  # created here so that resumed runs do not skew the ETA
-                    task.append(bar.add_task("sweep", total=p.total_steps,
-                                             completed=p.done_steps, runs=runs))
-                else:
-                    bar.update(task[0], completed=p.done_steps, runs=runs)
+                update(p.done_steps, p.total_steps, f"{p.done}/{p.total} runs")
 
             def notify(message: str) -> None:
-                err_console.print(message, markup=False)
+                display.note(message)
 
             try:
                 ds, _ = sweep.run_to_file(spec, out_file, plan=plan, workers=workers,
@@ -224,7 +207,7 @@ def execute(spec: SweepSpec, out_file: Path, plot: Path | None, scheduler: str |
                                           progress=progress, notify=notify,
                                           dask_timeout_s=limits.dask_timeout_s)
             except sweep.SweepInterrupted as exc:
-                bar.stop()
+                display.stop()
                 where = f" in {exc.folder}" if exc.folder is not None else ""
                 err_console.print(f"interrupted: {exc.kept} of {exc.total} runs kept{where}; "
                                   "run the same command again to resume", markup=False)

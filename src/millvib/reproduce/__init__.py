@@ -1,1 +1,16 @@
-"""Reproduction of the paper's figures and claims from the model (``millvib reproduce``)."""
+"""Reproduction of the paper's figures and claims from the model (``millvib reproduce``).
+
+Modules, from the bottom up (each imports only those above it):
+
+- ``paper_values``: the table of the paper's claims as data: figure, quantity, paper value and
+  unit, the measurement that gives millvib's value, the verdict rule and why.
+- ``measures``: the measurement functions on waterfalls and run summaries (line amplitudes,
+  resonances, turning points, growth); ``tests/paper`` uses the same functions.
+- ``release``: the Fig. 2 release curve of the outer pit.
+- ``report``: the report's rows (:class:`~millvib.reproduce.report.Claim`) written as
+  Markdown and HTML.
+- ``results``: the profile (how finely to reproduce) and the
+  :class:`~millvib.reproduce.results.Reproduction` that holds what a run made.
+- ``claims``: iterates over the table of claims, measures each on a reproduction and judges it.
+- ``pipeline``: runs the simulations and sweeps, draws the figures, and writes the report.
+"""

@@ -7,10 +7,12 @@ Numerical verdicts: "agree" within 25 %, "partly" within a factor of 2, "differ"
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
+import xarray as xr
 
+from millvib.bearing.faults import max_outer_release
+from millvib.parameters import BearingGeometry
 from millvib.reproduce.measures import (
     band_maximum_over_speed,
     harmonic_amplitudes,
@@ -18,14 +20,10 @@ from millvib.reproduce.measures import (
     resonance,
     turning_point,
 )
+from millvib.reproduce.release import release_curve
 from millvib.reproduce.report import Claim, Verdict
+from millvib.reproduce.results import Reproduction
 from millvib.simulate import natural_frequencies
-
-if TYPE_CHECKING:
-    import xarray as xr
-
-    from millvib.parameters import BearingGeometry
-    from millvib.reproduce.pipeline import Reproduction
 
 AGREE = 0.25
 PARTLY = 2.0
@@ -98,9 +96,6 @@ def evaluate_claims(rep: Reproduction, preload_rows: Sequence[tuple[float, float
             "resonance speeds for f2 lie 1.4 % higher"))
 
     # Fig. 2.
-    from millvib.bearing.faults import max_outer_release
-    from millvib.reproduce.release import release_curve
-
     curve = release_curve(bearing, 2.0, 3.0)
     lam = max_outer_release(2.0, bearing.roller_diameter_mm)
     centre = int(np.argmax(curve.release_mm))

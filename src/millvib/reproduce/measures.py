@@ -8,15 +8,13 @@ crosses a natural frequency.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.signal
+import xarray as xr
 
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.parameters import BearingGeometry
-
-if TYPE_CHECKING:
-    import xarray as xr
 
 #: Relative band around a crossing within which speeds count as "at" the resonance.
 RESONANCE_BAND = 0.03
@@ -90,8 +88,6 @@ def band_maximum_over_speed(ds: xr.Dataset, mode_hz: float, band: float = RESONA
 
 def local_peaks(x: np.ndarray, y: np.ndarray, count: int) -> list[tuple[float, float]]:
     """The ``count`` largest local maxima (x, y) of a sampled curve, by height."""
-    import scipy.signal
-
     idx, _ = scipy.signal.find_peaks(y)
     idx = idx[np.argsort(y[idx])[::-1]][:count]
     return [(float(x[i]), float(y[i])) for i in idx]

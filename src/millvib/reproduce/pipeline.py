@@ -10,49 +10,29 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+import xarray as xr
 
+from millvib import __version__
+from millvib.analysis.resonance import resonance_speeds
+from millvib.io import read_dataset, save_figure
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
+from millvib.plotting.design import plot_design
+from millvib.plotting.indicators import plot_indicators
+from millvib.plotting.preload import plot_preload
+from millvib.plotting.release import plot_release
+from millvib.plotting.waterfall import plot_waterfall
+from millvib.reproduce.claims import evaluate_claims
+from millvib.reproduce.release import release_curve
+from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
+from millvib.reproduce.results import FULL, QUICK, Profile, Reproduction
+from millvib.simulate import SimulationResult, natural_frequencies, simulate
+from millvib.sweep import SweepProgress, SweepSpec, make_spec, reference_lines, run_to_file
 
-if TYPE_CHECKING:
-    import xarray as xr
-
-    from millvib.simulate import SimulationResult
-    from millvib.sweep import SweepProgress, SweepSpec
-
-
-@dataclass(frozen=True)
-class Profile:
-    """How finely to reproduce: the speed grid of the waterfalls, the steady window and
-    settling time of the sweeps, and the design grid."""
-
-    name: str
-    speed_step_rpm: float
-    window_s: float
-    settle_s: float
-    design_rollers: tuple[int, ...]
-    design_angles_deg: tuple[float, ...]
-    add_crossings: bool  #: add the exact resonance-crossing speeds to the waterfall grid
-    preloads: tuple[tuple[float, float], ...]  #: (y0, z0) of the sensitivity study [mm]
-
-
-FULL = Profile(
-    name="full", speed_step_rpm=10.0, window_s=1.0, settle_s=0.3,
-    design_rollers=tuple(range(34, 47)),
-    design_angles_deg=tuple(float(a) for a in np.arange(10.0, 14.01, 0.5)),
-    add_crossings=False,
-    preloads=((0.0, 0.01), (0.0, 0.02), (0.0, 0.04), (0.01, 0.02), (0.02, 0.02)),
-)
-QUICK = Profile(
-    name="quick", speed_step_rpm=100.0, window_s=0.5, settle_s=0.2,
-    design_rollers=tuple(range(34, 47)), design_angles_deg=(10.0, 12.0, 14.0),
-    add_crossings=True,
-    preloads=((0.0, 0.01), (0.0, 0.04), (0.01, 0.02)),
-)
+__all__ = ["FULL", "QUICK", "Profile", "Reproducer", "Reproduction", "reproduce"]
 
 SPEED_RANGE = (100.0, 2300.0)
 WATERFALL_MAX_HZ = 1000.0
@@ -61,9 +41,6 @@ WATERFALL_MAX_HZ = 1000.0
 def crossing_speeds(params: Parameters) -> list[float]:
     """Speeds in the paper's range where BPFO or BPFI (1x) meets f1 or f2, where 5x and 6x
     f_axis meet f1, and where 10x-18x f_axis meet f2, rounded to 1 r/min."""
-    from millvib.analysis.resonance import resonance_speeds
-    from millvib.simulate import natural_frequencies
-
     fn = natural_frequencies(params)
     keep = []
     for r in resonance_speeds(params.bearing, fn, SPEED_RANGE, harmonics=18):
@@ -80,21 +57,6 @@ def waterfall_speeds(params: Parameters, profile: Profile) -> list[float]:
     if profile.add_crossings:
         grid += crossing_speeds(params)
     return sorted({float(round(s, 6)) for s in grid if lo <= s <= hi})
-
-
-@dataclass
-class Reproduction:
-    """Everything a reproduction made: runs, sweeps, figure files, timings."""
-
-    out_dir: Path
-    profile: Profile
-    base: Parameters
-    settings: SolverSettings
-    runs: dict[str, SimulationResult] = field(default_factory=dict)
-    sweeps: dict[str, xr.Dataset] = field(default_factory=dict)
-    figures: list[tuple[str, str]] = field(default_factory=list)  #: (relative path, caption)
-    timings: dict[str, float] = field(default_factory=dict)
-    claims: list[Any] = field(default_factory=list)  #: the report's rows (report.Claim)
 
 
 Notify = Callable[[str], None]
@@ -120,14 +82,10 @@ class Reproducer:
     # -- helpers ----------------------------------------------------------------------
 
     def _save(self, fig: Any, name: str, caption: str) -> None:
-        from millvib.io import save_figure
-
         save_figure(fig, self.out / "figures" / name)
         self.r.figures.append((f"figures/{name}", caption))
 
     def _run(self, key: str, params: Parameters) -> SimulationResult:
-        from millvib.simulate import simulate
-
         start = time.perf_counter()
         result = simulate(params, self.r.settings)
         self.r.timings[key] = time.perf_counter() - start
@@ -136,9 +94,6 @@ class Reproducer:
 
     def _sweep(self, key: str, spec: SweepSpec) -> xr.Dataset:
         """Run (or reuse) one sweep stored as ``data/<key>.nc``."""
-        from millvib import sweep
-        from millvib.io import read_dataset
-
         path = self.out / "data" / f"{key}.nc"
         start = time.perf_counter()
         if path.exists():
@@ -155,15 +110,13 @@ class Reproducer:
             except Exception:  # an unreadable or foreign file is simply recomputed
                 pass
         callback = None if self.progress is None else self.progress(key)
-        ds, _ = sweep.run_to_file(spec, path, progress=callback, notify=self.notify)
+        ds, _ = run_to_file(spec, path, progress=callback, notify=self.notify)
         self.r.timings[key] = time.perf_counter() - start
         self.r.sweeps[key] = ds
         return ds
 
     def _spec(self, base: Parameters, grid: dict[str, Any], kind: str,
               max_frequency_hz: float = WATERFALL_MAX_HZ) -> SweepSpec:
-        from millvib.sweep import make_spec
-
         p = self.profile
         return make_spec(base, self.r.settings, grid, max_frequency_hz, kind=kind,
                          duration_s=p.settle_s + p.window_s, settle_s=p.settle_s)
@@ -171,9 +124,6 @@ class Reproducer:
     # -- the steps --------------------------------------------------------------------
 
     def fig02(self) -> None:
-        from millvib.plotting.release import plot_release
-        from millvib.reproduce.release import release_curve
-
         c = release_curve(self.r.base.bearing, width_mm=2.0, speed_rpm=3.0)
         self._save(plot_release(c.time_s, c.release_mm, c.sine_mm, c.width_mm, c.speed_rpm),
                    "fig02_release.png",
@@ -193,9 +143,6 @@ class Reproducer:
                        caption)
 
     def waterfalls(self) -> None:
-        from millvib.plotting.waterfall import plot_waterfall
-        from millvib.sweep import reference_lines
-
         lines = reference_lines(self.r.base)
         series = [(f"fig{8 + i:02d}", f"in{i + 1}") for i in range(6)]
         series += [(f"fig{14 + i:02d}", f"de{i + 1}") for i in range(6)]
@@ -212,8 +159,6 @@ class Reproducer:
             self._save(fig, f"{key}_waterfall_{preset}.png", caption)
 
     def indicators(self) -> None:
-        from millvib.plotting.indicators import plot_indicators
-
         faults = [CompoundFault.preset(f"de{i}") for i in range(1, 7)]
         base = self.r.base.with_speed(100.0)
         ds = self._sweep("indicators", self._indicator_spec(base, faults))
@@ -221,16 +166,11 @@ class Reproducer:
                    "Fig. 20: acceleration indicators against severity (100 r/min)")
 
     def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
-        from millvib.sweep import make_spec
-
         # The paper's 100 r/min statistics: the single-run default window (2 revolutions).
         return make_spec(base, self.r.settings, {"severity": faults}, WATERFALL_MAX_HZ,
                          kind="indicators", duration_s=0.3 + 1.2, settle_s=0.3)
 
     def design(self) -> None:
-        from millvib.plotting.design import plot_design
-        from millvib.sweep import make_spec
-
         p = self.profile
         base = self.r.base.with_speed(100.0).with_fault(CompoundFault.preset("de1"))
         spec = make_spec(base, self.r.settings,
@@ -244,8 +184,6 @@ class Reproducer:
     def preloads(self) -> None:
         """Sensitivity to the unknown preloads: the Fig. 5 run and the Fig. 20 series for each
         (y0, z0) of the profile, and the de3 resonance crossings."""
-        from millvib.plotting.preload import plot_preload
-
         faults = [CompoundFault.preset(f"de{i}") for i in range(1, 7)]
         for y0, z0 in self.profile.preloads:
             tag = f"y{y0:g}_z{z0:g}"
@@ -274,10 +212,6 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     """Reproduce the paper into ``out_dir``: figures in ``figures/``, sweeps in ``data/``,
     and ``report.md`` / ``report.html`` with one row per claim. Returns the reproduction and
     the two report paths."""
-    from millvib import __version__
-    from millvib.reproduce.claims import evaluate_claims
-    from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
-
     profile = QUICK if quick else FULL
     rep = Reproducer(Path(out_dir), profile, backend=backend, notify=notify, progress=progress)
     start = time.perf_counter()

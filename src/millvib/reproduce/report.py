@@ -8,12 +8,15 @@ Markdown code spans (`like this`); the HTML renders them as ``<code>``.
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
+
+from millvib.io import write_text
 
 Verdict = Literal["agree", "partly", "differ"]
 VERDICTS: tuple[Verdict, ...] = ("agree", "partly", "differ")
@@ -87,8 +90,6 @@ def claim_figure(claim: Claim, figures: Sequence[FigureEntry]) -> FigureEntry | 
 
 def flat_parameters(obj: Any, prefix: str = "") -> dict[str, Any]:
     """A parameter object (nested dataclasses) as ``{"section.key": value}``."""
-    import dataclasses
-
     out: dict[str, Any] = {}
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         for f in dataclasses.fields(obj):
@@ -218,8 +219,6 @@ def write_report(out_dir: Path, title: str, intro: str, claims: Sequence[Claim],
                  figures: Sequence[FigureEntry], version: str = "",
                  parameters: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir`` (each atomically)."""
-    from millvib.io import write_text
-
     md = write_text(out_dir / "report.md", render_markdown(title, intro, claims, figures,
                                                            version, parameters))
     page = write_text(out_dir / "report.html", render_html(title, intro, claims, figures,

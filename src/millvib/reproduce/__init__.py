@@ -11,6 +11,11 @@ Modules, from the bottom up (each imports only those above it):
   Markdown and HTML.
 - ``results``: the profile (how finely to reproduce) and the
   :class:`~millvib.reproduce.results.Reproduction` that holds what a run made.
-- ``claims``: iterates over the table of claims, measures each on a reproduction and judges it.
+- ``verdicts``: what the verdict rules share: the ratio rule (:func:`judge`), the context a
+  rule measures on, and the builder of a report row from a table row.
+- ``study_rules``: the verdict rules of Figs. 20-21 and of the preload study.
+- ``claims``: the rules of the single runs and waterfalls (Figs. 2-19, the conclusions), and
+  :func:`~millvib.reproduce.claims.evaluate_claims`, which iterates over the table of claims,
+  measures each on a reproduction and judges it.
 - ``pipeline``: runs the simulations and sweeps, draws the figures, and writes the report.
 """

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from millvib.cli import main
+from millvib.reproduce.paper_values import PAPER_CLAIMS
 from millvib.reproduce.report import claim_rows
 
 FIGURES = ["fig02_release.png", "fig05_de1_100rpm.png", "fig06_in5_1225rpm.png",
@@ -58,6 +59,15 @@ def test_report_has_a_row_for_every_claim(report: Path) -> None:
         assert any(f"| {v} |" in row for v in ("agree", "partly", "differ")), row
     html = (report / "report.html").read_text()
     assert html.count('<tr id="claim-') == len(rows)
+
+
+def test_report_rows_follow_the_table_of_claims(report: Path) -> None:
+    # On the quick grids every row of the table gives a claim (none is skipped for want of a
+    # roller count or a preload), in the table's order.
+    rows = claim_rows((report / "report.md").read_text())
+    assert len(rows) == len(PAPER_CLAIMS)
+    for row, table in zip(rows, PAPER_CLAIMS, strict=True):
+        assert row.split(" | ")[1] == table.figure, (row, table.key)
 
 
 def test_rerun_reuses_finished_sweeps(report: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -37,7 +37,25 @@ if TYPE_CHECKING:
     from millvib.simulate import SimulationResult
 
 #: Version of the layout of millvib's result files; bumped on incompatible changes.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+#: The per-run scalars, under one name in run and sweep files: name -> (units, long_name).
+#: Version 2 called them p2p, mean, peak, rms, crest, kurtosis in sweep files and kept them
+#: as attributes (x2_p2p_m, x2_mean_m, a2_peak, ...) in run files.
+PER_RUN_SCALARS: dict[str, tuple[str, str]] = {
+    "x2_p2p": ("m", "peak-to-peak of the steady work roll displacement x2"),
+    "x2_mean": ("m", "mean of the steady work roll displacement x2"),
+    "a2_peak": ("m/s^2", "peak of the steady work roll acceleration, max|a2 - mean|"),
+    "a2_rms": ("m/s^2", "RMS of the steady work roll acceleration (mean removed)"),
+    "a2_crest": ("1", "crest factor of the steady work roll acceleration, peak/RMS"),
+    "a2_kurtosis": ("1", "kurtosis (Pearson, normal = 3) of the steady work roll "
+                    "acceleration"),
+}
+#: The same scalars in JSON output (``simulate --json``, ``sweep --json``): file name -> key
+#: with its unit.
+JSON_KEYS: dict[str, str] = {
+    "x2_p2p": "x2_p2p_m", "x2_mean": "x2_mean_m", "a2_peak": "a2_peak_m_s2",
+    "a2_rms": "a2_rms_m_s2", "a2_crest": "a2_crest", "a2_kurtosis": "a2_kurtosis",
+}
 SUFFIXES = (".nc", ".zarr")
 #: Value of the ``millvib_file`` attribute that marks a file millvib wrote.
 MARKER = "millvib result file"
@@ -101,7 +119,7 @@ _VARIABLES = {
 
 def result_to_dataset(result: SimulationResult) -> xr.Dataset:
     """A run as a Dataset: the whole time series from t = 0, the x2 spectrum of the steady
-    window, the indicators, and every parameter in the attributes."""
+    window, the per-run scalars as 0-d variables, and every parameter in the attributes."""
     import xarray as xr
 
     t = result.time
@@ -126,6 +144,11 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
             "frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"}),
         },
     )
+    disp = result.displacement()
+    values = {"x2_p2p": disp["p2p_m"], "x2_mean": disp["mean_m"],
+              **{f"a2_{k}": v for k, v in result.indicators().as_dict().items()}}
+    for name, (units, long_name) in PER_RUN_SCALARS.items():
+        ds[name] = ((), float(values[name]), {"units": units, "long_name": long_name})
     attrs = provenance_attrs(result.params, result.settings)
     plan = result.plan
     attrs.update({
@@ -133,10 +156,6 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
         "duration_s": plan.duration_s, "window_s": plan.window_s, "dt_rule_s": plan.dt_rule_s,
         "dt_rule": plan.rule, "elapsed_s": result.elapsed_s,
     })
-    for key, value in result.indicators().as_dict().items():
-        attrs[f"a2_{key}"] = value
-    disp = result.displacement()
-    attrs["x2_mean_m"], attrs["x2_p2p_m"] = disp["mean_m"], disp["p2p_m"]
     fr = result.frequencies.as_dict()
     for key, value in fr.items():
         attrs[f"{key}_hz"] = value
@@ -358,9 +377,12 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     if version != SCHEMA_VERSION:
         ds.close()
         shown = version.item() if isinstance(version, np.generic) else version
-        how = ("; it was written by an older millvib: write it again with the command that "
-               "made it" if isinstance(version, int | np.integer) and version < SCHEMA_VERSION
-               else "")
+        kind = ds.attrs.get("sweep_kind")
+        command = (f"millvib {kind} ... --out" if kind in ("waterfall", "indicators", "design")
+                   else "millvib simulate ... --out")
+        how = (f"; it was written by an older millvib: write it again with the command that "
+               f"made it ({command})"
+               if isinstance(version, int | np.integer) and version < SCHEMA_VERSION else "")
         raise MillvibError(
             f"{str(p)!r}: result schema version {shown!r} is not supported by millvib "
             f"{__version__} (expects {SCHEMA_VERSION}){how}"

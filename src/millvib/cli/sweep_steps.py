@@ -238,7 +238,7 @@ def report_written(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: f
                    == ".zarr" else "netcdf", "plot": None if plot is None else str(plot),
                    "wall_s": elapsed, **summarise(ds)})
         return
-    n = int(ds["p2p"].size)
+    n = int(ds["x2_p2p"].size)
     out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "
               f"{ds.attrs['settings.duration_s']:g} s simulated each (first "
               f"{ds.attrs['settings.settle_s']:g} s discarded, {1 / ds.attrs['window_s']:.3g} Hz "

@@ -104,11 +104,11 @@ def waterfall(
         else:
             t.add_row(f"f{i} = {fn:.1f} Hz", f"{hit['amplitude_m']:.3e}",
                       f"{hit['speed_rpm']:g}", f"{hit['frequency_hz']:.1f}")
-    overall = ds["amplitude"].where(ds["frequency_hz"] > 0)
+    overall = ds["amplitude"].where(ds["frequency"] > 0)
     k = _unravel(overall.values)
     t.add_row("anywhere (> 0 Hz)", f"{float(overall.values[k]):.3e}",
               f"{float(ds['speed_rpm'].values[k[0]]):g}",
-              f"{float(ds['frequency_hz'].values[k[1]]):.1f}")
+              f"{float(ds['frequency'].values[k[1]]):.1f}")
     out.print(t)
 
 
@@ -167,7 +167,8 @@ def indicators(
     for col in ("severity", "peak [m/s^2]", "RMS [m/s^2]", "crest", "kurtosis", "x2 p2p [m]"):
         t.add_column(Text(col), justify="right" if col != "severity" else "left")
     for i, label in enumerate(ds["severity"].values):
-        row = [float(ds[v].values[i]) for v in ("peak", "rms", "crest", "kurtosis", "p2p")]
+        row = [float(ds[v].values[i]) for v in ("a2_peak", "a2_rms", "a2_crest",
+                                                  "a2_kurtosis", "x2_p2p")]
         t.add_row(Text(str(label)), f"{row[0]:.4g}", f"{row[1]:.4g}", f"{row[2]:.4g}",
                   f"{row[3]:.4g}", f"{row[4]:.3e}")
     out.print(t)
@@ -227,9 +228,9 @@ def design(
     report_written(ds, out_file, plot, elapsed, json)
     if json:
         return
-    p2p = ds["p2p"].values
+    p2p = ds["x2_p2p"].values
     lo = np.unravel_index(int(np.nanargmin(p2p)), p2p.shape)
     hi = np.unravel_index(int(np.nanargmax(p2p)), p2p.shape)
     out.print(f"x2 peak-to-peak: min {float(p2p[lo]):.3e} m at "
-              f"{where(ds, 'p2p', tuple(int(v) for v in lo))}; max {float(p2p[hi]):.3e} m "
-              f"at {where(ds, 'p2p', tuple(int(v) for v in hi))}", markup=False)
+              f"{where(ds, 'x2_p2p', tuple(int(v) for v in lo))}; max {float(p2p[hi]):.3e} m "
+              f"at {where(ds, 'x2_p2p', tuple(int(v) for v in hi))}", markup=False)

@@ -16,11 +16,11 @@ if TYPE_CHECKING:
 
 def plot_design(ds: xr.Dataset, title: str | None = None) -> Figure:
     """Two panels from a sweep over ``rollers`` and ``contact_angle_deg``: (a) the map of the
-    steady x2 peak-to-peak [m] (``p2p``), (b) ``p2p`` against the roller count Z at the
+    steady x2 peak-to-peak [m] (``x2_p2p``), (b) ``x2_p2p`` against the roller count Z at the
     largest contact angle."""
-    p2p = ds["p2p"]
+    p2p = ds["x2_p2p"]
     if set(p2p.dims) != {"rollers", "contact_angle_deg"}:
-        raise ValueError(f"a design map needs p2p over (rollers, contact_angle_deg), not "
+        raise ValueError(f"a design map needs x2_p2p over (rollers, contact_angle_deg), not "
                          f"{p2p.dims}")
     p2p = p2p.transpose("rollers", "contact_angle_deg").sortby(["rollers", "contact_angle_deg"])
     z = np.asarray(p2p["rollers"].values, dtype=float)

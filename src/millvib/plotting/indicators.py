@@ -11,17 +11,17 @@ if TYPE_CHECKING:
     import xarray as xr
 
 _PANELS = (
-    ("peak", "(a) peak", "peak acceleration [m/s$^2$]"),
-    ("rms", "(b) RMS", "RMS acceleration [m/s$^2$]"),
-    ("crest", "(c) crest factor", "crest factor (peak/RMS) [-]"),
-    ("kurtosis", "(d) kurtosis", "kurtosis (Pearson, normal = 3) [-]"),
+    ("a2_peak", "(a) peak", "peak acceleration [m/s$^2$]"),
+    ("a2_rms", "(b) RMS", "RMS acceleration [m/s$^2$]"),
+    ("a2_crest", "(c) crest factor", "crest factor (peak/RMS) [-]"),
+    ("a2_kurtosis", "(d) kurtosis", "kurtosis (Pearson, normal = 3) [-]"),
 )
 
 
 def plot_indicators(ds: xr.Dataset, title: str | None = None) -> Figure:
     """Four panels, peak, RMS, crest factor and kurtosis of the steady work-roll acceleration,
     against the one swept parameter of ``ds`` (normally ``severity``)."""
-    dims = ds["peak"].dims
+    dims = ds["a2_peak"].dims
     if len(dims) != 1:
         raise ValueError(f"indicator plots need one swept parameter, not {dims}")
     dim = str(dims[0])
@@ -47,9 +47,9 @@ def plot_indicators(ds: xr.Dataset, title: str | None = None) -> Figure:
         ax.grid(True, color="0.9")
         if categorical:
             ax.set_xticks(x, [str(v) for v in coord.values])
-        if name in ("peak", "rms"):
+        if name in ("a2_peak", "a2_rms"):
             ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
-        if name == "kurtosis":
+        if name == "a2_kurtosis":
             ax.axhline(3.0, color="0.6", ls="--", lw=0.8)
             ax.text(1.0, 3.0, " normal ", transform=ax.get_yaxis_transform(), ha="right",
                     va="bottom", fontsize=8, color="0.4")

@@ -11,8 +11,9 @@ from matplotlib.figure import Figure
 if TYPE_CHECKING:
     import xarray as xr
 
-_PANELS = (("peak", "peak acceleration [m/s$^2$]"), ("rms", "RMS acceleration [m/s$^2$]"),
-           ("crest", "crest factor"), ("kurtosis", "kurtosis (Pearson)"))
+_PANELS = (("a2_peak", "peak acceleration [m/s$^2$]"),
+           ("a2_rms", "RMS acceleration [m/s$^2$]"), ("a2_crest", "crest factor"),
+           ("a2_kurtosis", "kurtosis (Pearson)"))
 
 
 def plot_preload(rows: Sequence[tuple[float, float, xr.Dataset]]) -> Figure:
@@ -27,7 +28,7 @@ def plot_preload(rows: Sequence[tuple[float, float, xr.Dataset]]) -> Figure:
             ax.set_xticks(x, labels)
         ax.set_xlabel("compound severity")
         ax.set_ylabel(ylabel)
-        ax.set_yscale("log" if name in ("peak", "rms") else "linear")
+        ax.set_yscale("log" if name in ("a2_peak", "a2_rms") else "linear")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle("Work-roll acceleration indicators at 100 r/min for several preloads")

@@ -68,19 +68,19 @@ def plot_waterfall(
     title: str | None = None,
 ) -> Figure:
     """Both waterfall panels of a sweep over ``speed_rpm`` (``amplitude`` over
-    (speed_rpm, frequency_hz) [m]).
+    (speed_rpm, frequency) [m]).
 
     ``slopes_hz_per_rpm`` maps "f_axis", "BPFO" and "BPFI" to their frequency per unit speed
     [Hz per r/min]; k*f_axis is drawn for k = 1..``harmonics``. The first two
     ``natural_frequencies_hz`` [Hz] are drawn as f1 and f2.
     """
     amp = ds["amplitude"]
-    if set(amp.dims) != {"speed_rpm", "frequency_hz"}:
-        raise ValueError(f"a waterfall needs amplitude over (speed_rpm, frequency_hz), not "
+    if set(amp.dims) != {"speed_rpm", "frequency"}:
+        raise ValueError(f"a waterfall needs amplitude over (speed_rpm, frequency), not "
                          f"{amp.dims}")
-    amp = amp.transpose("speed_rpm", "frequency_hz").sortby("speed_rpm")
+    amp = amp.transpose("speed_rpm", "frequency").sortby("speed_rpm")
     speeds = np.asarray(amp["speed_rpm"].values, dtype=float)
-    freq = np.asarray(ds["frequency_hz"].values, dtype=float)
+    freq = np.asarray(ds["frequency"].values, dtype=float)
     values = np.asarray(amp.values, dtype=float)
 
     fig = Figure(figsize=(16, 6.8), layout="constrained")

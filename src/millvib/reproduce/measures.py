@@ -3,7 +3,7 @@
 The rows of :data:`millvib.reproduce.paper_values.PAPER_CLAIMS` name these functions; the
 report and ``tests/paper`` both measure with them (the tests build their small waterfalls
 with :func:`spectra_over_speed`). A waterfall Dataset has ``amplitude`` over (``speed_rpm``,
-``frequency_hz``) [m]. A line of a bearing source (f_axis, BPFO, BPFI) moves with speed; a
+``frequency``) [m]. A line of a bearing source (f_axis, BPFO, BPFI) moves with speed; a
 resonance is where a harmonic of it crosses a natural frequency.
 """
 
@@ -38,7 +38,7 @@ def line_amplitude(ds: xr.Dataset, speed_rpm: float, frequency_hz: float) -> flo
     nearest ``frequency_hz`` (the largest of it and its two neighbours, so a line that falls
     between bins is not missed)."""
     spec = ds["amplitude"].sel(speed_rpm=speed_rpm, method="nearest")
-    f = spec["frequency_hz"].values
+    f = spec["frequency"].values
     i = int(np.argmin(np.abs(f - frequency_hz)))
     lo, hi = max(i - 1, 0), min(i + 2, f.size)
     return float(spec.values[lo:hi].max())
@@ -88,9 +88,9 @@ def band_maximum_over_speed(ds: xr.Dataset, mode_hz: float, band: float = RESONA
     """For each speed, the largest amplitude within ``band`` of ``mode_hz``: returns
     (speed_rpm, amplitude [m]); its local maxima are the resonance speeds of that mode."""
     amp = ds["amplitude"]
-    f = amp["frequency_hz"]
+    f = amp["frequency"]
     sel = amp.where((f >= mode_hz * (1 - band)) & (f <= mode_hz * (1 + band)), drop=True)
-    return ds["speed_rpm"].values, sel.max("frequency_hz").values
+    return ds["speed_rpm"].values, sel.max("frequency").values
 
 
 def local_peaks(x: np.ndarray, y: np.ndarray, count: int) -> list[tuple[float, float]]:
@@ -189,7 +189,7 @@ def release_shape(bearing: BearingGeometry, width_mm: float, speed_rpm: float
 
 def design_p2p(ds: xr.Dataset) -> xr.DataArray:
     """The x2 peak-to-peak [m] of a design sweep over (rollers, contact_angle_deg)."""
-    return ds["p2p"].transpose("rollers", "contact_angle_deg")
+    return ds["x2_p2p"].transpose("rollers", "contact_angle_deg")
 
 
 def monotone_fraction(p2p: xr.DataArray) -> float:
@@ -199,9 +199,9 @@ def monotone_fraction(p2p: xr.DataArray) -> float:
 
 def spectra_over_speed(speeds_rpm: Sequence[float], points: Sequence[PointResult]
                        ) -> xr.Dataset:
-    """A waterfall Dataset (``amplitude`` over ``speed_rpm``, ``frequency_hz`` [m]) from the
+    """A waterfall Dataset (``amplitude`` over ``speed_rpm``, ``frequency`` [m]) from the
     summaries of runs at ``speeds_rpm`` with the same window."""
     return xr.Dataset(
-        {"amplitude": (("speed_rpm", "frequency_hz"), np.stack([p.amplitude for p in points]))},
+        {"amplitude": (("speed_rpm", "frequency"), np.stack([p.amplitude for p in points]))},
         coords={"speed_rpm": np.asarray(speeds_rpm, dtype=float),
-                "frequency_hz": points[0].frequency_hz})
+                "frequency": points[0].frequency_hz})

@@ -15,7 +15,7 @@ from millvib.reproduce.verdicts import Context, Rule, claim_row, graded, metres,
 
 
 def _indicator(row: PaperValue, ds: xr.Dataset) -> tuple[list[str], np.ndarray]:
-    return [str(s) for s in ds["severity"].values], ds[str(row.at("indicator"))].values
+    return [str(s) for s in ds["severity"].values], ds[f"a2_{row.at('indicator')}"].values
 
 
 def _turning_point(row: PaperValue, ds: xr.Dataset) -> list[Claim]:

@@ -1,7 +1,7 @@
 """A sweep's result as an xarray Dataset, and the helpers that read it.
 
 :func:`assemble` lays the finished runs out over the grid: ``amplitude`` over (swept
-dims..., frequency_hz), the per-run scalars over the swept dims, coordinates with units and
+dims..., frequency), the per-run scalars over the swept dims, coordinates with units and
 provenance in the attributes. :func:`reference_lines` gives the fault-line slopes and natural
 frequencies a waterfall is drawn with; :func:`largest_near` finds the largest amplitude near
 a frequency; :func:`summarise` gives a result's JSON-ready summary.
@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from millvib.errors import MillvibError
+from millvib.io import JSON_KEYS, PER_RUN_SCALARS
 from millvib.parameters import CompoundFault, Parameters
 from millvib.simulate import PointResult
 from millvib.sweep.spec import AXES
@@ -25,12 +26,7 @@ if TYPE_CHECKING:
     from millvib.sweep.plan import SweepPlan
 
 _PER_RUN: dict[str, tuple[str, str]] = {
-    "p2p": ("m", "peak-to-peak of the steady work roll displacement x2"),
-    "mean": ("m", "mean of the steady work roll displacement x2"),
-    "peak": ("m/s^2", "peak of the steady work roll acceleration, max|a2 - mean|"),
-    "rms": ("m/s^2", "RMS of the steady work roll acceleration (mean removed)"),
-    "crest": ("1", "crest factor of the steady work roll acceleration, peak/RMS"),
-    "kurtosis": ("1", "kurtosis (Pearson, normal = 3) of the steady work roll acceleration"),
+    **PER_RUN_SCALARS,
     "dt_s": ("s", "integration time step"),
     "n_steps": ("1", "number of integration steps from rest"),
 }
@@ -51,7 +47,7 @@ def reference_lines(params: Parameters) -> dict[str, Any]:
 
 
 def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
-    """The sweep as a Dataset: ``amplitude`` over (swept dims..., frequency_hz), the per-run
+    """The sweep as a Dataset: ``amplitude`` over (swept dims..., frequency), the per-run
     scalars over the swept dims, coordinates with units, provenance in the attributes."""
     import xarray as xr
 
@@ -63,18 +59,18 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     shape, dims = spec.shape, spec.dims
     amplitude = np.stack([np.asarray(r.amplitude, dtype=float) for r in results])
     columns: dict[str, Any] = {
-        "p2p": [r.p2p for r in results],
-        "mean": [r.x2_mean for r in results],
-        "peak": [r.indicators.peak for r in results],
-        "rms": [r.indicators.rms for r in results],
-        "crest": [r.indicators.crest for r in results],
-        "kurtosis": [r.indicators.kurtosis for r in results],
+        "x2_p2p": [r.p2p for r in results],
+        "x2_mean": [r.x2_mean for r in results],
+        "a2_peak": [r.indicators.peak for r in results],
+        "a2_rms": [r.indicators.rms for r in results],
+        "a2_crest": [r.indicators.crest for r in results],
+        "a2_kurtosis": [r.indicators.kurtosis for r in results],
         "dt_s": [r.dt_s for r in results],
         "n_steps": [r.n_steps for r in results],
     }
     data_vars: dict[str, Any] = {
         "amplitude": (
-            (*dims, "frequency_hz"), amplitude.reshape((*shape, plan.n_bins)),
+            (*dims, "frequency"), amplitude.reshape((*shape, plan.n_bins)),
             {"units": "m", "long_name": "work roll displacement amplitude spectrum (steady "
              "window, Hann, single-sided peak)"},
         ),
@@ -85,8 +81,8 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
         data_vars[name] = (dims, np.asarray(values, dtype=dtype).reshape(shape),
                            {"units": units, "long_name": long_name})
     coords: dict[str, Any] = {
-        "frequency_hz": ("frequency_hz", plan.frequency_hz,
-                         {"units": "Hz", "long_name": "frequency"}),
+        "frequency": ("frequency", plan.frequency_hz,
+                      {"units": "Hz", "long_name": "frequency"}),
     }
     for axis in spec.axes:
         info = AXES[axis.name]
@@ -111,7 +107,7 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
         coords["speed_rpm"] = ((), spec.base.operation.speed_rpm,
                                {"units": "r/min", "long_name": "roll speed n"})
     ds = xr.Dataset(data_vars, coords=coords)
-    attrs = provenance_attrs(spec.base, spec.settings)
+    attrs = _without_swept(provenance_attrs(spec.base, spec.settings), dims)
     lines = reference_lines(spec.base)
     attrs.update({
         "title": f"millvib {spec.kind} sweep over {', '.join(dims)}: vertical vibration of a "
@@ -131,28 +127,41 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     return ds
 
 
+def _without_swept(attrs: dict[str, Any], dims: Sequence[str]) -> dict[str, Any]:
+    """``attrs`` less the per-field attributes of the swept parameters (``operation.speed_rpm``
+    in a speed sweep, every ``fault.*`` in a severity sweep): the base's value would be
+    stale; the coordinates give the swept values. ``parameters_json`` keeps the base."""
+    def swept(key: str) -> bool:
+        group, _, field = key.partition(".")
+        if group not in ("operation", "bearing", "fault"):
+            return False
+        return field in dims or (group == "fault" and "severity" in dims)
+
+    return {k: v for k, v in attrs.items() if not swept(k)}
+
+
 def largest_near(ds: xr.Dataset, frequency_hz: float, rel_width: float = 0.05
                  ) -> dict[str, Any] | None:
     """The largest amplitude within ``frequency_hz`` * (1 +- ``rel_width``) over the whole
     sweep: its amplitude [m], frequency [Hz] and swept coordinates; None when out of range."""
-    f = ds["frequency_hz"].values
+    f = ds["frequency"].values
     half = max(rel_width * frequency_hz, float(f[1] - f[0]) if f.size > 1 else 0.0)
     band = (f >= frequency_hz - half) & (f <= frequency_hz + half)
     if not band.any():
         return None
-    amp = ds["amplitude"].isel(frequency_hz=np.flatnonzero(band))
+    amp = ds["amplitude"].isel(frequency=np.flatnonzero(band))
     values = amp.values
     where = np.unravel_index(int(np.nanargmax(values)), values.shape)
     out: dict[str, Any] = {"amplitude_m": float(values[where])}
     for dim, k in zip(amp.dims, where, strict=True):
-        out[str(dim)] = amp[dim].values[int(k)].item()
+        # keys with units, as in JSON: the frequency dim is reported as frequency_hz
+        key = "frequency_hz" if dim == "frequency" else str(dim)
+        out[key] = amp[dim].values[int(k)].item()
     return out
 
 
 #: The per-point results of :func:`summarise`: variable -> JSON key (with its unit).
-_JSON_POINT = {"p2p": "x2_p2p_m", "mean": "x2_mean_m", "peak": "a2_peak_m_s2",
-               "rms": "a2_rms_m_s2", "crest": "a2_crest", "kurtosis": "a2_kurtosis",
-               "dt_s": "dt_s", "n_steps": "n_steps"}
+_JSON_POINT = {**JSON_KEYS, "dt_s": "dt_s", "n_steps": "n_steps"}
 
 
 def _plain(value: Any) -> Any:
@@ -163,9 +172,9 @@ def summarise(ds: xr.Dataset) -> dict[str, Any]:
     """A sweep result as JSON-ready data: kind, backend, dims and sizes, the swept
     coordinates, the time settings, and each point's scalar results (C order over the dims,
     keys with units)."""
-    dims = [str(d) for d in ds["p2p"].dims]
+    dims = [str(d) for d in ds["x2_p2p"].dims]
     points = []
-    for index in np.ndindex(*ds["p2p"].shape):
+    for index in np.ndindex(*ds["x2_p2p"].shape):
         point: dict[str, Any] = {d: _plain(ds[d].values[k]) for d, k in zip(dims, index,
                                                                                strict=True)}
         for name, key in _JSON_POINT.items():

@@ -90,8 +90,8 @@ def test_waterfall_line_labels_inside_and_apart():
     speeds = np.arange(100.0, 2301.0, 100.0)
     f = np.arange(0.0, 1001.0, 1.0)
     amp = np.full((speeds.size, f.size), 1e-9)
-    ds = xr.Dataset({"amplitude": (("speed_rpm", "frequency_hz"), amp)},
-                    coords={"speed_rpm": speeds, "frequency_hz": f})
+    ds = xr.Dataset({"amplitude": (("speed_rpm", "frequency"), amp)},
+                    coords={"speed_rpm": speeds, "frequency": f})
     # f_axis = n/60; BPFO and BPFI slopes of the paper's bearing at 1225 r/min.
     slopes = {"f_axis": 1 / 60, "BPFO": 402.9 / 1225, "BPFI": 454.6 / 1225}
     fig = plot_waterfall(ds, slopes, NATURAL_HZ)

@@ -46,7 +46,7 @@ def _parts(out: Path) -> set[str]:
 
 
 def _identical(a: xr.Dataset, b: xr.Dataset) -> None:
-    for name in ("amplitude", "p2p", "mean", "peak", "rms", "crest", "kurtosis"):
+    for name in ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis"):
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -21,6 +22,29 @@ def run_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("files") / "run.nc"
     write_dataset(simulate(Parameters().with_speed(1000.0), SHORT).to_xarray(), path)
     return path
+
+
+def test_run_file_holds_the_per_run_scalars_as_0d_variables(run_file: Path) -> None:
+    """x2_p2p, x2_mean and the a2 indicators are 0-d variables with units and long_name,
+    their values those of the steady window of the stored x2 and a2 (computed here)."""
+    ds = read_dataset(run_file)
+    dt = float(ds.attrs["dt_s"])
+    first = round(float(ds.attrs["settle_s"]) / dt)
+    steady = slice(first, first + round(float(ds.attrs["window_s"]) / dt))
+    x2 = ds["x2"].values[steady]
+    a2 = ds["a2"].values[steady] - ds["a2"].values[steady].mean()
+    rms = float(np.sqrt(np.mean(a2**2)))
+    want = {"x2_p2p": (x2.max() - x2.min(), "m"), "x2_mean": (x2.mean(), "m"),
+            "a2_peak": (np.abs(a2).max(), "m/s^2"), "a2_rms": (rms, "m/s^2"),
+            "a2_crest": (np.abs(a2).max() / rms, "1")}
+    for name, (value, units) in want.items():
+        assert ds[name].dims == (), name
+        assert ds[name].attrs["units"] == units and ds[name].attrs["long_name"], name
+        assert float(ds[name]) == pytest.approx(value, rel=1e-9), name
+    assert ds["a2_kurtosis"].dims == () and ds["a2_kurtosis"].attrs["units"] == "1"
+    for old in ("x2_p2p_m", "x2_mean_m", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis"):
+        assert old not in ds.attrs, old  # one place for each quantity
+    assert ds["amplitude"].dims == ("frequency",)  # the same dim name as in sweep files
 
 
 def test_other_schema_version_is_refused(run_file: Path, tmp_path: Path,

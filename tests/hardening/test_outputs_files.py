@@ -319,6 +319,25 @@ def test_previous_schema_version_is_refused_with_how_to_regenerate(tmp_path: Pat
     assert float(read_dataset(old)["amplitude"].values[0]) == 2.0
 
 
+@pytest.mark.parametrize(("kind", "command"), [
+    (None, "millvib simulate ... --out"), ("waterfall", "millvib waterfall ... --out"),
+    ("indicators", "millvib indicators ... --out"), ("design", "millvib design ... --out")])
+def test_version_2_file_is_refused_naming_the_command_to_write_it_again(
+        tmp_path: Path, kind: str | None, command: str) -> None:
+    old = tmp_path / "v2.nc"
+    ds = xr.Dataset({"p2p": (("speed_rpm",), np.ones(3))},  # the version-2 sweep names
+                    coords={"speed_rpm": [100.0, 200.0, 300.0]},
+                    attrs={"millvib_schema_version": 2, "millvib_file": "millvib result file"})
+    if kind is not None:
+        ds.attrs["sweep_kind"] = kind
+    ds.to_netcdf(old, engine="h5netcdf")
+    with pytest.raises(MillvibError) as err:
+        read_dataset(old)
+    text = str(err.value)
+    assert "schema version 2" in text and "expects 3" in text and "write it again" in text
+    assert command in text and str(old) in text
+
+
 def test_files_carry_cf_global_attributes(good: dict[str, Path]) -> None:
     from millvib import __version__
 

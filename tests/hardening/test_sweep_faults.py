@@ -92,7 +92,7 @@ def test_damaged_part_is_discarded_and_recomputed(damage: str, tmp_path: Path,
     removed = [n for n in notes if "removed 1 unreadable part file" in n]
     assert len(removed) == 1 and victim.name in removed[0] and "\n" not in removed[0]
     assert any(n.startswith("resuming: 2 of 3 runs") for n in notes)
-    for name in ("amplitude", "p2p", "mean", "peak", "rms", "crest", "kurtosis"):
+    for name in ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis"):
         np.testing.assert_array_equal(again[name].values, whole[name].values, err_msg=name)
 
 
@@ -258,9 +258,9 @@ def test_json_summary_of_a_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[s
     summary = json.loads(capsys.readouterr().out)
     assert summary["path"] == str(out) and summary["format"] == "netcdf"
     assert summary["dims"] == ["severity"] and summary["sizes"]["severity"] == 2
-    assert summary["sizes"]["frequency_hz"] == 31  # 0..300 Hz in 10 Hz bins (0.1 s window)
+    assert summary["sizes"]["frequency"] == 31  # 0..300 Hz in 10 Hz bins (0.1 s window)
     assert summary["coords"]["severity"] == ["de1", "de3"]
     with xr.open_dataset(out, engine="h5netcdf") as ds:  # the file, read without millvib
-        assert [p["x2_p2p_m"] for p in summary["points"]] == ds["p2p"].values.tolist()
-        assert [p["a2_kurtosis"] for p in summary["points"]] == ds["kurtosis"].values.tolist()
+        assert [p["x2_p2p_m"] for p in summary["points"]] == ds["x2_p2p"].values.tolist()
+        assert [p["a2_kurtosis"] for p in summary["points"]] == ds["a2_kurtosis"].values.tolist()
     assert [p["severity"] for p in summary["points"]] == ["de1", "de3"]

@@ -92,7 +92,7 @@ def test_waterfall_end_to_end(tmp_path: Path, tiny_config: Path,
                              str(tiny_config), *TINY_RUN], capsys)
     assert code == 0, err
     ds = read_dataset(out)
-    assert ds["amplitude"].dims == ("speed_rpm", "frequency_hz")
+    assert ds["amplitude"].dims == ("speed_rpm", "frequency")
     assert ds.attrs["fault.label"] == "in3" and ds.attrs["sweep_kind"] == "waterfall"
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert f"wrote {out}: 2 runs, reference backend" in stdout
@@ -123,7 +123,7 @@ def test_design_end_to_end(tmp_path: Path, tiny_config: Path,
                             capsys)
     assert code == 0, err
     ds = read_dataset(out)
-    assert ds["p2p"].dims == ("rollers", "contact_angle_deg")
+    assert ds["x2_p2p"].dims == ("rollers", "contact_angle_deg")
     assert list(ds["rollers"].values) == [34, 46]
     assert list(ds["contact_angle_deg"].values) == [10.0, 14.0]
     assert plot.read_bytes()[:4] == b"%PDF"
@@ -140,14 +140,14 @@ from millvib.plotting.waterfall import plot_waterfall
 
 f = np.arange(0.0, 501.0, 10.0)
 n = np.array([300.0, 100.0, 250.0])  # unsorted, non-uniform: the plot sorts
-w = xr.Dataset({"amplitude": (("speed_rpm", "frequency_hz"), np.random.rand(3, f.size))},
-               coords={"speed_rpm": n, "frequency_hz": f})
+w = xr.Dataset({"amplitude": (("speed_rpm", "frequency"), np.random.rand(3, f.size))},
+               coords={"speed_rpm": n, "frequency": f})
 plot_waterfall(w, {"f_axis": 1 / 60, "BPFO": 0.33, "BPFI": 0.37}, [122.7, 388.2, 687.8])
 sev = np.array(["de1", "de2"], dtype=object)
-i = xr.Dataset({k: ("severity", [1.0, 2.0]) for k in ("peak", "rms", "crest", "kurtosis")},
+i = xr.Dataset({k: ("severity", [1.0, 2.0]) for k in ("a2_peak", "a2_rms", "a2_crest", "a2_kurtosis")},
                coords={"severity": sev, "speed_rpm": 100.0})
 plot_indicators(i)
-d = xr.Dataset({"p2p": (("rollers", "contact_angle_deg"), np.random.rand(2, 3))},
+d = xr.Dataset({"x2_p2p": (("rollers", "contact_angle_deg"), np.random.rand(2, 3))},
                coords={"rollers": [34, 46], "contact_angle_deg": [10.0, 12.0, 14.0]})
 plot_design(d)
 assert "matplotlib.pyplot" not in sys.modules, "a plotting module imported pyplot"

@@ -122,7 +122,7 @@ def test_worker_killed_mid_sweep(cluster: Cluster, local: xr.Dataset, spec: Swee
         client.close()
     assert killed and killed[0].done < killed[0].total  # killed while runs were left
     assert victim.wait(timeout=20) == -signal.SIGKILL
-    for name in ("amplitude", "p2p", "mean", "peak", "rms", "crest", "kurtosis"):
+    for name in ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis"):
         np.testing.assert_array_equal(ds[name].values, local[name].values, err_msg=name)
     xr.testing.assert_identical(ds, local)
 

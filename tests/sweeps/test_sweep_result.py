@@ -43,30 +43,33 @@ def waterfall(spec: SweepSpec) -> xr.Dataset:
 
 def test_layout(waterfall: xr.Dataset) -> None:
     ds = waterfall
-    assert ds["amplitude"].dims == ("speed_rpm", "frequency_hz")
+    assert ds["amplitude"].dims == ("speed_rpm", "frequency")
     assert ds["amplitude"].shape == (3, 51)  # 0.1 s window: 10 Hz bins, 0..500 Hz
-    np.testing.assert_allclose(ds["frequency_hz"].values, np.arange(51) * 10.0, rtol=1e-9)
+    np.testing.assert_allclose(ds["frequency"].values, np.arange(51) * 10.0, rtol=1e-9)
     np.testing.assert_array_equal(ds["speed_rpm"].values, SPEEDS)
-    for name in ("p2p", "mean", "peak", "rms", "crest", "kurtosis", "dt_s", "n_steps"):
+    for name in ("x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis", "dt_s",
+                 "n_steps"):
         assert ds[name].dims == ("speed_rpm",)
     for name in [*ds.data_vars, *ds.coords]:
         attrs = ds[name].attrs
         assert attrs.get("units") and attrs.get("long_name"), name
     assert ds["amplitude"].attrs["units"] == "m"
-    assert ds["peak"].attrs["units"] == "m/s^2"
+    assert ds["a2_peak"].attrs["units"] == "m/s^2"
     assert ds["speed_rpm"].attrs["units"] == "r/min"
-    assert ds["frequency_hz"].attrs["units"] == "Hz"
+    assert ds["frequency"].attrs["units"] == "Hz"
     assert np.all(ds["amplitude"].values >= 0) and np.all(np.isfinite(ds["amplitude"].values))
 
 
 def test_provenance(waterfall: xr.Dataset, spec: SweepSpec) -> None:
     attrs = waterfall.attrs
     assert attrs["backend"] == "reference"
-    assert attrs["millvib_schema_version"] == 2
+    assert attrs["millvib_schema_version"] == 3
     assert attrs["sweep_kind"] == "waterfall"
     assert attrs["sweep_digest"] == spec.digest
     assert attrs["settings.duration_s"] == 0.35 and attrs["settings.settle_s"] == 0.25
     assert attrs["fault.label"] == "de3"
+    # the swept parameter's base value would be stale: the coordinate gives it
+    assert "operation.speed_rpm" not in attrs and "operation.preload_y0_mm" in attrs
     saved = json.loads(attrs["sweep_spec_json"])
     assert saved == spec.to_dict()
     assert saved["axes"] == [{"name": "speed_rpm", "values": list(SPEEDS)}]
@@ -91,11 +94,11 @@ def test_equals_individual_run_many(waterfall: xr.Dataset, spec: SweepSpec) -> N
     n = plain.amplitude.size
     np.testing.assert_array_equal(waterfall["amplitude"].values[0, :n], plain.amplitude)
     for i, r in enumerate(results):
-        assert r.frequency_hz.size == waterfall.sizes["frequency_hz"]
-        np.testing.assert_allclose(r.frequency_hz, waterfall["frequency_hz"].values, rtol=1e-12)
+        assert r.frequency_hz.size == waterfall.sizes["frequency"]
+        np.testing.assert_allclose(r.frequency_hz, waterfall["frequency"].values, rtol=1e-12)
         np.testing.assert_array_equal(waterfall["amplitude"].values[i], r.amplitude)
-        assert waterfall["p2p"].values[i] == r.p2p
-        assert waterfall["mean"].values[i] == r.x2_mean
+        assert waterfall["x2_p2p"].values[i] == r.p2p
+        assert waterfall["x2_mean"].values[i] == r.x2_mean
         for key, value in r.indicators.as_dict().items():
             assert waterfall[key].values[i] == value
         assert waterfall["dt_s"].values[i] == r.dt_s
@@ -115,7 +118,7 @@ def test_severity_sweep_coordinates(tmp_path: Path) -> None:
                      settle_s=0.15)
     ds = run_sweep(spec, workers=1)
     assert list(ds["severity"].values) == ["de1", "2/2.5/3.5"]
-    assert ds["amplitude"].dims == ("severity", "frequency_hz")
+    assert ds["amplitude"].dims == ("severity", "frequency")
     assert float(ds["speed_rpm"]) == 100.0 and ds["speed_rpm"].attrs["units"] == "r/min"
     np.testing.assert_allclose(ds["inner_area_mm2"].values, np.pi * np.array([8.75, 8.75]))
     np.testing.assert_array_equal(ds["outer_width_mm"].values, [1.0, 2.0])

@@ -32,7 +32,7 @@ from millvib.sweep import (
 )
 from progress_lines import message_lines
 
-VARIABLES = ("amplitude", "p2p", "mean", "peak", "rms", "crest", "kurtosis", "dt_s", "n_steps")
+VARIABLES = ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis", "dt_s", "n_steps")
 
 
 def assert_bit_identical(a: xr.Dataset, b: xr.Dataset) -> None:
@@ -93,7 +93,7 @@ def test_changed_spec_does_not_reuse_parts(tmp_path: Path, tiny: SolverSettings)
     ds = run_sweep(changed, parts=parts, workers=1, progress=progress, notify=messages.append)
     assert progress.first is not None and progress.first.resumed == 0
     assert any("discarded 2 finished runs of a different sweep" in m for m in messages)
-    assert ds.sizes["frequency_hz"] == 21  # 10 Hz bins to 200 Hz, not the old 300 Hz
+    assert ds.sizes["frequency"] == 21  # 10 Hz bins to 200 Hz, not the old 300 Hz
     manifest = json.loads((parts / PartStore.MANIFEST).read_text())
     assert manifest["digest"] == changed.digest
     assert len(list(parts.glob("*.npz"))) == 4

@@ -100,7 +100,7 @@ def test_equals_individual_run_many(waterfall: xr.Dataset, spec: SweepSpec) -> N
         assert waterfall["x2_p2p"].values[i] == r.p2p
         assert waterfall["x2_mean"].values[i] == r.x2_mean
         for key, value in r.indicators.as_dict().items():
-            assert waterfall[key].values[i] == value
+            assert waterfall[f"a2_{key}"].values[i] == value
         assert waterfall["dt_s"].values[i] == r.dt_s
         assert waterfall["n_steps"].values[i] == r.n_steps
 

@@ -144,7 +144,8 @@ w = xr.Dataset({"amplitude": (("speed_rpm", "frequency"), np.random.rand(3, f.si
                coords={"speed_rpm": n, "frequency": f})
 plot_waterfall(w, {"f_axis": 1 / 60, "BPFO": 0.33, "BPFI": 0.37}, [122.7, 388.2, 687.8])
 sev = np.array(["de1", "de2"], dtype=object)
-i = xr.Dataset({k: ("severity", [1.0, 2.0]) for k in ("a2_peak", "a2_rms", "a2_crest", "a2_kurtosis")},
+ind = ("a2_peak", "a2_rms", "a2_crest", "a2_kurtosis")
+i = xr.Dataset({k: ("severity", [1.0, 2.0]) for k in ind},
                coords={"severity": sev, "speed_rpm": 100.0})
 plot_indicators(i)
 d = xr.Dataset({"x2_p2p": (("rollers", "contact_angle_deg"), np.random.rand(2, 3))},

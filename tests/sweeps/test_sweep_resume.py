@@ -32,7 +32,8 @@ from millvib.sweep import (
 )
 from progress_lines import message_lines
 
-VARIABLES = ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis", "dt_s", "n_steps")
+VARIABLES = ("amplitude", "x2_p2p", "x2_mean", "a2_peak", "a2_rms", "a2_crest", "a2_kurtosis",
+             "dt_s", "n_steps")
 
 
 def assert_bit_identical(a: xr.Dataset, b: xr.Dataset) -> None:

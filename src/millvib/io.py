@@ -164,6 +164,16 @@ def result_to_dataset(result: SimulationResult) -> xr.Dataset:
     return ds
 
 
+def _maker(attrs: Any) -> str:
+    """The millvib command that writes a file with these global attributes."""
+    kind = attrs.get("sweep_kind")
+    if kind in ("waterfall", "indicators", "design"):
+        return str(kind)
+    if attrs.get("millvib_kind") == "runup":
+        return "runup"
+    return "analyze" if attrs.get("kind") == "analysis" else "simulate"
+
+
 def file_format(path: str | os.PathLike[str], option: str = "path") -> str:
     """``"netcdf"`` for a ``.nc`` path, ``"zarr"`` for ``.zarr`` (either case); any other
     suffix is refused naming the path and the allowed suffixes."""
@@ -377,9 +387,7 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     if version != SCHEMA_VERSION:
         ds.close()
         shown = version.item() if isinstance(version, np.generic) else version
-        kind = ds.attrs.get("sweep_kind")
-        command = (f"millvib {kind} ... --out" if kind in ("waterfall", "indicators", "design")
-                   else "millvib simulate ... --out")
+        command = f"millvib {_maker(ds.attrs)} ... --out"
         how = (f"; it was written by an older millvib: write it again with the command that "
                f"made it ({command})"
                if isinstance(version, int | np.integer) and version < SCHEMA_VERSION else "")

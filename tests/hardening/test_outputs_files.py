@@ -321,14 +321,17 @@ def test_previous_schema_version_is_refused_with_how_to_regenerate(tmp_path: Pat
 
 @pytest.mark.parametrize(("kind", "command"), [
     (None, "millvib simulate ... --out"), ("waterfall", "millvib waterfall ... --out"),
-    ("indicators", "millvib indicators ... --out"), ("design", "millvib design ... --out")])
+    ("indicators", "millvib indicators ... --out"), ("design", "millvib design ... --out"),
+    ("runup", "millvib runup ... --out")])
 def test_version_2_file_is_refused_naming_the_command_to_write_it_again(
         tmp_path: Path, kind: str | None, command: str) -> None:
     old = tmp_path / "v2.nc"
     ds = xr.Dataset({"p2p": (("speed_rpm",), np.ones(3))},  # the version-2 sweep names
                     coords={"speed_rpm": [100.0, 200.0, 300.0]},
                     attrs={"millvib_schema_version": 2, "millvib_file": "millvib result file"})
-    if kind is not None:
+    if kind == "runup":
+        ds.attrs["millvib_kind"] = kind
+    elif kind is not None:
         ds.attrs["sweep_kind"] = kind
     ds.to_netcdf(old, engine="h5netcdf")
     with pytest.raises(MillvibError) as err:

@@ -27,6 +27,7 @@ from millvib.errors import require_frequency as _require_frequency
 from millvib.errors import require_params as _require_params
 from millvib.errors import require_type as _require
 from millvib.integrate import rk4
+from millvib.integrate.plan import RK4_STABILITY, RunPlan, event_times, plan_run
 from millvib.mill import model
 from millvib.operating import (
     DEFAULT_SETTLE_S,
@@ -51,119 +52,15 @@ Array = NDArray[np.float64]
 NOISE_FLOOR_RELATIVE = 1e-9
 #: Upper end of the stored spectrum [Hz] (well above f3 = 688 Hz).
 SPECTRUM_MAX_HZ = 5000.0
-#: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
-RK4_STABILITY = 2.0 * math.sqrt(2.0)
 
 
 __all__ = [
-    "DEFAULT_SETTLE_S", "SETTLE_DECAY", "PointResult", "ResolutionWarning", "RunPlan",
+    "DEFAULT_SETTLE_S", "RK4_STABILITY", "SETTLE_DECAY", "PointResult", "ResolutionWarning",
+    "RunPlan",
     "SimulationResult", "check_run", "event_times", "natural_frequencies", "operating_point",
     "plan_run", "run_many", "run_warnings", "settling_time", "simulate", "slowest_fault_line",
     "summarise_window",
 ]
-
-
-@dataclass(frozen=True)
-class RunPlan:
-    """The time grid of one run.
-
-    Samples are at t_k = k*dt_s for k = 0..n_steps; the steady window is the ``n_window``
-    samples from index ``n_settle`` on, so its length is exactly ``window_s`` = n_window*dt_s
-    and its spectrum has bins every 1/window_s Hz.
-    """
-
-    dt_s: float
-    n_steps: int
-    n_settle: int
-    n_window: int
-    dt_rule_s: float  #: the largest step the resolution rule allows
-    rule: str  #: which event set dt_rule_s
-
-    @property
-    def settle_s(self) -> float:
-        return self.n_settle * self.dt_s
-
-    @property
-    def window_s(self) -> float:
-        return self.n_window * self.dt_s
-
-    @property
-    def duration_s(self) -> float:
-        return self.n_steps * self.dt_s
-
-
-def event_times(params: Parameters) -> dict[str, float]:
-    """Durations of the shortest events [s]: a roller's passage over the outer pit, over
-    the inner pit, and the highest natural period (with the linearised bearing)."""
-    b, f = params.bearing, params.fault
-    n = params.operation.speed_rpm
-    omega_s = kinematics.shaft_angular_speed(n)
-    omega_c = kinematics.cage_angular_speed(b, n)
-    out: dict[str, float] = {}
-    if f.has_outer:
-        out["outer pit passage"] = (
-            faults.outer_fault_angular_width(f.outer_width_mm, b.outer_race_radius_mm) / omega_c
-        )
-    if f.has_inner:
-        out["inner pit passage"] = faults.inner_fault_angular_width(
-            f.inner_circumferential_mm, b.outer_race_diameter_mm
-        ) / (omega_s - omega_c)
-    out["highest natural period"] = 1.0 / float(natural_frequencies(params)[-1])
-    return out
-
-
-def plan_run(params: Parameters, settings: SolverSettings) -> RunPlan:
-    """Choose the time grid.
-
-    Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
-    highest natural period at least ``steps_per_period`` steps. Without a user ``dt_s`` the step
-    is the largest that meets the rule and divides the steady window into whole steps. A user
-    step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
-    stability limit of the stiffest mode is refused.
-    """
-    _require_params(params)
-    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
-    events = event_times(params)
-    rule_steps = {
-        name: (T / settings.steps_per_period if name == "highest natural period"
-               else T / settings.steps_per_event)
-        for name, T in events.items()
-    }
-    rule = min(rule_steps, key=lambda k: rule_steps[k])
-    dt_rule = rule_steps[rule]
-    settle = settling_time(params) if settings.settle_s is None else settings.settle_s
-    if settings.duration_s is not None:
-        window = settings.duration_s - settle
-        if window <= 0:
-            raise MillvibError(
-                f"duration_s = {settings.duration_s:g}: must exceed the settling time "
-                f"settle_s = {settle:g} (duration is the total simulated time)"
-            )
-    else:
-        revolution = 60.0 / params.operation.speed_rpm
-        window = max(settings.min_window_s, settings.min_window_revolutions * revolution)
-    if settings.dt_s is None:
-        n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
-        dt = window / n_window
-    else:
-        dt = settings.dt_s
-        stable = RK4_STABILITY / (2 * math.pi / events["highest natural period"])
-        if dt > stable:
-            raise MillvibError(
-                f"dt_s = {dt:g}: beyond the RK4 stability limit {stable:.3g} s of the "
-                f"highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
-            )
-        if dt > dt_rule * (1 + 1e-9):
-            warnings.warn(
-                f"dt_s = {dt:g} is coarser than the resolution rule ({dt_rule:.3g} s for the "
-                f"{rule}); results may not be converged",
-                ResolutionWarning,
-                stacklevel=2,
-            )
-        n_window = max(4, round(window / dt))
-    n_settle = round(settle / dt)
-    return RunPlan(dt_s=dt, n_steps=n_settle + n_window, n_settle=n_settle,
-                   n_window=n_window, dt_rule_s=dt_rule, rule=rule)
 
 
 def _force_chunked(t: Array, u: Array, c: model.ModelConstants, chunk: int = 20000) -> Array:
@@ -178,10 +75,14 @@ def integrate_reference(
 ) -> tuple[Array, Array]:
     """Reference path: readable RK4 on the numpy right-hand side. Returns the states
     (n_steps + 1, 6) and the bearing force at each sample."""
-    states = rk4.integrate(
-        lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
-        progress=progress,
-    )
+    if plan.boundaries is None or plan.kinds is None:
+        states = rk4.integrate(
+            lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
+            progress=progress,
+        )
+    else:
+        states = rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6),
+                                  plan.boundaries, plan.kinds, progress=progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     force = _force_chunked(t, states[:, 1] - states[:, 2], c)
     return states, force
@@ -230,7 +131,7 @@ def check_run(params: Parameters, settings: SolverSettings) -> RunPlan:
     (``max_steps``, ``max_memory_mb``; see :mod:`millvib.limits`). ``millvib config check``
     and :func:`simulate` both go through it."""
     plan = plan_run(params, settings)
-    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+    limits.check_run(plan.integration_steps, plan.dt_s, plan.duration_s, settings.max_steps,
                      settings.max_memory_mb)
     return plan
 

@@ -30,15 +30,18 @@ def params(severity: str, speed_rpm: float, start_deg: float = 240.0,
 def test_constant_speed_ramp_equals_simulate_bit_for_bit(backend: str, speed_rpm: float,
                                                          duration_s: float) -> None:
     p = params("de3", speed_rpm)
-    steady = simulate(p, SolverSettings(duration_s=duration_s, settle_s=duration_s / 4,
-                                        backend=backend))
-    plan = steady.plan
-    profile = SpeedProfile.constant(speed_rpm, plan.duration_s)
-    ramp = run_up(p, profile, SolverSettings(dt_s=plan.dt_s, backend=backend))
-    assert (ramp.plan.dt_s, ramp.plan.n_steps) == (plan.dt_s, plan.n_steps)
-    assert np.array_equal(ramp.states, steady.states)
-    assert np.array_equal(ramp.bearing_force, steady.bearing_force)
-    assert float(np.ptp(steady.state("x2"))) > 0.0
+    # the default (event-aligned) stepping of a steady run, and a user's fixed step
+    for dt_s in (None, 2e-5):
+        steady = simulate(p, SolverSettings(duration_s=duration_s, settle_s=0.0, dt_s=dt_s,
+                                            backend=backend))
+        plan = steady.plan
+        profile = SpeedProfile.constant(speed_rpm, plan.duration_s)
+        ramp = run_up(p, profile, SolverSettings(dt_s=dt_s, backend=backend))
+        assert (ramp.plan.dt_s, ramp.plan.n_steps) == (plan.dt_s, plan.n_steps)
+        assert ramp.plan.integration_steps == plan.integration_steps
+        assert np.array_equal(ramp.states, steady.states)
+        assert np.array_equal(ramp.bearing_force, steady.bearing_force)
+        assert float(np.ptp(steady.state("x2"))) > 0.0
 
 
 @pytest.mark.parametrize("formulation", ["paper", "consistent"])

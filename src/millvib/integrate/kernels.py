@@ -54,13 +54,14 @@ import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
 import numpy as np
 
 from millvib.errors import IntegrationError, MillvibError
 from millvib.integrate.loops import forces_loop, integrate_loop
 from millvib.integrate.packing import *  # noqa: F403  (the P_* layout, re-exported)
+from millvib.integrate.packing import S_AC, S_AS, S_WC, S_WS
 from millvib.integrate.packing import (
     ANGLE_ERROR_BOUND,
     DELTA_FLOOR_MM,
@@ -74,12 +75,11 @@ from millvib.integrate.packing import (
     schedule_table,
     tableau_arrays,
 )
+from millvib.integrate.plan import RunPlan
 from millvib.integrate.rk4 import RK4
+from millvib.integrate.stepping import grid_loop
 from millvib.integrate.scalars import _rotate, jit, pow_10_9
 from millvib.mill.model import ModelConstants, SpeedSchedule
-
-if TYPE_CHECKING:
-    from millvib.simulate import RunPlan
 
 _T = TypeVar("_T")
 
@@ -110,6 +110,11 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
     force = np.empty(plan.n_steps + 1)
     y = np.zeros(6)
     p, table = pack(c), schedule_table(c, schedule)
+    if plan.boundaries is not None and plan.kinds is not None:
+        _on_grid(p, table, plan, y, states, force, 0, _NONE, _NONE)
+        if progress is not None:
+            progress(plan.n_steps)
+        return states, force
     step = plan.n_steps if progress is None else max(1, chunk_steps)
     k = 0
     while True:
@@ -123,6 +128,21 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
         if end == plan.n_steps:
             return states, force
         k = end
+
+
+def _on_grid(p: Array, table: Array, plan: RunPlan, y: Array, states: Array, force: Array,
+             first: int, x2w: Array, a2w: Array) -> None:
+    """Integrate on the plan's step boundaries (constant speed only)."""
+    if table.shape[0] != 1 or table[0, S_AS] != 0.0 or table[0, S_AC] != 0.0:
+        raise MillvibError("a plan with event-aligned steps needs a constant speed; plan a "
+                           "run-up with fixed_step=True")
+    assert plan.boundaries is not None and plan.kinds is not None
+    status = grid_loop(p, table[0, S_WC], table[0, S_WS], *_TABLEAU, plan.boundaries,
+                       plan.kinds, y, states, force, first, x2w, a2w)
+    if status >= 0:
+        raise IntegrationError(
+            f"integration diverged at t = {plan.boundaries[status]:.6g} s (state "
+            f"{y.tolist()}); try a smaller dt_s")
 
 
 def bearing_force(c: ModelConstants, t: Array, u_m: Array,
@@ -194,6 +214,9 @@ def map_batch(
     def one(i: int) -> _T:
         plan = plans[i]
         x2w, a2w, y = np.empty(plan.n_window), np.empty(plan.n_window), np.zeros(6)
+        if plan.boundaries is not None:
+            _on_grid(packed[i], tables[i], plan, y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)
+            return reduce(i, x2w, a2w)
         status = integrate_loop(packed[i], tables[i], *_TABLEAU, plan.dt_s, 0, plan.n_steps,
                                 y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)
         if status >= 0:
@@ -201,7 +224,8 @@ def map_batch(
         return reduce(i, x2w, a2w)
 
     workers = min(default_threads() if threads is None else max(1, threads), len(plans))
-    order = sorted(range(len(plans)), key=lambda i: -plans[i].n_steps * constants[i].rollers)
+    order = sorted(range(len(plans)),
+                   key=lambda i: -plans[i].integration_steps * constants[i].rollers)
     if workers == 1:
         done = {i: one(i) for i in order}
     else:

@@ -83,3 +83,51 @@ def integrate(
         if progress is not None and (k + 1) % 1000 == 0:
             progress(k + 1)
     return out
+
+
+def integrate_on(
+    f: RHS,
+    y0: Array,
+    boundaries: Array,
+    kinds: NDArray[np.int64],
+    tableau: ButcherTableau = RK4,
+    progress: Callable[[int], None] | None = None,
+) -> Array:
+    """States at the output samples of a grid of step boundaries (see
+    :class:`millvib.integrate.plan.RunPlan`): one step from each boundary [s] to the next;
+    the state at a boundary of kind k >= 0 is row k of the result. A stage at the start or end
+    of a step whose boundary is an event (kind -1) is evaluated ``EVENT_NUDGE`` of the step
+    inside it, so it sees the right-hand side of the step's own side of a jump."""
+    from millvib.errors import IntegrationError
+    from millvib.integrate.plan import EVENT, EVENT_NUDGE
+
+    n_out = int(np.max(kinds)) + 1
+    out = np.empty((n_out, len(y0)))
+    y = np.asarray(y0, dtype=float)
+    if kinds[0] >= 0:
+        out[kinds[0]] = y
+    for i in range(boundaries.size - 1):
+        t, t1 = float(boundaries[i]), float(boundaries[i + 1])
+        h = t1 - t
+        stages: list[Array] = []
+        for s in range(len(tableau.b)):
+            yi = y + h * sum((tableau.A[s, j] * stages[j] for j in range(s)), np.zeros_like(y))
+            ti = t + tableau.c[s] * h
+            if s == 0:
+                ti = t + (EVENT_NUDGE * h if kinds[i] == EVENT else 0.0)
+            elif tableau.c[s] == 1.0 == tableau.c[-1]:
+                ti = t1 - (EVENT_NUDGE * h if kinds[i + 1] == EVENT else 0.0)
+            stages.append(f(ti, yi))
+        y = y + h * sum((bi * ki for bi, ki in zip(tableau.b, stages, strict=True)),
+                        np.zeros_like(y))
+        if not np.all(np.isfinite(y)):
+            raise IntegrationError(
+                f"integration diverged at t = {t1:.6g} s (state {y.tolist()}); "
+                "try a smaller dt_s"
+            )
+        k = int(kinds[i + 1])
+        if k >= 0:
+            out[k] = y
+            if progress is not None and k % 1000 == 0:
+                progress(k)
+    return out

@@ -3,7 +3,10 @@
 The time grid follows the resolution rule of :func:`millvib.simulate.plan_run` at the
 profile's highest speed (the shortest pit passages), over the whole profile with no settling
 part: samples t_k = k*dt for k = 0..n_steps, n_steps*dt = the profile's duration (or a user
-dt_s, with n_steps = round(duration/dt_s)). The roll and cage angles are the integrals of the
+dt_s, with n_steps = round(duration/dt_s)). A varying speed keeps a fixed step (the largest
+the rule allows, ``plan_run(..., fixed_step=True)``): the event times of the constant-speed
+stepping are not in closed form there. A constant-speed profile gets the event-aligned steps
+of a steady run, so it is :func:`millvib.simulate.simulate` with ``settle_s = 0``. The roll and cage angles are the integrals of the
 profile's speeds (eqs. 4, 22, 23; :class:`millvib.mill.model.SpeedSchedule`).
 """
 
@@ -31,15 +34,22 @@ def plan_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettin
     ``settings.settle_s`` are ignored: the profile sets the duration, nothing is discarded."""
     top = params.with_speed(profile.max_rpm)
     flat = dataclasses.replace(settings, duration_s=profile.duration_s, settle_s=0.0)
-    return plan_run(top, flat)
+    constant = bool(np.all(np.asarray(profile.speed_rpm) == profile.max_rpm))
+    return plan_run(top, flat, fixed_step=not constant)
 
 
 def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, plan: RunPlan,
                         progress: Callable[[int], None] | None = None) -> tuple[Array, Array]:
     """Readable RK4 on :func:`millvib.mill.model.rhs` along ``schedule``: states
     (n_steps + 1, 6) [m, m/s] and the bearing force at each sample [N]."""
-    states = rk4.integrate(lambda t, y: model.rhs(t, y, c, schedule), np.zeros(6), plan.dt_s,
-                           plan.n_steps, progress=progress)
+    def f(t: float, y: Array) -> Array:
+        return model.rhs(t, y, c, schedule)
+
+    if plan.boundaries is None or plan.kinds is None:
+        states = rk4.integrate(f, np.zeros(6), plan.dt_s, plan.n_steps, progress=progress)
+    else:
+        states = rk4.integrate_on(f, np.zeros(6), plan.boundaries, plan.kinds,
+                                  progress=progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     u = states[:, 1] - states[:, 2]
     force = np.empty_like(t)

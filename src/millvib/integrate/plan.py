@@ -1,0 +1,188 @@
+"""The run plan: the output grid of a run and the integration steps that reach it.
+
+Output samples are at t_k = k*dt_s for k = 0..n_steps (a uniform grid: spectra and the
+time-domain indicators are taken on it). Between two samples the integrator takes one or more
+steps (:attr:`RunPlan.boundaries`); see :func:`plan_run` for the rule and the theory document
+("Numerics") for why.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib.bearing import faults, kinematics
+from millvib.errors import MillvibError, ResolutionWarning
+from millvib.errors import require_params as _require_params
+from millvib.errors import require_type as _require
+from millvib.operating import natural_frequencies, settling_time
+from millvib.parameters import Parameters, SolverSettings
+
+Array = NDArray[np.float64]
+
+#: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
+RK4_STABILITY = 2.0 * math.sqrt(2.0)
+#: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
+#: there; EVENT a closed-form event time (a jump or kink of the force); SUBSTEP neither.
+EVENT, SUBSTEP = -1, -2
+#: A stage on an event boundary is evaluated this fraction of its step inside the step, so
+#: that it sees the force of the step's own side of the jump [-].
+EVENT_NUDGE = 1e-7
+#: Events closer than this fraction of the output interval to a sample or to each other are
+#: merged into it [-].
+EVENT_MERGE = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class RunPlan:
+    """The time grid of one run.
+
+    Samples are at t_k = k*dt_s for k = 0..n_steps; the steady window is the ``n_window``
+    samples from index ``n_settle`` on, so its length is exactly ``window_s`` = n_window*dt_s
+    and its spectrum has bins every 1/window_s Hz. Without ``boundaries`` the integrator
+    steps from sample to sample (a fixed step dt_s); with them it steps from boundary to
+    boundary (increasing times [s], from 0 to duration_s), and ``kinds`` says which boundary
+    is which sample (see :data:`EVENT`, :data:`SUBSTEP`).
+    """
+
+    dt_s: float
+    n_steps: int
+    n_settle: int
+    n_window: int
+    dt_rule_s: float  #: the largest fixed step the resolution rule allows
+    rule: str  #: which event set dt_rule_s
+    boundaries: Array | None = None  #: step boundaries [s]; None: a fixed step dt_s
+    kinds: NDArray[np.int64] | None = None  #: per boundary: sample index, EVENT or SUBSTEP
+
+    @property
+    def settle_s(self) -> float:
+        return self.n_settle * self.dt_s
+
+    @property
+    def window_s(self) -> float:
+        return self.n_window * self.dt_s
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_steps * self.dt_s
+
+    @property
+    def integration_steps(self) -> int:
+        """RK4 steps the run takes (n_steps with a fixed step)."""
+        return self.n_steps if self.boundaries is None else self.boundaries.size - 1
+
+    @property
+    def max_step_s(self) -> float:
+        """The largest integration step [s]."""
+        if self.boundaries is None:
+            return self.dt_s
+        return float(np.max(np.diff(self.boundaries)))
+
+
+def event_times(params: Parameters) -> dict[str, float]:
+    """Durations of the shortest events [s]: a roller's passage over the outer pit, over
+    the inner pit, and the highest natural period (with the linearised bearing)."""
+    b, f = params.bearing, params.fault
+    n = params.operation.speed_rpm
+    omega_s = kinematics.shaft_angular_speed(n)
+    omega_c = kinematics.cage_angular_speed(b, n)
+    out: dict[str, float] = {}
+    if f.has_outer:
+        out["outer pit passage"] = (
+            faults.outer_fault_angular_width(f.outer_width_mm, b.outer_race_radius_mm) / omega_c
+        )
+    if f.has_inner:
+        out["inner pit passage"] = faults.inner_fault_angular_width(
+            f.inner_circumferential_mm, b.outer_race_diameter_mm
+        ) / (omega_s - omega_c)
+    out["highest natural period"] = 1.0 / float(natural_frequencies(params)[-1])
+    return out
+
+
+def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
+             fixed_step: bool = False) -> RunPlan:
+    """Choose the time grid.
+
+    Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
+    highest natural period at least ``steps_per_period`` steps.
+
+    Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s is the
+    largest step at most (highest natural period)/``steps_per_period`` that divides the
+    steady window into whole steps, and the steps follow the events: every closed-form time at
+    which the force jumps or kinks (:func:`millvib.integrate.events.event_boundaries`) is a
+    step boundary, and while a roller is over a pit the steps are at most (pit passage)/
+    ``steps_per_event``. ``refine`` splits every step into that many equal steps on the same
+    output grid (for convergence checks).
+
+    With a user ``dt_s`` (or ``fixed_step``: the largest fixed step the rule allows, as used
+    at variable speed) every step is dt_s. A user step coarser than the rule gives a
+    :class:`ResolutionWarning`; one beyond the RK4 stability limit of the stiffest mode is
+    refused.
+    """
+    _require_params(params)
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
+    if isinstance(refine, bool) or not isinstance(refine, int) or refine < 1:
+        raise ValueError(f"refine = {refine!r}: must be an integer >= 1")
+    events = event_times(params)
+    period = events["highest natural period"]
+    rule_steps = {
+        name: (T / settings.steps_per_period if name == "highest natural period"
+               else T / settings.steps_per_event)
+        for name, T in events.items()
+    }
+    rule = min(rule_steps, key=lambda k: rule_steps[k])
+    dt_rule = rule_steps[rule]
+    settle = settling_time(params) if settings.settle_s is None else settings.settle_s
+    if settings.duration_s is not None:
+        window = settings.duration_s - settle
+        if window <= 0:
+            raise MillvibError(
+                f"duration_s = {settings.duration_s:g}: must exceed the settling time "
+                f"settle_s = {settle:g} (duration is the total simulated time)"
+            )
+    else:
+        revolution = 60.0 / params.operation.speed_rpm
+        window = max(settings.min_window_s, settings.min_window_revolutions * revolution)
+    if settings.dt_s is not None:
+        dt = settings.dt_s
+        stable = RK4_STABILITY / (2 * math.pi / period)
+        if dt > stable:
+            raise MillvibError(
+                f"dt_s = {dt:g}: beyond the RK4 stability limit {stable:.3g} s of the "
+                f"highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
+            )
+        if dt > dt_rule * (1 + 1e-9):
+            warnings.warn(
+                f"dt_s = {dt:g} is coarser than the resolution rule ({dt_rule:.3g} s for the "
+                f"{rule}); results may not be converged",
+                ResolutionWarning,
+                stacklevel=2,
+            )
+        n_window = max(4, round(window / dt))
+    else:
+        coarse = dt_rule if fixed_step else period / settings.steps_per_period
+        n_window = max(4, math.ceil(window / coarse * (1 - 1e-12)))
+        dt = window / n_window
+    n_settle = round(settle / dt)
+    n_steps = n_settle + n_window
+    if settings.dt_s is not None or fixed_step:
+        if refine == 1:
+            return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                           dt_rule_s=dt_rule, rule=rule)
+        fine = {"coarse": dt}
+    else:
+        fine = {name: rule_steps[name] for name in rule_steps if name != "highest natural period"}
+        fine["coarse"] = dt
+    from millvib.integrate.events import event_boundaries
+
+    boundaries, kinds = event_boundaries(params, dt, n_steps, fine, refine)
+    return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                   dt_rule_s=dt_rule, rule=rule, boundaries=boundaries, kinds=kinds)
+
+
+__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "SUBSTEP", "RunPlan", "event_times",
+           "plan_run"]

@@ -1,0 +1,147 @@
+"""Compiled RK4 on a grid of step boundaries (constant speed): the twin of
+:func:`millvib.integrate.rk4.integrate_on` with :func:`millvib.mill.model.rhs`.
+
+The steps go from boundary to boundary of a :class:`~millvib.integrate.plan.RunPlan`
+(event times, substeps, output samples); samples are recorded at the boundaries whose kind
+is a sample index. The arithmetic per stage is that of :func:`.loops.integrate_loop` at
+constant speed, except that the sin/cos of the cage angle come from the stage time itself
+(the steps are not all equal, so there is no fixed rotation per stage), and a stage on an
+event boundary is evaluated :data:`~millvib.integrate.plan.EVENT_NUDGE` of its step inside
+the step, as in the reference.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib.integrate.loops import eom, force_sum, mark_pits, pits_near, workspace
+from millvib.integrate.packing import (
+    LANES,
+    P_C1,
+    P_C2,
+    P_C3,
+    P_CONSISTENT,
+    P_COS_A,
+    P_IN_HALF,
+    P_IN_START,
+    P_INNER,
+    P_K0,
+    P_K1,
+    P_K2,
+    P_K3,
+    P_M1,
+    P_M2,
+    P_M3,
+    P_M_TO_MM,
+    P_OUT_CENTRE,
+    P_OUT_HALF,
+    P_OUTER,
+    P_ROWS,
+    P_SIN_A,
+    P_Y0,
+    P_Z,
+    P_Z0,
+    P_ZONE_HI,
+    P_ZONE_LO,
+    Array,
+)
+from millvib.integrate.plan import EVENT, EVENT_NUDGE
+from millvib.integrate.scalars import jit
+
+
+@jit()
+def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b: Array,
+              tb: Array, kinds: NDArray[np.int64], y: Array, states: Array, force: Array,
+              first: int, x2w: Array, a2w: Array) -> int:
+    """Explicit Runge-Kutta (tableau tab_c, tab_a, tab_b) from rest over the boundaries
+    ``tb`` [s] at constant cage and roll speeds ``oc``, ``os_`` [rad/s]. A boundary of kind
+    k >= 0 is sample k: with ``states`` of rows, its state and F_b [N] (of the step's first
+    stage) go to ``states[k]``, ``force[k]``; with ``states`` of no rows, x2 [m] and a2
+    [m/s^2] of samples first .. first + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or
+    the index of the boundary at which the state is first not finite."""
+    full = states.shape[0] > 0
+    m1, m2, m3 = p[P_M1], p[P_M2], p[P_M3]
+    k0, k1, k2, k3 = p[P_K0], p[P_K1], p[P_K2], p[P_K3]
+    c1, c2, c3 = p[P_C1], p[P_C2], p[P_C3]
+    ca = p[P_COS_A]
+    consistent = p[P_CONSISTENT] != 0.0
+    rows_ca = p[P_ROWS] * ca
+    p_0 = p[P_Z0] * p[P_SIN_A]
+    y0_ca = p[P_Y0] * ca
+    start, to_mm = p[P_IN_START], p[P_M_TO_MM]
+    z = int(p[P_Z])
+    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
+    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
+    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
+    ws, touched = workspace(p)
+    so, co, kj, qj, rj, terms = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    part = np.zeros(LANES)
+    n_touched = 0
+    t_marked = math.nan
+    n_stages = tab_b.size
+    kx = np.zeros((n_stages, 6))
+    yi = np.zeros(6)
+    n_win = x2w.size
+    n_b = tb.size
+    last_c = tab_c[n_stages - 1]
+    for i in range(n_b):
+        t = tb[i]
+        kind = kinds[i]
+        last = i == n_b - 1
+        if last and not (full or (kind >= 0 and first <= kind < first + n_win)):
+            break
+        h = 0.0 if last else tb[i + 1] - t
+        nudge_lo = EVENT_NUDGE * h if kind == EVENT else 0.0
+        nudge_hi = 0.0 if last or kinds[i + 1] != EVENT else EVENT_NUDGE * h
+        for s in range(n_stages):
+            ti = t + tab_c[s] * h
+            if s == 0:
+                ti = t + nudge_lo
+            elif tab_c[s] == last_c and last_c == 1.0:
+                ti = tb[i + 1] - nudge_hi
+            for m in range(6):
+                acc = 0.0
+                for j in range(s):
+                    acc += tab_a[s, j] * kx[j, m]
+                yi[m] = y[m] + h * acc
+            theta = oc * ti
+            if ti != t_marked:
+                phase = start + os_ * ti
+                if n_touched > 0 or pits_near(theta, phase, z, has_outer, out_centre, out_half,
+                                              has_inner, in_half, zone_lo, zone_hi):
+                    n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
+                t_marked = ti
+            fb = force_sum(so, co, kj, qj, rj, terms, part, math.cos(theta), math.sin(theta),
+                           yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca, consistent)
+            if s == 0 and kind >= 0:  # ---- a sample
+                if full:
+                    for m in range(6):
+                        states[kind, m] = y[m]
+                    force[kind] = fb
+                elif first <= kind < first + n_win:
+                    x2w[kind - first] = y[1]
+                    a2w[kind - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2,
+                                            m3, k0, k1, k2, k3, c1, c2, c3)[1]
+            if last:
+                break
+            kx[s, 0], kx[s, 1], kx[s, 2] = yi[3], yi[4], yi[5]  # ---- eq. (25)
+            kx[s, 3], kx[s, 4], kx[s, 5] = eom(yi[0], yi[1], yi[2], yi[3], yi[4], yi[5], fb,
+                                               m1, m2, m3, k0, k1, k2, k3, c1, c2, c3)
+        if last:
+            break
+        finite = True
+        for m in range(6):
+            acc = 0.0
+            for s in range(n_stages):
+                acc += tab_b[s] * kx[s, m]
+            y[m] = y[m] + h * acc
+            finite = finite and math.isfinite(y[m])
+        if not finite:
+            return i + 1
+    return -1
+
+
+__all__ = ["grid_loop"]

@@ -31,7 +31,7 @@ def test_constant_speed_ramp_equals_simulate_bit_for_bit(backend: str, speed_rpm
                                                          duration_s: float) -> None:
     p = params("de3", speed_rpm)
     # the default (event-aligned) stepping of a steady run, and a user's fixed step
-    for dt_s in (None, 2e-5):
+    for dt_s in (None, 5e-6):
         steady = simulate(p, SolverSettings(duration_s=duration_s, settle_s=0.0, dt_s=dt_s,
                                             backend=backend))
         plan = steady.plan

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 from millvib.errors import MillvibError
+from millvib.integrate.events import over_pit, pit_events
 from millvib.mill import model
 from millvib.mill.structure import modal_analysis
-from millvib.parameters import MillStructure, Parameters, SolverSettings
+from millvib.parameters import CompoundFault, MillStructure, Parameters, SolverSettings
 from millvib.simulate import (
     ResolutionWarning,
+    RunPlan,
     SimulationResult,
     event_times,
     plan_run,
@@ -41,26 +43,98 @@ def test_event_times_by_hand_at_1000_rpm():
 
 def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     params = Parameters().with_speed(1000.0)
-    plan = plan_run(params, SolverSettings(duration_s=0.045, settle_s=0.025))
+    settings = SolverSettings(duration_s=0.045, settle_s=0.025)
     rule = event_times(params)["outer pit passage"] / 20  # 20 steps per passage
-    assert plan.rule == "outer pit passage"
-    assert plan.dt_rule_s == pytest.approx(rule, rel=1e-12)
-    assert plan.dt_s <= plan.dt_rule_s
+    fixed = plan_run(params, settings, fixed_step=True)
+    assert fixed.rule == "outer pit passage" and fixed.boundaries is None
+    assert fixed.dt_rule_s == pytest.approx(rule, rel=1e-12)
+    assert fixed.dt_s <= fixed.dt_rule_s
     # The largest step that divides the 0.02 s window into whole steps.
-    assert plan.n_window == math.ceil(0.02 / rule)
+    assert fixed.n_window == math.ceil(0.02 / rule)
+    assert fixed.window_s == pytest.approx(0.02, rel=1e-12)
+    assert fixed.n_settle == round(0.025 / fixed.dt_s)
+    assert fixed.n_steps == fixed.n_settle + fixed.n_window
+    # Event-aligned default: the output interval follows the highest natural period (20
+    # steps a period), the steps over a pit the rule.
+    plan = plan_run(params, settings)
+    assert plan.n_window == 20 * math.ceil(0.02 * F3_HZ)
     assert plan.window_s == pytest.approx(0.02, rel=1e-12)
-    assert plan.n_settle == round(0.025 / plan.dt_s)
     assert plan.n_steps == plan.n_settle + plan.n_window
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
+    assert plan.boundaries is not None and plan.kinds is not None
+    samples = plan.boundaries[plan.kinds >= 0]
+    assert np.array_equal(plan.kinds[plan.kinds >= 0], np.arange(plan.n_steps + 1))
+    assert np.allclose(samples, np.arange(plan.n_steps + 1) * plan.dt_s, rtol=0, atol=1e-15)
+    steps = np.diff(plan.boundaries)
+    assert np.all(steps > 0) and np.max(steps) <= plan.dt_s * (1 + 1e-9)
+    assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
-def test_default_plan_at_100_rpm():
-    plan = plan_run(Parameters(), SolverSettings())
-    assert plan.rule == "highest natural period"
-    assert plan.dt_rule_s == pytest.approx(1 / F3_HZ / 40, rel=1e-9)  # 40 steps a period
-    # Window: the larger of 1 s and 2 revolutions (1.2 s at 100 r/min); settle 0.3 s.
-    assert plan.window_s == pytest.approx(1.2, rel=1e-12)
-    assert plan.settle_s == pytest.approx(0.3, abs=plan.dt_s)
+def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
+    """The inner pit centre enters the load zone (225 deg) at (1.25 pi - start)/omega_s + k T
+    and a roller j reaches the outer pit's leading edge when 2 pi j/Z + omega_c t = 1.5 pi -
+    phi_do/2 (mod 2 pi), worked out here by hand from the paper's geometry."""
+    n = 1000.0
+    params = Parameters().with_speed(n)
+    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
+    assert plan.boundaries is not None and plan.kinds is not None
+    tb = plan.boundaries
+    omega_s = 2 * math.pi * n / 60
+    omega_c = math.pi * n / 60 * (1 - RATIO)
+    t_zone = [(1.25 * math.pi + 2 * math.pi * m) / omega_s for m in range(2)]  # start 0
+    half = math.asin(1.0 / 422.5)
+    z = params.bearing.rollers
+    t_edge = sorted(((1.5 * math.pi - half - 2 * math.pi * j / z) % (2 * math.pi)) / omega_c
+                    for j in range(z))[:3]
+    for t in t_zone + t_edge:
+        assert 0 < t < plan.duration_s
+        assert np.min(np.abs(tb - t)) < 1e-12 * max(1.0, t) + 1e-6 * plan.dt_s
+    # over the outer pit (between a leading edge and the passage after it) the steps are at
+    # most the rule's 1/20 of the passage
+    passage = 2 * half / omega_c
+    for t in t_edge:
+        inside = (tb[:-1] >= t) & (tb[1:] <= t + passage)
+        assert np.count_nonzero(inside) >= 20
+        assert np.max(np.diff(tb)[inside]) <= passage / 20 * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("speed_rpm", [100.0, 1000.0, 2300.0])
+def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
+    window = dict(duration_s=0.6, settle_s=0.02)  # the inner pit reaches the load zone
+    a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
+    b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
+    assert a.boundaries is not None and b.boundaries is not None
+    # the step limits halve: the output interval off the pits, and min(output interval,
+    # passage / steps_per_event) over each pit (events still cut steps shorter in both plans)
+    _, spans = pit_events(params, a.duration_s)
+    events = event_times(params)
+    assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
+    for plan, per_event in ((a, 20), (b, 40)):
+        assert plan.boundaries is not None
+        mid = 0.5 * (plan.boundaries[:-1] + plan.boundaries[1:])
+        steps = np.diff(plan.boundaries)
+        outer, inner = over_pit(mid, spans)
+        assert np.count_nonzero(outer) and np.count_nonzero(inner)
+        assert np.max(steps) <= plan.dt_s * (1 + 1e-9)
+        assert plan.max_step_s == pytest.approx(plan.dt_s, rel=1e-9)
+        for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):
+            limit = min(plan.dt_s, events[name] / per_event)
+            assert np.max(steps[over]) <= limit * (1 + 1e-9)
+            if limit < plan.dt_s:
+                assert np.max(steps[over]) > 0.5 * limit  # the limit is used, not undercut
+
+
+def test_refine_splits_every_step_on_the_same_output_grid():
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    settings = SolverSettings(duration_s=0.05, settle_s=0.01)
+    a, b = plan_run(params, settings), plan_run(params, settings, refine=3)
+    assert a.boundaries is not None and b.boundaries is not None and b.kinds is not None
+    assert (a.dt_s, a.n_steps) == (b.dt_s, b.n_steps)
+    assert b.integration_steps == 3 * a.integration_steps
+    assert np.allclose(b.boundaries[::3], a.boundaries, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="refine"):
+        plan_run(params, settings, refine=0)
 
 
 def test_user_step_coarser_than_the_rule_warns():

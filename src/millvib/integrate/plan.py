@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,8 +55,8 @@ class RunPlan:
     n_window: int
     dt_rule_s: float  #: the largest fixed step the resolution rule allows
     rule: str  #: which event set dt_rule_s
-    boundaries: Array | None = None  #: step boundaries [s]; None: a fixed step dt_s
-    kinds: NDArray[np.int64] | None = None  #: per boundary: sample index, EVENT or SUBSTEP
+    boundaries: Array | None = field(default=None, repr=False)  #: step boundaries [s]; None: fixed dt_s
+    kinds: NDArray[np.int64] | None = field(default=None, repr=False)  #: sample index, EVENT, SUBSTEP
 
     @property
     def settle_s(self) -> float:
@@ -110,9 +110,10 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
     highest natural period at least ``steps_per_period`` steps.
 
-    Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s is the
-    largest step at most (highest natural period)/``steps_per_period`` that divides the
-    steady window into whole steps, and the steps follow the events: every closed-form time at
+    Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s divides the
+    steady window into ``steps_per_period`` steps for each of the whole highest natural
+    periods that cover it (so it is at most that period/``steps_per_period``, and doubling
+    the key halves it exactly), and the steps follow the events: every closed-form time at
     which the force jumps or kinks (:func:`millvib.integrate.events.event_boundaries`) is a
     step boundary, and while a roller is over a pit the steps are at most (pit passage)/
     ``steps_per_event``. ``refine`` splits every step into that many equal steps on the same
@@ -163,9 +164,11 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
                 stacklevel=2,
             )
         n_window = max(4, round(window / dt))
-    else:
-        coarse = dt_rule if fixed_step else period / settings.steps_per_period
-        n_window = max(4, math.ceil(window / coarse * (1 - 1e-12)))
+    elif fixed_step:
+        n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
+        dt = window / n_window
+    else:  # steps_per_period samples in each of the whole periods that cover the window
+        n_window = max(4, settings.steps_per_period * math.ceil(window / period * (1 - 1e-12)))
         dt = window / n_window
     n_settle = round(settle / dt)
     n_steps = n_settle + n_window

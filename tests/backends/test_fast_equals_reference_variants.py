@@ -64,3 +64,35 @@ def test_inner_pit_crosses_both_load_zone_edges() -> None:
     assert np.all(np.abs(fast.states - ref.states) <= REL * scale)
     f_scale = float(np.max(np.abs(ref.bearing_force)))
     assert float(np.max(np.abs(fast.bearing_force - ref.bearing_force))) <= REL * f_scale
+
+
+@pytest.mark.parametrize(("refine", "dt_s"), [(1, None), (2, None), (1, 5e-6)])
+def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
+    """The same plan on both engines: event-aligned steps (the inner pit enters the load zone
+    at 225 deg, a step boundary evaluated on its own side), refined steps, and a user's fixed
+    step, which keeps a plan without boundaries."""
+    from millvib.integrate import kernels
+    from millvib.integrate.plan import EVENT, plan_run
+    from millvib.mill import model
+    from millvib.simulate import integrate_reference
+
+    p = Parameters(fault=CompoundFault.preset("de6"),
+                   operation=Operation(speed_rpm=2300.0, inner_fault_start_deg=215.0))
+    plan = plan_run(p, SolverSettings(duration_s=0.004, settle_s=0.001, dt_s=dt_s),
+                    refine=refine)
+    if dt_s is None:
+        assert plan.boundaries is not None and plan.kinds is not None
+        entry = (faults.LOAD_ZONE[0] - math.radians(215.0)) / (2 * math.pi * 2300.0 / 60.0)
+        events = plan.boundaries[plan.kinds == EVENT]
+        assert np.min(np.abs(events - entry)) < 1e-15
+        assert plan.integration_steps > plan.n_steps
+    else:
+        assert plan.boundaries is None and plan.dt_s == dt_s
+    c = model.prepare(p)
+    ref_states, ref_force = integrate_reference(c, plan)
+    fast_states, fast_force = kernels.integrate_one(c, plan)
+    scale = np.max(np.abs(ref_states), axis=0)
+    assert np.all(scale > 0.0)
+    assert np.all(np.abs(fast_states - ref_states) <= REL * scale)
+    f_scale = float(np.max(np.abs(ref_force)))
+    assert float(np.max(np.abs(fast_force - ref_force))) <= REL * f_scale

@@ -1,53 +1,60 @@
-"""Time-step convergence of the reference run: halving dt must change the analysed
-quantities (steady x2 peak-to-peak, a2 RMS) by less than 0.5 %.
+"""Step convergence: halving every integration step (on the same output grid) changes the
+analysed quantities by at most 1e-3 relative: steady x2 peak-to-peak, a2 peak, RMS, crest
+factor and kurtosis, and the ten largest lines of the x2 spectrum.
 
-The slow test is the default case (de1 at 100 r/min, default plan); the fast one runs de1 at
-1000 r/min over a short record, where the step is set by the outer-pit passage rather than
-by the highest natural period.
+Cases: de1 at 100 r/min, de3 at 1000 r/min and de6 at 2300 r/min, each on its default
+record (the compiled engine makes them about a second together). A user's
+fixed step keeps its old behaviour: the last test halves a fixed dt.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from millvib.parameters import Parameters, SolverSettings
+from millvib.analysis import amplitude_spectrum, indicators
+from millvib.integrate import kernels
+from millvib.mill import model
+from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.simulate import plan_run, simulate
 
-#: The accuracy target the project sets for analysed quantities.
-TARGET = 5e-3
+#: The accuracy target for analysed quantities.
+TARGET = 1e-3
 
 
-def _relative_changes(params: Parameters, settings: SolverSettings) -> tuple[float, float]:
-    plan = plan_run(params, settings)
-    coarse = simulate(params, settings)
-    fine = simulate(params, SolverSettings(dt_s=plan.dt_s / 2, duration_s=settings.duration_s,
-                                           settle_s=settings.settle_s))
-    assert fine.plan.dt_s == plan.dt_s / 2
-    assert fine.plan.window_s == pytest.approx(coarse.plan.window_s, rel=1e-9)
+def _quantities(params: Parameters, settings: SolverSettings, refine: int
+                ) -> tuple[dict[str, float], np.ndarray]:
+    plan = plan_run(params, settings, refine=refine)
+    [(x2, a2)] = kernels.run_batch([model.prepare(params)], [plan])
+    ind = indicators(a2)
+    _, amp = amplitude_spectrum(x2, plan.dt_s, 5000.0)
+    return ({"x2 p2p": float(np.ptp(x2)), "a2 peak": ind.peak, "a2 rms": ind.rms,
+             "crest": ind.crest, "kurtosis": ind.kurtosis}, amp)
+
+
+def _changes(params: Parameters, settings: SolverSettings) -> dict[str, float]:
+    (q1, a1), (q2, a2) = (_quantities(params, settings, r) for r in (1, 2))
+    out = {k: abs(q2[k] / q1[k] - 1.0) for k in q1}
+    top = np.argsort(a2)[-10:]
+    out["10 largest lines"] = float(np.max(np.abs(a1[top] / a2[top] - 1.0)))
+    return out
+
+
+@pytest.mark.parametrize(("severity", "speed_rpm"),
+                         [("de1", 100.0), ("de3", 1000.0), ("de6", 2300.0)])
+def test_halving_the_step_changes_every_quantity_below_1e_3(severity: str, speed_rpm: float):
+    """The default record of each case (0.3 s settling, a 1 s or two-revolution window)."""
+    params = Parameters(fault=CompoundFault.preset(severity)).with_speed(speed_rpm)
+    changes = _changes(params, SolverSettings())
+    assert max(changes.values()) < TARGET, changes
+
+
+def test_halving_a_fixed_user_step_changes_p2p_and_rms_below_target():
+    params = Parameters().with_speed(1000.0)
+    coarse = simulate(params, SolverSettings(dt_s=4e-6, duration_s=0.045, settle_s=0.025))
+    fine = simulate(params, SolverSettings(dt_s=2e-6, duration_s=0.045, settle_s=0.025))
+    assert coarse.plan.boundaries is None and fine.plan.n_steps == 2 * coarse.plan.n_steps
     p2p = [r.displacement("x2")["p2p_m"] for r in (coarse, fine)]
     rms = [r.indicators("a2").rms for r in (coarse, fine)]
-    return abs(p2p[1] / p2p[0] - 1.0), abs(rms[1] / rms[0] - 1.0)
-
-
-def test_halving_dt_changes_results_below_target_at_1000_rpm():
-    """de1 at 1000 r/min; 0.045 s from rest, the last 0.02 s (6.6 outer-pit passages)
-    analysed. The record is short for the suite's sake; the window still holds the
-    response to both faults, which is what the step has to resolve."""
-    params = Parameters().with_speed(1000.0)
-    settings = SolverSettings(duration_s=0.045, settle_s=0.025)
-    assert plan_run(params, settings).rule == "outer pit passage"
-    d_p2p, d_rms = _relative_changes(params, settings)
-    assert d_p2p < TARGET
-    assert d_rms < TARGET
-
-
-@pytest.mark.slow
-def test_halving_dt_changes_results_below_target_default_case():
-    """The default run: de1 at 100 r/min, default duration and settling (about 40 s)."""
-    params = Parameters()
-    settings = SolverSettings()
-    assert plan_run(params, settings).rule == "highest natural period"
-    d_p2p, d_rms = _relative_changes(params, settings)
-    print(f"\nde1 at 100 r/min, dt -> dt/2: x2 p2p changes {d_p2p:.3e}, a2 RMS {d_rms:.3e}")
-    assert d_p2p < TARGET
-    assert d_rms < TARGET
+    assert abs(p2p[1] / p2p[0] - 1.0) < 5e-3
+    assert abs(rms[1] / rms[0] - 1.0) < 5e-3

@@ -6,7 +6,6 @@ through it (or through its batched twin in :mod:`millvib.sweep`).
 
 from __future__ import annotations
 
-import math
 import time as _time
 import warnings
 from collections.abc import Callable
@@ -20,7 +19,7 @@ from numpy.typing import NDArray
 from millvib import limits
 from millvib.analysis import Indicators, Peak, amplitude_spectrum, fault_lines, indicators
 from millvib.analysis import labelled_peaks as _labelled_peaks
-from millvib.bearing import faults, kinematics
+from millvib.bearing import kinematics
 from millvib.errors import MillvibError, ResolutionWarning
 from millvib.errors import require_count as _require_count
 from millvib.errors import require_frequency as _require_frequency

@@ -203,3 +203,20 @@ def test_peaks_below_two_bins_are_ignored():
     amp[50] = 0.1
     peaks = labelled_peaks(freq, amp, _lines_1225(), count=10)
     assert [p.frequency_hz for p in peaks] == [50.0]
+
+
+def test_local_maxima_are_the_peaks_scipy_finds():
+    """The labelled peaks' maxima search against scipy.signal.find_peaks (no conditions),
+    on random data with flat tops, flat ends and constant arrays."""
+    import scipy.signal
+
+    from millvib.analysis.peaks import local_maxima
+
+    rng = np.random.default_rng(7)
+    arrays = [np.zeros(5), np.array([1.0, 2.0]), np.array([0.0, 1.0, 1.0, 0.0]),
+              np.array([0.0, 1.0, 1.0, 1.0, 0.0, 2.0, 2.0])]
+    arrays += [rng.integers(0, 4, size=int(rng.integers(0, 40))).astype(float)
+               for _ in range(300)]
+    arrays += [rng.random(200) for _ in range(20)]
+    for a in arrays:
+        assert np.array_equal(local_maxima(a), scipy.signal.find_peaks(a)[0]), a

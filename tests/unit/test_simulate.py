@@ -14,7 +14,6 @@ from millvib.mill.structure import modal_analysis
 from millvib.parameters import CompoundFault, MillStructure, Parameters, SolverSettings
 from millvib.simulate import (
     ResolutionWarning,
-    RunPlan,
     SimulationResult,
     event_times,
     plan_run,

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.stats
 from numpy.typing import ArrayLike
 
 
@@ -24,7 +23,10 @@ class Indicators:
 
 
 def indicators(signal: ArrayLike) -> Indicators:
-    """Peak, RMS, crest factor and kurtosis of the mean-removed ``signal``."""
+    """Peak, RMS, crest factor and kurtosis (m4/m2^2, the biased Pearson form) of the
+    mean-removed ``signal``. A run's indicators are those of its samples on the output grid
+    (a stated sampling rate, see :class:`millvib.integrate.plan.RunPlan`), not of the
+    integration steps."""
     x = np.asarray(signal, dtype=float)
     if x.ndim != 1:
         raise ValueError(f"signal: expected a 1-d array, got shape {x.shape}")
@@ -37,5 +39,5 @@ def indicators(signal: ArrayLike) -> Indicators:
         return Indicators(peak=0.0, rms=0.0, crest=float("nan"), kurtosis=float("nan"))
     return Indicators(
         peak=peak, rms=rms, crest=peak / rms,
-        kurtosis=float(scipy.stats.kurtosis(x, fisher=False, bias=True)),
+        kurtosis=float(np.mean((x * x) ** 2) / (rms * rms) ** 2),  # m4 / m2^2
     )

@@ -14,8 +14,20 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.signal
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
+
+
+def local_maxima(a: NDArray[np.float64]) -> NDArray[np.intp]:
+    """Indices of the local maxima of a 1-d array (a flat top: its middle, rounded down; the
+    ends are never maxima), the peaks ``scipy.signal.find_peaks`` finds without conditions,
+    without importing scipy.signal (about 1 s)."""
+    change = np.flatnonzero(np.diff(a) != 0)  # a[i + 1] != a[i]
+    if change.size < 2:
+        return np.empty(0, dtype=np.intp)
+    rising = a[change + 1] > a[change]
+    k = np.flatnonzero(rising[:-1] & ~rising[1:])
+    return ((change[k] + 1 + change[k + 1]) // 2).astype(np.intp)
+
 
 #: Tolerances of the labelling (see module docstring).
 TOLERANCE_BINS = 0.75
@@ -122,7 +134,7 @@ def labelled_peaks(
         return []
     df = float(f[1] - f[0])
     fmin = 2.0 * df if min_frequency_hz is None else min_frequency_hz
-    idx, _ = scipy.signal.find_peaks(a)
+    idx = local_maxima(a)
     idx = idx[f[idx] >= fmin]
     idx = idx[np.argsort(a[idx])[::-1]][:count]
     return [Peak(float(f[i]), float(a[i]), label_frequency(float(f[i]), lines, df)) for i in idx]

@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.fft
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -39,13 +37,13 @@ def amplitude_spectrum(
     n = x.size
     if n < 4:
         raise ValueError(f"signal has {n} samples; a spectrum needs at least 4")
-    window = scipy.signal.windows.hann(n, sym=False)
-    spec = np.abs(scipy.fft.rfft((x - x.mean()) * window)) * (2.0 / window.sum())
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)  # periodic Hann
+    spec = np.abs(np.fft.rfft((x - x.mean()) * window)) * (2.0 / window.sum())
     spec[0] *= 0.5
     if n % 2 == 0:
         spec[-1] *= 0.5  # the Nyquist bin is not doubled either
-    freq = scipy.fft.rfftfreq(n, dt)
+    freq = np.fft.rfftfreq(n, dt)
     if max_frequency_hz is not None:
         keep = freq <= max_frequency_hz * (1 + 1e-9)  # a bin on the limit stays
         freq, spec = freq[keep], spec[keep]
-    return freq, spec
+    return freq.astype(np.float64), spec

@@ -61,7 +61,6 @@ import numpy as np
 from millvib.errors import IntegrationError, MillvibError
 from millvib.integrate.loops import forces_loop, integrate_loop
 from millvib.integrate.packing import *  # noqa: F403  (the P_* layout, re-exported)
-from millvib.integrate.packing import S_AC, S_AS, S_WC, S_WS
 from millvib.integrate.packing import (
     ANGLE_ERROR_BOUND,
     DELTA_FLOOR_MM,
@@ -70,6 +69,10 @@ from millvib.integrate.packing import (
     P_OMEGA_C,
     P_Z,
     POW_REL_ERROR_BOUND,
+    S_AC,
+    S_AS,
+    S_WC,
+    S_WS,
     Array,
     pack,
     schedule_table,
@@ -77,8 +80,8 @@ from millvib.integrate.packing import (
 )
 from millvib.integrate.plan import RunPlan
 from millvib.integrate.rk4 import RK4
-from millvib.integrate.stepping import grid_loop
 from millvib.integrate.scalars import _rotate, jit, pow_10_9
+from millvib.integrate.stepping import grid_loop
 from millvib.mill.model import ModelConstants, SpeedSchedule
 
 _T = TypeVar("_T")

@@ -55,8 +55,10 @@ class RunPlan:
     n_window: int
     dt_rule_s: float  #: the largest fixed step the resolution rule allows
     rule: str  #: which event set dt_rule_s
-    boundaries: Array | None = field(default=None, repr=False)  #: step boundaries [s]; None: fixed dt_s
-    kinds: NDArray[np.int64] | None = field(default=None, repr=False)  #: sample index, EVENT, SUBSTEP
+    #: step boundaries [s]; None: a fixed step dt_s
+    boundaries: Array | None = field(default=None, repr=False)
+    #: per boundary: the sample index, EVENT or SUBSTEP
+    kinds: NDArray[np.int64] | None = field(default=None, repr=False)
 
     @property
     def settle_s(self) -> float:

@@ -6,8 +6,9 @@ part: samples t_k = k*dt for k = 0..n_steps, n_steps*dt = the profile's duration
 dt_s, with n_steps = round(duration/dt_s)). A varying speed keeps a fixed step (the largest
 the rule allows, ``plan_run(..., fixed_step=True)``): the event times of the constant-speed
 stepping are not in closed form there. A constant-speed profile gets the event-aligned steps
-of a steady run, so it is :func:`millvib.simulate.simulate` with ``settle_s = 0``. The roll and cage angles are the integrals of the
-profile's speeds (eqs. 4, 22, 23; :class:`millvib.mill.model.SpeedSchedule`).
+of a steady run, so it is :func:`millvib.simulate.simulate` with ``settle_s = 0``. The roll
+and cage angles are the integrals of the profile's speeds (eqs. 4, 22, 23;
+:class:`millvib.mill.model.SpeedSchedule`).
 """
 
 from __future__ import annotations

@@ -29,6 +29,147 @@ CASE_DURATION_S = 1.0
 STAGES = 4
 
 
+#: The resolution rule before event-aligned stepping: a fixed step of min(passage/20,
+#: highest natural period/40) everywhere.
+OLD_STEPS_PER_PERIOD = 40
+#: steps_per_period of the coarser event-aligned variant the benchmark also measures.
+COARSE_STEPS_PER_PERIOD = 20
+QUANTITIES = ("x2 p2p", "a2 peak", "a2 rms", "crest", "kurtosis", "10 lines")
+
+
+def _quantities(c: Any, plan: Any) -> tuple[dict[str, float], Any]:
+    """The reported quantities of one run (x2 p2p, a2 indicators) and its x2 spectrum."""
+    from millvib.analysis import amplitude_spectrum, indicators
+    from millvib.integrate import kernels
+
+    [(x2, a2)] = kernels.run_batch([c], [plan], threads=1)
+    ind = indicators(a2)
+    _, amp = amplitude_spectrum(x2, plan.dt_s, 5000.0)
+    return ({"x2 p2p": float(np.ptp(x2)), "a2 peak": ind.peak, "a2 rms": ind.rms,
+             "crest": ind.crest, "kurtosis": ind.kurtosis}, amp)
+
+
+def _change(a: tuple[dict[str, float], Any], b: tuple[dict[str, float], Any]
+            ) -> dict[str, float]:
+    """Relative change of every quantity from run a to the refined run b (lines: at the ten
+    largest bins of b)."""
+    out = {k: abs(a[0][k] / b[0][k] - 1.0) for k in a[0]}
+    top = np.argsort(b[1])[-10:]
+    out["10 lines"] = float(np.max(np.abs(a[1][top] / b[1][top] - 1.0)))
+    return out
+
+
+def _accuracy(quick: bool) -> None:
+    """Accuracy of the old rule and of the event-aligned steps against a 4x-refined run of
+    each (old: dt/4; new: every step split in 4 on the same output grid), on a subset of the
+    waterfall's speeds, and the step-halving change of the issue's three cases."""
+    from millvib.mill import model
+    from millvib.parameters import CompoundFault, Parameters, SolverSettings
+    from millvib.simulate import RunPlan, plan_run
+
+    speeds = [100.0, 1000.0, 2300.0] if quick else [100.0, 300.0, 500.0, 800.0, 1000.0,
+                                                    1300.0, 1600.0, 2000.0, 2300.0]
+    settings = SolverSettings(duration_s=1.3, settle_s=0.3)
+    old_settings = SolverSettings(duration_s=1.3, settle_s=0.3,
+                                  steps_per_period=OLD_STEPS_PER_PERIOD)
+    coarse = SolverSettings(duration_s=1.3, settle_s=0.3,
+                            steps_per_period=COARSE_STEPS_PER_PERIOD)
+    rules = {"old": {k: 0.0 for k in QUANTITIES}, "new": {k: 0.0 for k in QUANTITIES},
+             f"new, {COARSE_STEPS_PER_PERIOD}/T": {k: 0.0 for k in QUANTITIES}}
+    params = Parameters(fault=CompoundFault.preset(CASE_SEVERITY))
+    for n in speeds:
+        p = params.with_speed(n)
+        c = model.prepare(p)
+        old = plan_run(p, old_settings, fixed_step=True)
+        old4 = RunPlan(dt_s=old.dt_s / 4, n_steps=4 * old.n_steps, n_settle=4 * old.n_settle,
+                       n_window=4 * old.n_window, dt_rule_s=old.dt_rule_s, rule=old.rule)
+        pairs = [(old, old4), (plan_run(p, settings), plan_run(p, settings, refine=4)),
+                 (plan_run(p, coarse), plan_run(p, coarse, refine=4))]
+        for worst, (a, b) in zip(rules.values(), pairs, strict=True):
+            for k, v in _change(_quantities(c, a), _quantities(c, b)).items():
+                worst[k] = max(worst[k], v)
+    print()
+    print(f"  accuracy against a 4x-refined run (de3, 1.3 s runs, worst over {len(speeds)} "
+          f"speeds {speeds[0]:g}-{speeds[-1]:g} r/min, relative change):")
+    print("    " + f"{'rule':>12} " + " ".join(f"{k:>9}" for k in QUANTITIES))
+    for name, worst in rules.items():
+        print("    " + f"{name:>12} " + " ".join(f"{worst[k]:9.1e}" for k in QUANTITIES))
+    print("  halving every step (refine=2), default record, relative change:")
+    for severity, n in (("de1", 100.0), ("de3", 1000.0), ("de6", 2300.0)):
+        p = Parameters(fault=CompoundFault.preset(severity)).with_speed(n)
+        c = model.prepare(p)
+        ch = _change(_quantities(c, plan_run(p, SolverSettings())),
+                     _quantities(c, plan_run(p, SolverSettings(), refine=2)))
+        print(f"    {severity} at {n:4g} r/min: "
+              + ", ".join(f"{k} {v:.1e}" for k, v in ch.items()))
+
+
+def _intrinsics(quick: bool) -> None:
+    """What the hand-made LLVM intrinsics buy: the roller-term loop of the kernel (eqs. 20,
+    21, 22) compiled three ways in this process: with the fused multiply-add (llvm.fma) and
+    the ninth-root contact law (as shipped), with plain a*b + c, and with the library power
+    x**(10/9)."""
+    import math
+
+    import numba
+
+    from millvib.integrate.packing import LANES
+    from millvib.integrate.scalars import _contact_law, _fma
+
+    @numba.njit(inline="always")
+    def law_lib(d: float) -> float:
+        return d ** (10.0 / 9.0) if d > 0.0 else 0.0
+
+    def make(use_fma: bool, law: Any) -> Any:
+        @numba.njit(nogil=True)
+        def run(so: Any, co: Any, kj: Any, qj: Any, rj: Any, reps: int, p_s: float,
+                p_c: float, p_0: float) -> float:
+            terms = np.empty(so.size)
+            part = np.zeros(LANES)
+            total = 0.0
+            for r in range(reps):
+                ct, st = math.cos(1e-3 * r), math.sin(1e-3 * r)
+                for j in range(so.size):
+                    if use_fma:
+                        c = _fma(co[j], ct, -(so[j] * st))
+                        s = _fma(so[j], ct, co[j] * st)
+                        d = _fma(p_s, s, _fma(p_c - qj[j], c, p_0 - rj[j]))
+                    else:
+                        c = co[j] * ct - so[j] * st
+                        s = so[j] * ct + co[j] * st
+                        d = p_s * s + ((p_c - qj[j]) * c + (p_0 - rj[j]))
+                    terms[j] = law(d) * (kj[j] * s)
+                for lane in range(LANES):
+                    part[lane] = terms[lane]
+                for b in range(LANES, so.size, LANES):
+                    for lane in range(LANES):
+                        part[lane] += terms[b + lane]
+                total += part.sum()
+            return total
+        return run
+
+    z = 48  # 42 rollers padded to whole lanes, as in the kernel's workspace
+    off = 2 * np.pi * np.arange(z) / 42
+    so, co = np.sin(off), np.cos(off)
+    kj, qj, rj = np.full(z, 8e4), np.zeros(z), np.zeros(z)
+    reps = 100_000 if quick else 500_000
+    variants = {"fma + ninth root (shipped)": make(True, _contact_law),
+                "plain a*b + c, ninth root": make(False, _contact_law),
+                "fma, library x**(10/9)": make(True, law_lib)}
+    times = {}
+    for name, fn in variants.items():
+        fn(so, co, kj, qj, rj, 10, 0.0, 0.03, 0.01)  # compile
+        times[name], _ = _timed(lambda fn=fn: fn(so, co, kj, qj, rj, reps, 0.0, 0.03, 0.01),
+                                repeat=3)
+    base = times["fma + ninth root (shipped)"]
+    print()
+    print(f"  hand-made LLVM intrinsics, roller-term loop ({reps} x {z} roller terms, "
+          "one thread, same process):")
+    for name, t in times.items():
+        print(f"    {name:<28} {t / (reps * z) * 1e9:6.2f} ns per roller term "
+              f"({t / base:.2f}x the shipped time)")
+
+
 def _timed(fn: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
     """Best wall time of ``repeat`` calls [s] and the last result."""
     best, out = float("inf"), None
@@ -160,38 +301,52 @@ def main(argv: list[str] | None = None) -> int:
           f"{cores} cores)")
     print(f"  solve_ivp RK45 vs reference:      {ref_ns / ivp_ns:8.2f}x per roller evaluation")
 
-    # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins
+    # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins; the old rule
+    # (fixed step) on the same speeds as the baseline
     speeds = np.arange(100.0, 2301.0, 10.0)
     if args.quick:
         speeds = speeds[::10]
     points = [params.with_speed(float(n)) for n in speeds]
     settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast")
     plans = [plan_run(p, settings) for p in points]
-    evals = sum(pl.n_steps * STAGES * z for pl in plans)
+    old_settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast",
+                                  steps_per_period=OLD_STEPS_PER_PERIOD)
+    old_plans = [plan_run(p, old_settings, fixed_step=True) for p in points]
+    evals = sum(pl.integration_steps * STAGES * z for pl in plans)
+    old_evals = sum(pl.n_steps * STAGES * z for pl in old_plans)
+    constants = [model.prepare(p) for p in points]
+    t_old, _ = _timed(lambda: kernels.map_batch(
+        constants, old_plans, lambda i, x2, a2: summarise_window(x2, a2, old_plans[i], 1000.0)))
     t_wf, cpu_wf, results = _timed_cpu(
         lambda: run_many(points, settings, max_frequency_hz=1000.0))
     assert len(results) == len(points)
+    coarse = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast",
+                            steps_per_period=COARSE_STEPS_PER_PERIOD)
+    coarse_evals = sum(plan_run(p, coarse).integration_steps * STAGES * z for p in points)
+    t_coarse, _ = _timed(lambda: run_many(points, coarse, max_frequency_hz=1000.0))
     print()
     print(f"  waterfall: {len(points)} speeds {speeds[0]:g}-{speeds[-1]:g} r/min, de3, "
-          f"default resolution rule, 1.3 s per run (0.3 s settle, 1 Hz bins), "
-          f"run_many(backend='fast', max_frequency_hz=1000)")
-    print(f"    {sum(pl.n_steps for pl in plans):.4g} RK4 steps, {evals:.3e} roller evaluations, "
-          f"{t_wf:.1f} s wall on {cores} cores = {t_wf * cores / evals * 1e9:.2f} ns per roller "
-          f"evaluation per core (CPU time of this process {cpu_wf:.1f} s: "
-          f"{cpu_wf / evals * 1e9:.2f} ns)")
-    t_map, _ = _timed(lambda: kernels.map_batch(
-        [model.prepare(p) for p in points], [plan_run(p, settings) for p in points],
-        lambda i, x2, a2: summarise_window(x2, a2, plans[i], 1000.0)))
-    print(f"    the same through kernels.map_batch, spectra taken in the worker threads: "
-          f"{t_map:.1f} s wall")
+          "1.3 s per run (0.3 s settle, 1 Hz bins), spectra to 1000 Hz")
+    print(f"    old rule, fixed step min(passage/20, period/{OLD_STEPS_PER_PERIOD}): "
+          f"{old_evals:.3e} roller evaluations, {t_old:.1f} s wall (kernels.map_batch)")
+    print(f"    event-aligned steps (default keys): {evals:.3e} roller evaluations, "
+          f"{t_wf:.1f} s wall on {cores} cores (run_many), {t_wf * cores / evals * 1e9:.2f} ns "
+          f"per roller evaluation per core (CPU time {cpu_wf:.1f} s)")
+    print(f"    event-aligned, steps_per_period={COARSE_STEPS_PER_PERIOD}: "
+          f"{coarse_evals:.3e} roller evaluations, {t_coarse:.1f} s wall")
+    print(f"    old / new: {old_evals / evals:.2f}x fewer roller evaluations, "
+          f"{t_old / t_wf:.2f}x less wall time; with steps_per_period="
+          f"{COARSE_STEPS_PER_PERIOD}: {old_evals / coarse_evals:.2f}x, {t_old / t_coarse:.2f}x")
     if args.quick:
         all_speeds = np.arange(100.0, 2301.0, 10.0)
-        all_evals = sum(plan_run(params.with_speed(float(n)), settings).n_steps * STAGES * z
-                        for n in all_speeds)
-        print(f"    scaled to all {all_speeds.size} speeds: about {t_wf * all_evals / evals:.0f} s"
+        all_evals = sum(plan_run(params.with_speed(float(n)), settings).integration_steps
+                        * STAGES * z for n in all_speeds)
+        print(f"    scaled to all {all_speeds.size} speeds: about {t_wf * all_evals / evals:.1f} s"
               " wall")
     print(f"    reference backend, estimated from its ns/roller eval: "
           f"{ref_ns * evals / 1e9 / 3600:.1f} h on one core")
+    _accuracy(args.quick)
+    _intrinsics(args.quick)
     return 0
 
 

@@ -377,7 +377,7 @@ class SolverSettings:
     duration_s: Duration | None = None
     settle_s: Settle | None = None
     steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 20
-    steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 20
+    steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 40
     min_window_s: Duration = 1.0
     min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False)] = 2.0
     backend: Backend = "fast"

@@ -53,10 +53,10 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert fixed.window_s == pytest.approx(0.02, rel=1e-12)
     assert fixed.n_settle == round(0.025 / fixed.dt_s)
     assert fixed.n_steps == fixed.n_settle + fixed.n_window
-    # Event-aligned default: the output interval follows the highest natural period (20
+    # Event-aligned default: the output interval follows the highest natural period (40
     # steps a period), the steps over a pit the rule.
     plan = plan_run(params, settings)
-    assert plan.n_window == 20 * math.ceil(0.02 * F3_HZ)
+    assert plan.n_window == 40 * math.ceil(0.02 * F3_HZ)
     assert plan.window_s == pytest.approx(0.02, rel=1e-12)
     assert plan.n_steps == plan.n_settle + plan.n_window
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
@@ -134,6 +134,16 @@ def test_refine_splits_every_step_on_the_same_output_grid():
     assert np.allclose(b.boundaries[::3], a.boundaries, rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match="refine"):
         plan_run(params, settings, refine=0)
+
+
+def test_default_plan_at_100_rpm():
+    plan = plan_run(Parameters(), SolverSettings())
+    assert plan.rule == "highest natural period"
+    assert plan.dt_rule_s == pytest.approx(1 / F3_HZ / 40, rel=1e-9)  # 40 steps a period
+    assert plan.dt_s <= plan.dt_rule_s * (1 + 1e-9)
+    # Window: the larger of 1 s and 2 revolutions (1.2 s at 100 r/min); settle 0.3 s.
+    assert plan.window_s == pytest.approx(1.2, rel=1e-12)
+    assert plan.settle_s == pytest.approx(0.3, abs=plan.dt_s)
 
 
 def test_user_step_coarser_than_the_rule_warns():

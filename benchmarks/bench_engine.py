@@ -106,21 +106,42 @@ def _accuracy(quick: bool) -> None:
 
 def _intrinsics(quick: bool) -> None:
     """What the hand-made LLVM intrinsics buy: the roller-term loop of the kernel (eqs. 20,
-    21, 22) compiled three ways in this process: with the fused multiply-add (llvm.fma) and
-    the ninth-root contact law (as shipped), with plain a*b + c, and with the library power
+    21, 22) compiled three ways in this process: as shipped (plain a*b + c, the ninth-root
+    contact law on the float64 bit pattern), with an llvm.fma intrinsic for every
+    multiply-add (as the engine had it before; defined here), and with the library power
     x**(10/9)."""
     import math
 
     import numba
+    from llvmlite import ir
+    from numba.core import cgutils
+    from numba.extending import intrinsic
 
     from millvib.integrate.packing import LANES
-    from millvib.integrate.scalars import _contact_law, _fma
+    from millvib.integrate.scalars import _contact_law
+
+    def _fma_impl(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+        f64 = numba.types.float64
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            dbl = ir.DoubleType()
+            fn = cgutils.get_or_insert_function(builder.module,
+                                                ir.FunctionType(dbl, [dbl] * 3), "llvm.fma.f64")
+            return builder.call(fn, list(args))
+
+        return f64(f64, f64, f64), codegen
+
+    fused = intrinsic(_fma_impl)
+
+    @numba.njit(inline="always")
+    def plain(a: float, b: float, c: float) -> float:
+        return a * b + c
 
     @numba.njit(inline="always")
     def law_lib(d: float) -> float:
         return d ** (10.0 / 9.0) if d > 0.0 else 0.0
 
-    def make(use_fma: bool, law: Any) -> Any:
+    def make(fma: Any, law: Any) -> Any:
         @numba.njit(nogil=True)
         def run(so: Any, co: Any, kj: Any, qj: Any, rj: Any, reps: int, p_s: float,
                 p_c: float, p_0: float) -> float:
@@ -130,14 +151,9 @@ def _intrinsics(quick: bool) -> None:
             for r in range(reps):
                 ct, st = math.cos(1e-3 * r), math.sin(1e-3 * r)
                 for j in range(so.size):
-                    if use_fma:
-                        c = _fma(co[j], ct, -(so[j] * st))
-                        s = _fma(so[j], ct, co[j] * st)
-                        d = _fma(p_s, s, _fma(p_c - qj[j], c, p_0 - rj[j]))
-                    else:
-                        c = co[j] * ct - so[j] * st
-                        s = so[j] * ct + co[j] * st
-                        d = p_s * s + ((p_c - qj[j]) * c + (p_0 - rj[j]))
+                    c = fma(co[j], ct, -(so[j] * st))
+                    s = fma(so[j], ct, co[j] * st)
+                    d = fma(p_s, s, fma(p_c - qj[j], c, p_0 - rj[j]))
                     terms[j] = law(d) * (kj[j] * s)
                 for lane in range(LANES):
                     part[lane] = terms[lane]
@@ -153,20 +169,20 @@ def _intrinsics(quick: bool) -> None:
     so, co = np.sin(off), np.cos(off)
     kj, qj, rj = np.full(z, 8e4), np.zeros(z), np.zeros(z)
     reps = 100_000 if quick else 500_000
-    variants = {"fma + ninth root (shipped)": make(True, _contact_law),
-                "plain a*b + c, ninth root": make(False, _contact_law),
-                "fma, library x**(10/9)": make(True, law_lib)}
+    variants = {"plain a*b + c, ninth root (shipped)": make(plain, _contact_law),
+                "llvm.fma, ninth root": make(fused, _contact_law),
+                "plain, library x**(10/9)": make(plain, law_lib)}
     times = {}
     for name, fn in variants.items():
         fn(so, co, kj, qj, rj, 10, 0.0, 0.03, 0.01)  # compile
         times[name], _ = _timed(lambda fn=fn: fn(so, co, kj, qj, rj, reps, 0.0, 0.03, 0.01),
                                 repeat=3)
-    base = times["fma + ninth root (shipped)"]
+    base = times["plain a*b + c, ninth root (shipped)"]
     print()
     print(f"  hand-made LLVM intrinsics, roller-term loop ({reps} x {z} roller terms, "
           "one thread, same process):")
     for name, t in times.items():
-        print(f"    {name:<28} {t / (reps * z) * 1e9:6.2f} ns per roller term "
+        print(f"    {name:<36} {t / (reps * z) * 1e9:6.2f} ns per roller term "
               f"({t / base:.2f}x the shipped time)")
 
 

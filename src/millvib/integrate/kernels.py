@@ -6,6 +6,8 @@ The readable reference is :func:`millvib.mill.model.rhs` on
 tableau (:data:`millvib.integrate.rk4.RK4`), allocation-free inside the time loop:
 
 * :func:`integrate_one` returns the whole run (states and bearing force at every sample);
+  plans with event-aligned step boundaries (:mod:`.plan`, :mod:`.events`) run on
+  :func:`.stepping.grid_loop`, fixed-step plans and run-ups on :func:`.loops.integrate_loop`;
 * :func:`run_batch` integrates many runs in parallel (a thread pool over kernels that release
   the GIL, longest runs first) and keeps only the steady window of x2 and of the work-roll
   acceleration a2; :func:`map_batch` also reduces each window in the worker that made it;
@@ -38,14 +40,16 @@ Where the fast path computes differently from the reference (all of it is tested
   (:class:`millvib.mill.model.SpeedSchedule`), evaluated per stage time in closed form with
   the reference's operations; sin/cos(phi_j) then start from sin/cos of that cage angle.
 
-No fast-math flags are used: every operation rounds as written (fused multiply-adds only where
-``_fma`` is written out). The model constants enter the kernel as one float64 vector built
+No fast-math flags are used: every operation rounds as written (no fused multiply-adds:
+``benchmarks/bench_engine.py`` measured an llvm.fma intrinsic to buy about 1 %, so it was
+removed; the ninth-root contact law buys about 4x over the library power and stays). The model constants enter the kernel as one float64 vector built
 by :func:`pack`; its layout is the ``P_*`` index constants of :mod:`.packing`.
 
-The engine is split by job: :mod:`.packing` (the constant vector and shared numbers),
+The engine is split by job: :mod:`.plan` (the run plan), :mod:`.events` (closed-form event
+times and step boundaries), :mod:`.packing` (the constant vector and shared numbers),
 :mod:`.scalars` (scalar twins of the reference functions), :mod:`.loops` (workspace, pit
-marks, roller sum, the time loop and the force loop) and this module (the Python entry
-points).
+marks, roller sum, the fixed-step time loop and the force loop), :mod:`.stepping` (the time
+loop on step boundaries) and this module (the Python entry points).
 """
 
 from __future__ import annotations

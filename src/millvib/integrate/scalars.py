@@ -16,7 +16,6 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 from llvmlite import ir
-from numba.core import cgutils
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
@@ -63,23 +62,13 @@ _bits_f64 = cast("Callable[[np.int64], float]", _bitcast_intrinsic(
     numba.types.int64, numba.types.float64, ir.DoubleType()))
 
 
-def _fma_impl(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
-    f64 = numba.types.float64
-    if not all(isinstance(v, numba.types.Float) for v in (a, b, c)):
-        return None
+@_jit(inline=True)
+def _fma(a: float, b: float, c: float) -> float:
+    """a*b + c, rounded twice as written. (A hand-made llvm.fma intrinsic once fused it;
+    ``benchmarks/bench_engine.py`` measures what fusing would buy: about 1 %, so the plain
+    form stays and the compiler is free to fuse nothing.)"""
+    return a * b + c
 
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        dbl = ir.DoubleType()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(dbl, [dbl] * 3),
-                                            "llvm.fma.f64")
-        return builder.call(fn, [context.cast(builder, v, t, f64)
-                                 for v, t in zip(args, signature.args, strict=True)])
-
-    return f64(f64, f64, f64), codegen
-
-
-#: a*b + c with one rounding (llvm.fma: the FMA instruction, or libm where there is none).
-_fma = cast("Callable[[float, float, float], float]", intrinsic(_fma_impl))
 
 #: Bit pattern of 1.0.
 _ONE_BITS = 0x3FF0000000000000

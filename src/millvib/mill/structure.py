@@ -144,8 +144,6 @@ def operating_point(params: Parameters) -> OperatingPoint:
     :func:`millvib.mill.model.linear_bearing_stiffness`, as before."""
     from dataclasses import replace
 
-    import scipy.optimize
-
     c = replace(model.prepare(params), inner_axial=0.0, inner_circ=0.0, outer_width=0.0)
     mill = params.mill
     K = stiffness_matrix(mill)
@@ -178,6 +176,8 @@ def operating_point(params: Parameters) -> OperatingPoint:
         if residual(lo) <= 0.0 <= residual(hi):
             break
         lo, hi, width = lo - width, hi + width, 2 * width
+    import scipy.optimize  # here: a run without a static load does not need it (0.12 s)
+
     u = float(scipy.optimize.brentq(residual, lo, hi, xtol=1e-18, rtol=1e-12))
     f = _mean_force(u, c, t)
     du = 1e-9

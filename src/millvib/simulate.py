@@ -349,7 +349,16 @@ def run_many(
     the runs in progress are held in memory."""
     for i, p in enumerate(points):
         _require_params(p, f"points[{i}]")
-    plans = [plan_run(p, settings) for p in points]
+    if settings.backend == "fast" and len(points) > 8 and settings.dt_s is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        from millvib.integrate import kernels
+
+        # planning is numpy on arrays of ~1e5 steps (GIL released): overlap it across cores
+        with ThreadPoolExecutor(max_workers=kernels.default_threads()) as pool:
+            plans = list(pool.map(lambda p: plan_run(p, settings), points))
+    else:
+        plans = [plan_run(p, settings) for p in points]
     if settings.backend == "fast":
         from millvib.integrate import kernels
 

@@ -44,9 +44,12 @@ def _times(base: Array, speed: float, t_end: float, pad: int = 1) -> Array:
 
 
 def _covered(x: Array, starts: Array, length: float) -> NDArray[np.bool_]:
-    """Whether each x lies in one of the intervals [s, s + length) [s]."""
-    s = np.sort(starts)
-    return (np.searchsorted(s, x, "right") - np.searchsorted(s + length, x, "right")) > 0
+    """Whether each x (sorted) lies in one of the intervals [s, s + length) [s]: +1 where an
+    interval begins and -1 where it ends, summed along x."""
+    mark = np.zeros(x.size + 1, dtype=np.int64)
+    np.add.at(mark, np.searchsorted(x, starts, "left"), 1)
+    np.add.at(mark, np.searchsorted(x, starts + length, "left"), -1)
+    return np.cumsum(mark[:-1]) > 0
 
 
 def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Array, float, str]]]:
@@ -85,7 +88,7 @@ def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Arra
             d_k = half * math.sqrt(1.0 - (length / (2.0 * axial)) ** 2)
             marks += [d_k, -d_k]
         geo: list[Array] = [_times(offsets - start - a, w, t_end) for a in marks]
-        inner = np.concatenate(geo)
+        inner = np.sort(np.concatenate(geo))
         events.append(inner[_covered(inner, zone, zone_len)])
         spans.append((_times(offsets - start - half, w, t_end), 2 * half / w, "inner"))
         spans.append((zone, zone_len, "zone"))
@@ -97,7 +100,7 @@ def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Arra
 def over_pit(x: Array, spans: list[tuple[Array, float, str]]) -> tuple[NDArray[np.bool_],
                                                                        NDArray[np.bool_]]:
     """Whether a roller is over the outer pit, and over the inner pit while it is in the load
-    zone, at each time x [s] (intervals of :func:`pit_events`)."""
+    zone, at each time x [s] (sorted; intervals of :func:`pit_events`)."""
     cover = {name: _covered(x, s, length) for s, length, name in spans}
     no = np.zeros(x.shape, dtype=bool)
     outer = cover.get("outer", no)

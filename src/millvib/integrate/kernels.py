@@ -42,8 +42,9 @@ Where the fast path computes differently from the reference (all of it is tested
 
 No fast-math flags are used: every operation rounds as written (no fused multiply-adds:
 ``benchmarks/bench_engine.py`` measured an llvm.fma intrinsic to buy about 1 %, so it was
-removed; the ninth-root contact law buys about 4x over the library power and stays). The model constants enter the kernel as one float64 vector built
-by :func:`pack`; its layout is the ``P_*`` index constants of :mod:`.packing`.
+removed; the ninth-root contact law buys about 3-4x over the library power and stays). The
+model constants enter the kernel as one float64 vector built by :func:`pack`; its layout is
+the ``P_*`` index constants of :mod:`.packing`.
 
 The engine is split by job: :mod:`.plan` (the run plan), :mod:`.events` (closed-form event
 times and step boundaries), :mod:`.packing` (the constant vector and shared numbers),

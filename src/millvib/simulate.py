@@ -130,7 +130,7 @@ def check_run(params: Parameters, settings: SolverSettings) -> RunPlan:
     (``max_steps``, ``max_memory_mb``; see :mod:`millvib.limits`). ``millvib config check``
     and :func:`simulate` both go through it."""
     plan = plan_run(params, settings)
-    limits.check_run(plan.integration_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
                      settings.max_memory_mb)
     return plan
 

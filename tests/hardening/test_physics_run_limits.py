@@ -47,8 +47,9 @@ def test_long_duration_and_high_speed_are_refused(capsys: pytest.CaptureFixture[
     dt = plan_run(Parameters(), SolverSettings()).dt_s
     line = _one_line(capsys, ["simulate", "--duration", "1e6"])
     assert f"{round(1e6 / dt):.3g} RK4 steps" in line and "TiB" in line
-    # 1e5 r/min is inside the speed range, but its pit passages need a 4.8e-8 s step.
-    line = _one_line(capsys, ["simulate", "--speed", "1e5"])
+    # 1e5 r/min is inside the speed range, but its pit passages need 4.8e-8 s steps: with
+    # event-aligned steps (fine only over a pit) 1.3 s takes 1.2e6 of them, 20 s too many.
+    line = _one_line(capsys, ["simulate", "--speed", "1e5", "--duration", "20"])
     assert "RK4 steps" in line and "max_steps" in line
 
 

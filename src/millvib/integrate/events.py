@@ -109,14 +109,16 @@ def over_pit(x: Array, spans: list[tuple[Array, float, str]]) -> tuple[NDArray[n
 
 
 def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[str, float],
-                     refine: int = 1) -> tuple[Array, NDArray[np.int64]]:
+                     refine: int = 1, max_steps: int | None = None
+                     ) -> tuple[Array, NDArray[np.int64]] | int:
     """Step boundaries [s] and their kinds (sample index k >= 0 at t = k*dt, -1 an event,
     -2 a plain substep) for a run of n_steps output intervals of dt [s].
 
     ``steps`` gives the largest step [s] while a roller is over the outer pit ("outer pit
     passage") or the inner pit ("inner pit passage") and elsewhere ("coarse"); events (of
     :func:`pit_events`, only with the pit steps given) split the intervals, and every
-    piece is cut into equal steps no longer than its limit, each then into ``refine``."""
+    piece is cut into equal steps no longer than its limit, each then into ``refine``.
+    With more than ``max_steps`` steps, returns their number instead (nothing is built)."""
     t_end = n_steps * dt
     samples = np.arange(n_steps + 1, dtype=np.float64) * dt
     has_events = "outer pit passage" in steps or "inner pit passage" in steps
@@ -142,6 +144,9 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
         if "inner pit passage" in steps:
             limit[inner] = np.minimum(limit[inner], steps["inner pit passage"])
     counts = np.maximum(1, np.ceil(lens / limit * (1 - 1e-9))).astype(np.int64) * refine
+    total = int(np.sum(counts))
+    if max_steps is not None and total > max_steps:
+        return total
     seg = np.repeat(np.arange(starts.size), counts)
     first = np.cumsum(counts) - counts
     local = np.arange(seg.size) - first[seg]

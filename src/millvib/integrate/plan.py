@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from millvib import limits
 from millvib.bearing import faults, kinematics
 from millvib.errors import MillvibError, ResolutionWarning
 from millvib.errors import require_params as _require_params
@@ -59,6 +60,24 @@ class RunPlan:
     boundaries: Array | None = field(default=None, repr=False)
     #: per boundary: the sample index, EVENT or SUBSTEP
     kinds: NDArray[np.int64] | None = field(default=None, repr=False)
+
+    def _key(self) -> tuple[float, int, int, int, float, str]:
+        return (self.dt_s, self.n_steps, self.n_settle, self.n_window, self.dt_rule_s,
+                self.rule)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal grids: the same numbers and the same boundaries (or both fixed-step)."""
+        if not isinstance(other, RunPlan):
+            return NotImplemented
+        if self._key() != other._key():
+            return False
+        if self.boundaries is None or other.boundaries is None:
+            return self.boundaries is None and other.boundaries is None
+        return bool(np.array_equal(self.boundaries, other.boundaries)
+                    and np.array_equal(self.kinds, other.kinds))
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     @property
     def settle_s(self) -> float:
@@ -121,6 +140,11 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     ``steps_per_event``. ``refine`` splits every step into that many equal steps on the same
     output grid (for convergence checks).
 
+    A run beyond the limits of ``settings`` (``max_steps`` on the steps it takes,
+    ``max_memory_mb`` on its output samples) gets no boundaries and is refused by
+    :func:`millvib.simulate.check_run`; one whose event-aligned steps alone exceed
+    ``max_steps`` is refused here, with the same message.
+
     With a user ``dt_s`` (or ``fixed_step``: the largest fixed step the rule allows, as used
     at variable speed) every step is dt_s. A user step coarser than the rule gives a
     :class:`ResolutionWarning`; one beyond the RK4 stability limit of the stiffest mode is
@@ -182,9 +206,18 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     else:
         fine = {name: rule_steps[name] for name in rule_steps if name != "highest natural period"}
         fine["coarse"] = dt
+    try:  # a run the limits refuse anyway gets no boundaries (they could not be held)
+        limits.check_run(n_steps, dt, n_steps * dt, settings.max_steps, settings.max_memory_mb)
+    except MillvibError:
+        return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                       dt_rule_s=dt_rule, rule=rule)
     from millvib.integrate.events import event_boundaries
 
-    boundaries, kinds = event_boundaries(params, dt, n_steps, fine, refine)
+    built = event_boundaries(params, dt, n_steps, fine, refine, settings.max_steps)
+    if isinstance(built, int):  # refused with the limits' own message, on the steps it takes
+        limits.check_run(built, dt, n_steps * dt, settings.max_steps, math.inf)
+        raise AssertionError("unreachable: the limits refuse more than max_steps steps")
+    boundaries, kinds = built
     return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
                    dt_rule_s=dt_rule, rule=rule, boundaries=boundaries, kinds=kinds)
 

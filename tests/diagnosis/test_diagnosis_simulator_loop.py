@@ -26,7 +26,10 @@ import xarray as xr
 
 from millvib.analysis.spectrum import amplitude_spectrum
 
-RUN = ["--speed", "1000", "--duration", "1.6", "--settle", "0.3"]
+#: Sampled at 80 kHz (a fixed --dt), as a sensor would be: the default output grid (27.5 kHz,
+#: set by the highest natural period) folds the outer-pit impact harmonics near 28 kHz back to
+#: about 47 dB below BPFO, into the BPFI search windows.
+RUN = ["--speed", "1000", "--duration", "1.6", "--settle", "0.3", "--dt", "1.25e-5"]
 
 
 @pytest.fixture(scope="module")

@@ -1,15 +1,16 @@
 """Engine benchmark: reference RK4, scipy solve_ivp, the compiled fast path (one run and a
-batch over all cores) on one fixed case, and the wall time of one 221-speed waterfall.
+batch over all cores) on one fixed case; one 221-speed waterfall with the former fixed-step
+rule and with event-aligned steps; the accuracy of each rule against a 4x-refined run; the
+step-halving change of every reported quantity; what the hand-made LLVM intrinsics buy.
 
     python benchmarks/bench_engine.py [--quick]
 
 Fixed case: severity de3, 1000 r/min, dt = 5e-6 s, 1 s simulated (200 000 RK4 steps). A
 roller evaluation is one roller's contribution to one bearing-force evaluation: an RK4 run
 makes steps * 4 stages * Z of them; solve_ivp makes nfev * Z. Slow engines run a shorter
-interval and are scaled to 1 s (printed as such). All ratios are against the reference
-measured in this process. Timings are wall clock of this process; the load average at the
-start is printed because other work on the machine slows every figure.
-"""
+interval and are scaled to 1 s (printed as such). All ratios are against a baseline measured
+in this process. Timings are wall clock of this process; the load average at the start is
+printed because other work on the machine slows every figure."""
 
 from __future__ import annotations
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from millvib.bearing import contact, kinematics
@@ -73,7 +72,11 @@ def modal_analysis(mill: MillStructure, bearing_stiffness: float = 0.0) -> Modal
     M = mass_matrix(mill)
     K = stiffness_matrix(mill, bearing_stiffness)
     C = damping_matrix(mill)
-    lam, shapes = scipy.linalg.eigh(K, M)
+    # K v = lam M v as a symmetric standard problem (M = L L^T): numpy, no scipy.linalg import
+    L = np.linalg.cholesky(M)
+    Linv = np.linalg.inv(L)
+    lam, y = np.linalg.eigh(Linv @ K @ Linv.T)
+    shapes = Linv.T @ y
     order = np.argsort(lam)
     lam, shapes = lam[order], shapes[:, order]
     idx = np.argmax(np.abs(shapes), axis=0)
@@ -83,7 +86,7 @@ def modal_analysis(mill: MillStructure, bearing_stiffness: float = 0.0) -> Modal
     n = M.shape[0]
     Minv = np.linalg.inv(M)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
-    eig = scipy.linalg.eigvals(A)
+    eig = np.linalg.eigvals(A)
     rate = float(np.min(-eig.real))  # slowest decay rate of every (also overdamped) mode
     slowest = 1.0 / rate if rate > 0 else float("inf")
     eig = eig[eig.imag > 0]

@@ -73,8 +73,10 @@ class RunPlan:
             return False
         if self.boundaries is None or other.boundaries is None:
             return self.boundaries is None and other.boundaries is None
+        kinds_a = np.empty(0) if self.kinds is None else self.kinds
+        kinds_b = np.empty(0) if other.kinds is None else other.kinds
         return bool(np.array_equal(self.boundaries, other.boundaries)
-                    and np.array_equal(self.kinds, other.kinds))
+                    and np.array_equal(kinds_a, kinds_b))
 
     def __hash__(self) -> int:
         return hash(self._key())

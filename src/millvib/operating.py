@@ -9,24 +9,14 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing import kinematics
-from millvib.errors import (
-    MillvibError,
-    MillvibWarning,
-    NoMotionWarning,
-    ResolutionWarning,
-    ShortWindowWarning,
-)
+from millvib.errors import MillvibError
 from millvib.mill import structure
 from millvib.parameters import Parameters, require_params
-
-if TYPE_CHECKING:
-    from millvib.simulate import RunPlan
 
 Array = NDArray[np.float64]
 
@@ -84,30 +74,3 @@ def slowest_fault_line(params: Parameters) -> tuple[str, float]:
     if params.fault.has_inner:
         return "f_axis", fr.f_axis
     return "BPFO", fr.bpfo
-
-
-def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWarning], str]]:
-    """What makes the result of a run of ``params`` on ``plan`` doubtful, known before it
-    starts: a steady window shorter than one period of the slowest fault line, no preload."""
-    out: list[tuple[type[MillvibWarning], str]] = []
-    name, f = slowest_fault_line(params)
-    period = 1.0 / f
-    if plan.window_s < period * (1 - 1e-9):
-        out.append((ShortWindowWarning,
-                    f"the steady window ({plan.window_s:.3g} s) is shorter than one period of "
-                    f"the slowest fault line ({name} = {f:.4g} Hz, period {period:.3g} s), so its "
-                    f"spectrum cannot resolve the fault lines; give duration_s >= settle_s + "
-                    f"{period:.3g} s"))
-    op = params.operation
-    if op.preload_y0_mm == 0.0 and op.preload_z0_mm == 0.0:
-        out.append((NoMotionWarning,
-                    "preload_y0_mm = preload_z0_mm = 0: the bearing carries no load, so the mill "
-                    "stays at rest and the indicators are undefined; give a preload (the "
-                    "default is preload_z0_mm = 0.02)"))
-    if plan.dt_s > plan.dt_rule_s * (1 + 1e-9):
-        out.append((ResolutionWarning,
-                    f"dt_s = {plan.dt_s:g} is coarser than the resolution rule "
-                    f"({plan.dt_rule_s:.3g} s for the {plan.rule})"))
-    return out
-
-

@@ -25,14 +25,13 @@ from millvib.errors import require_count as _require_count
 from millvib.errors import require_frequency as _require_frequency
 from millvib.errors import require_type as _require
 from millvib.integrate import rk4
-from millvib.integrate.plan import RK4_STABILITY, RunPlan, event_times, plan_run
+from millvib.integrate.plan import RK4_STABILITY, RunPlan, event_times, plan_run, run_warnings
 from millvib.mill import model
 from millvib.operating import (
     DEFAULT_SETTLE_S,
     SETTLE_DECAY,
     natural_frequencies,
     operating_point,
-    run_warnings,
     settling_time,
     slowest_fault_line,
 )

@@ -6,6 +6,8 @@ The readable reference is :func:`millvib.mill.model.rhs` on
 tableau (:data:`millvib.integrate.rk4.RK4`), allocation-free inside the time loop:
 
 * :func:`integrate_one` returns the whole run (states and bearing force at every sample);
+  plans with event-aligned step boundaries (:mod:`.plan`, :mod:`.events`) run on
+  :func:`.stepping.grid_loop`, fixed-step plans and run-ups on :func:`.loops.integrate_loop`;
 * :func:`run_batch` integrates many runs in parallel (a thread pool over kernels that release
   the GIL, longest runs first) and keeps only the steady window of x2 and of the work-roll
   acceleration a2; :func:`map_batch` also reduces each window in the worker that made it;
@@ -38,14 +40,17 @@ Where the fast path computes differently from the reference (all of it is tested
   (:class:`millvib.mill.model.SpeedSchedule`), evaluated per stage time in closed form with
   the reference's operations; sin/cos(phi_j) then start from sin/cos of that cage angle.
 
-No fast-math flags are used: every operation rounds as written (fused multiply-adds only where
-``_fma`` is written out). The model constants enter the kernel as one float64 vector built
-by :func:`pack`; its layout is the ``P_*`` index constants of :mod:`.packing`.
+No fast-math flags are used: every operation rounds as written (no fused multiply-adds:
+``benchmarks/bench_engine.py`` measured an llvm.fma intrinsic to buy about 1 %, so it was
+removed; the ninth-root contact law buys about 3-4x over the library power and stays). The
+model constants enter the kernel as one float64 vector built by :func:`pack`; its layout is
+the ``P_*`` index constants of :mod:`.packing`.
 
-The engine is split by job: :mod:`.packing` (the constant vector and shared numbers),
+The engine is split by job: :mod:`.plan` (the run plan), :mod:`.events` (closed-form event
+times and step boundaries), :mod:`.packing` (the constant vector and shared numbers),
 :mod:`.scalars` (scalar twins of the reference functions), :mod:`.loops` (workspace, pit
-marks, roller sum, the time loop and the force loop) and this module (the Python entry
-points).
+marks, roller sum, the fixed-step time loop and the force loop), :mod:`.stepping` (the time
+loop on step boundaries) and this module (the Python entry points).
 """
 
 from __future__ import annotations
@@ -54,7 +59,7 @@ import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
 import numpy as np
 
@@ -69,17 +74,20 @@ from millvib.integrate.packing import (
     P_OMEGA_C,
     P_Z,
     POW_REL_ERROR_BOUND,
+    S_AC,
+    S_AS,
+    S_WC,
+    S_WS,
     Array,
     pack,
     schedule_table,
     tableau_arrays,
 )
+from millvib.integrate.plan import RunPlan
 from millvib.integrate.rk4 import RK4
 from millvib.integrate.scalars import _rotate, jit, pow_10_9
+from millvib.integrate.stepping import grid_loop
 from millvib.mill.model import ModelConstants, SpeedSchedule
-
-if TYPE_CHECKING:
-    from millvib.simulate import RunPlan
 
 _T = TypeVar("_T")
 
@@ -110,6 +118,11 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
     force = np.empty(plan.n_steps + 1)
     y = np.zeros(6)
     p, table = pack(c), schedule_table(c, schedule)
+    if plan.boundaries is not None and plan.kinds is not None:
+        _on_grid(p, table, plan, y, states, force, 0, _NONE, _NONE)
+        if progress is not None:
+            progress(plan.n_steps)
+        return states, force
     step = plan.n_steps if progress is None else max(1, chunk_steps)
     k = 0
     while True:
@@ -123,6 +136,21 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
         if end == plan.n_steps:
             return states, force
         k = end
+
+
+def _on_grid(p: Array, table: Array, plan: RunPlan, y: Array, states: Array, force: Array,
+             first: int, x2w: Array, a2w: Array) -> None:
+    """Integrate on the plan's step boundaries (constant speed only)."""
+    if table.shape[0] != 1 or table[0, S_AS] != 0.0 or table[0, S_AC] != 0.0:
+        raise MillvibError("a plan with event-aligned steps needs a constant speed; plan a "
+                           "run-up with fixed_step=True")
+    assert plan.boundaries is not None and plan.kinds is not None
+    status = grid_loop(p, table[0, S_WC], table[0, S_WS], *_TABLEAU, plan.boundaries,
+                       plan.kinds, y, states, force, first, x2w, a2w)
+    if status >= 0:
+        raise IntegrationError(
+            f"integration diverged at t = {plan.boundaries[status]:.6g} s (state "
+            f"{y.tolist()}); try a smaller dt_s")
 
 
 def bearing_force(c: ModelConstants, t: Array, u_m: Array,
@@ -194,6 +222,9 @@ def map_batch(
     def one(i: int) -> _T:
         plan = plans[i]
         x2w, a2w, y = np.empty(plan.n_window), np.empty(plan.n_window), np.zeros(6)
+        if plan.boundaries is not None:
+            _on_grid(packed[i], tables[i], plan, y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)
+            return reduce(i, x2w, a2w)
         status = integrate_loop(packed[i], tables[i], *_TABLEAU, plan.dt_s, 0, plan.n_steps,
                                 y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)
         if status >= 0:
@@ -201,7 +232,8 @@ def map_batch(
         return reduce(i, x2w, a2w)
 
     workers = min(default_threads() if threads is None else max(1, threads), len(plans))
-    order = sorted(range(len(plans)), key=lambda i: -plans[i].n_steps * constants[i].rollers)
+    order = sorted(range(len(plans)),
+                   key=lambda i: -plans[i].integration_steps * constants[i].rollers)
     if workers == 1:
         done = {i: one(i) for i in order}
     else:

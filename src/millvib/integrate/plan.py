@@ -1,0 +1,259 @@
+"""The run plan: the output grid of a run and the integration steps that reach it.
+
+Output samples are at t_k = k*dt_s for k = 0..n_steps (a uniform grid: spectra and the
+time-domain indicators are taken on it). Between two samples the integrator takes one or more
+steps (:attr:`RunPlan.boundaries`); see :func:`plan_run` for the rule and the theory document
+("Numerics") for why.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib import limits
+from millvib.bearing import faults, kinematics
+from millvib.errors import (
+    MillvibError,
+    MillvibWarning,
+    NoMotionWarning,
+    ResolutionWarning,
+    ShortWindowWarning,
+)
+from millvib.errors import require_type as _require
+from millvib.operating import natural_frequencies, settling_time, slowest_fault_line
+from millvib.parameters import Parameters, SolverSettings
+from millvib.parameters import require_params as _require_params
+
+Array = NDArray[np.float64]
+
+#: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
+RK4_STABILITY = 2.0 * math.sqrt(2.0)
+#: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
+#: there; EVENT a closed-form event time (a jump or kink of the force); SUBSTEP neither.
+EVENT, SUBSTEP = -1, -2
+#: A stage on an event boundary is evaluated this fraction of its step inside the step, so
+#: that it sees the force of the step's own side of the jump [-].
+EVENT_NUDGE = 1e-7
+#: Events closer than this fraction of the output interval to a sample or to each other are
+#: merged into it [-].
+EVENT_MERGE = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class RunPlan:
+    """The time grid of one run.
+
+    Samples are at t_k = k*dt_s for k = 0..n_steps; the steady window is the ``n_window``
+    samples from index ``n_settle`` on, so its length is exactly ``window_s`` = n_window*dt_s
+    and its spectrum has bins every 1/window_s Hz. Without ``boundaries`` the integrator
+    steps from sample to sample (a fixed step dt_s); with them it steps from boundary to
+    boundary (increasing times [s], from 0 to duration_s), and ``kinds`` says which boundary
+    is which sample (see :data:`EVENT`, :data:`SUBSTEP`).
+    """
+
+    dt_s: float
+    n_steps: int
+    n_settle: int
+    n_window: int
+    dt_rule_s: float  #: the largest fixed step the resolution rule allows
+    rule: str  #: which event set dt_rule_s
+    #: step boundaries [s]; None: a fixed step dt_s
+    boundaries: Array | None = field(default=None, repr=False)
+    #: per boundary: the sample index, EVENT or SUBSTEP
+    kinds: NDArray[np.int64] | None = field(default=None, repr=False)
+
+    def _key(self) -> tuple[float, int, int, int, float, str]:
+        return (self.dt_s, self.n_steps, self.n_settle, self.n_window, self.dt_rule_s,
+                self.rule)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal grids: the same numbers and the same boundaries (or both fixed-step)."""
+        if not isinstance(other, RunPlan):
+            return NotImplemented
+        if self._key() != other._key():
+            return False
+        if self.boundaries is None or other.boundaries is None:
+            return self.boundaries is None and other.boundaries is None
+        kinds_a = np.empty(0) if self.kinds is None else self.kinds
+        kinds_b = np.empty(0) if other.kinds is None else other.kinds
+        return bool(np.array_equal(self.boundaries, other.boundaries)
+                    and np.array_equal(kinds_a, kinds_b))
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    @property
+    def settle_s(self) -> float:
+        return self.n_settle * self.dt_s
+
+    @property
+    def window_s(self) -> float:
+        return self.n_window * self.dt_s
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_steps * self.dt_s
+
+    @property
+    def integration_steps(self) -> int:
+        """RK4 steps the run takes (n_steps with a fixed step)."""
+        return self.n_steps if self.boundaries is None else self.boundaries.size - 1
+
+    @property
+    def max_step_s(self) -> float:
+        """The largest integration step [s]."""
+        if self.boundaries is None:
+            return self.dt_s
+        return float(np.max(np.diff(self.boundaries)))
+
+
+def event_times(params: Parameters) -> dict[str, float]:
+    """Durations of the shortest events [s]: a roller's passage over the outer pit, over
+    the inner pit, and the highest natural period (with the linearised bearing)."""
+    b, f = params.bearing, params.fault
+    n = params.operation.speed_rpm
+    omega_s = kinematics.shaft_angular_speed(n)
+    omega_c = kinematics.cage_angular_speed(b, n)
+    out: dict[str, float] = {}
+    if f.has_outer:
+        out["outer pit passage"] = (
+            faults.outer_fault_angular_width(f.outer_width_mm, b.outer_race_radius_mm) / omega_c
+        )
+    if f.has_inner:
+        out["inner pit passage"] = faults.inner_fault_angular_width(
+            f.inner_circumferential_mm, b.outer_race_diameter_mm
+        ) / (omega_s - omega_c)
+    out["highest natural period"] = 1.0 / float(natural_frequencies(params)[-1])
+    return out
+
+
+def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
+             fixed_step: bool = False) -> RunPlan:
+    """Choose the time grid.
+
+    Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
+    highest natural period at least ``steps_per_period`` steps.
+
+    Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s divides the
+    steady window into ``steps_per_period`` steps for each of the whole highest natural
+    periods that cover it (so it is at most that period/``steps_per_period``, and doubling
+    the key halves it exactly), and the steps follow the events: every closed-form time at
+    which the force jumps or kinks (:func:`millvib.integrate.events.event_boundaries`) is a
+    step boundary, and while a roller is over a pit the steps are at most (pit passage)/
+    ``steps_per_event``. ``refine`` splits every step into that many equal steps on the same
+    output grid (for convergence checks).
+
+    A run beyond the limits of ``settings`` (``max_steps`` on the steps it takes,
+    ``max_memory_mb`` on its output samples) gets no boundaries and is refused by
+    :func:`millvib.simulate.check_run`; one whose event-aligned steps alone exceed
+    ``max_steps`` is refused here, with the same message.
+
+    With a user ``dt_s`` (or ``fixed_step``: the largest fixed step the rule allows, as used
+    at variable speed) every step is dt_s. A user step coarser than the rule gives a
+    :class:`ResolutionWarning`; one beyond the RK4 stability limit of the stiffest mode is
+    refused.
+    """
+    _require_params(params)
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
+    if isinstance(refine, bool) or not isinstance(refine, int) or refine < 1:
+        raise ValueError(f"refine = {refine!r}: must be an integer >= 1")
+    events = event_times(params)
+    period = events["highest natural period"]
+    rule_steps = {
+        name: (T / settings.steps_per_period if name == "highest natural period"
+               else T / settings.steps_per_event)
+        for name, T in events.items()
+    }
+    rule = min(rule_steps, key=lambda k: rule_steps[k])
+    dt_rule = rule_steps[rule]
+    settle = settling_time(params) if settings.settle_s is None else settings.settle_s
+    if settings.duration_s is not None:
+        window = settings.duration_s - settle
+        if window <= 0:
+            raise MillvibError(
+                f"duration_s = {settings.duration_s:g}: must exceed the settling time "
+                f"settle_s = {settle:g} (duration is the total simulated time)"
+            )
+    else:
+        revolution = 60.0 / params.operation.speed_rpm
+        window = max(settings.min_window_s, settings.min_window_revolutions * revolution)
+    if settings.dt_s is not None:
+        dt = settings.dt_s
+        stable = RK4_STABILITY / (2 * math.pi / period)
+        if dt > stable:
+            raise MillvibError(
+                f"dt_s = {dt:g}: beyond the RK4 stability limit {stable:.3g} s of the "
+                f"highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
+            )
+        if dt > dt_rule * (1 + 1e-9):
+            warnings.warn(
+                f"dt_s = {dt:g} is coarser than the resolution rule ({dt_rule:.3g} s for the "
+                f"{rule}); results may not be converged",
+                ResolutionWarning,
+                stacklevel=2,
+            )
+        n_window = max(4, round(window / dt))
+    elif fixed_step:
+        n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
+        dt = window / n_window
+    else:  # steps_per_period samples in each of the whole periods that cover the window
+        n_window = max(4, settings.steps_per_period * math.ceil(window / period * (1 - 1e-12)))
+        dt = window / n_window
+    n_settle = round(settle / dt)
+    n_steps = n_settle + n_window
+    if settings.dt_s is not None or fixed_step:
+        if refine == 1:
+            return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                           dt_rule_s=dt_rule, rule=rule)
+        fine = {"coarse": dt}
+    else:
+        fine = {name: rule_steps[name] for name in rule_steps if name != "highest natural period"}
+        fine["coarse"] = dt
+    try:  # a run the limits refuse anyway gets no boundaries (they could not be held)
+        limits.check_run(n_steps, dt, n_steps * dt, settings.max_steps, settings.max_memory_mb)
+    except MillvibError:
+        return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                       dt_rule_s=dt_rule, rule=rule)
+    from millvib.integrate.events import event_boundaries
+
+    built = event_boundaries(params, dt, n_steps, fine, refine, settings.max_steps)
+    if isinstance(built, int):  # refused with the limits' own message, on the steps it takes
+        limits.check_run(built, dt, n_steps * dt, settings.max_steps, math.inf)
+        raise AssertionError("unreachable: the limits refuse more than max_steps steps")
+    boundaries, kinds = built
+    return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
+                   dt_rule_s=dt_rule, rule=rule, boundaries=boundaries, kinds=kinds)
+
+
+__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "SUBSTEP", "RunPlan", "event_times",
+           "plan_run"]
+
+
+def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWarning], str]]:
+    """What makes the result of a run of ``params`` on ``plan`` doubtful, known before it
+    starts: a steady window shorter than one period of the slowest fault line, no preload."""
+    out: list[tuple[type[MillvibWarning], str]] = []
+    name, f = slowest_fault_line(params)
+    period = 1.0 / f
+    if plan.window_s < period * (1 - 1e-9):
+        out.append((ShortWindowWarning,
+                    f"the steady window ({plan.window_s:.3g} s) is shorter than one period of "
+                    f"the slowest fault line ({name} = {f:.4g} Hz, period {period:.3g} s), so its "
+                    f"spectrum cannot resolve the fault lines; give duration_s >= settle_s + "
+                    f"{period:.3g} s"))
+    op = params.operation
+    if op.preload_y0_mm == 0.0 and op.preload_z0_mm == 0.0:
+        out.append((NoMotionWarning,
+                    "preload_y0_mm = preload_z0_mm = 0: the bearing carries no load, so the mill "
+                    "stays at rest and the indicators are undefined; give a preload (the "
+                    "default is preload_z0_mm = 0.02)"))
+    if plan.dt_s > plan.dt_rule_s * (1 + 1e-9):
+        out.append((ResolutionWarning,
+                    f"dt_s = {plan.dt_s:g} is coarser than the resolution rule "
+                    f"({plan.dt_rule_s:.3g} s for the {plan.rule})"))
+    return out

@@ -21,7 +21,7 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -34,7 +34,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from millvib.parameters import Parameters, SolverSettings
-    from millvib.simulate import SimulationResult
 
 #: Version of the layout of millvib's result files; bumped on incompatible changes.
 SCHEMA_VERSION = 3
@@ -117,7 +116,31 @@ _VARIABLES = {
 }
 
 
-def result_to_dataset(result: SimulationResult) -> xr.Dataset:
+class RunRecord(Protocol):
+    """What :func:`result_to_dataset` reads of a run; :class:`millvib.SimulationResult` is
+    one. (Described here, not imported: result files sit below the code that makes runs.)"""
+
+    @property
+    def params(self) -> Parameters: ...
+    @property
+    def settings(self) -> SolverSettings: ...
+    @property
+    def plan(self) -> Any: ...  # the run's millvib.integrate.plan.RunPlan
+    @property
+    def elapsed_s(self) -> float: ...
+    @property
+    def time(self) -> Any: ...
+    @property
+    def frequencies(self) -> Any: ...
+    @property
+    def natural_frequencies_hz(self) -> Any: ...
+    def signal(self, name: str) -> Any: ...
+    def spectrum(self, name: str = ..., max_frequency_hz: float | None = ...) -> Any: ...
+    def indicators(self, name: str = ...) -> Any: ...
+    def displacement(self, name: str = ...) -> dict[str, float]: ...
+
+
+def result_to_dataset(result: RunRecord) -> xr.Dataset:
     """A run as a Dataset: the whole time series from t = 0, the x2 spectrum of the steady
     window, the per-run scalars as 0-d variables, and every parameter in the attributes."""
     import xarray as xr

@@ -255,14 +255,21 @@ class SimulationResult:
             "settle_s": self.plan.settle_s,
             "backend": self.settings.backend,
             "elapsed_s": self.elapsed_s,
-            "displacement": self.displacement(),
-            "acceleration": self.indicators().as_dict(),
+            **self.scalars(),
             "vibration": vibration,
             "noise_floor_m": self.noise_floor_m,
             "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
             "peaks": [p.as_dict("amplitude_m") for p in self.peaks(peaks)],
             "warnings": list(self.warnings),
         }
+
+    def scalars(self) -> dict[str, float]:
+        """The steady x2 mean and peak-to-peak and the a2 indicators under their JSON names
+        (``x2_mean_m``, ``x2_p2p_m``, ``a2_peak_m_s2``, ``a2_rms_m_s2``, ``a2_crest``,
+        ``a2_kurtosis``; docs/file-format.md)."""
+        d, a = self.displacement(), self.indicators()
+        return {"x2_mean_m": d["mean_m"], "x2_p2p_m": d["p2p_m"], "a2_peak_m_s2": a.peak,
+                "a2_rms_m_s2": a.rms, "a2_crest": a.crest, "a2_kurtosis": a.kurtosis}
 
     def to_xarray(self) -> xr.Dataset:
         """The whole run as an xarray Dataset (see :mod:`millvib.io`)."""
@@ -295,15 +302,14 @@ class SimulationResult:
         import html
 
         s = self.summary(peaks=5)
-        d, a = s["displacement"], s["acceleration"]
         rows = [("fault", html.escape(str(s["severity"]))),
                 ("speed [r/min]", f"{s['speed_rpm']:g}"),
                 ("time step [s]", f"{s['dt_s']:.4g}"),
                 ("simulated / discarded [s]", f"{s['duration_s']:.4g} / {s['settle_s']:.4g}"),
                 ("backend", html.escape(str(s["backend"]))),
-                ("x2 mean / peak-to-peak [m]", f"{d['mean_m']:.4g} / {d['p2p_m']:.4g}"),
-                ("a2 peak / RMS [m/s²]", f"{a['peak']:.4g} / {a['rms']:.4g}"),
-                ("crest factor / kurtosis", f"{a['crest']:.4g} / {a['kurtosis']:.4g}"),
+                ("x2 mean / peak-to-peak [m]", f"{s['x2_mean_m']:.4g} / {s['x2_p2p_m']:.4g}"),
+                ("a2 peak / RMS [m/s²]", f"{s['a2_peak_m_s2']:.4g} / {s['a2_rms_m_s2']:.4g}"),
+                ("crest factor / kurtosis", f"{s['a2_crest']:.4g} / {s['a2_kurtosis']:.4g}"),
                 ("largest x2 lines", ", ".join(
                     f"{p['frequency_hz']:.1f} Hz ({html.escape(p['label'] or '?')})"
                     for p in s["peaks"]) or "none")]

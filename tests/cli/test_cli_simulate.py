@@ -49,11 +49,12 @@ def test_simulate_json_summary(simulated):
     # The grid holds whole steps: duration and settle within one step of those asked for.
     assert data["duration_s"] == pytest.approx(0.06, abs=dt)
     assert data["settle_s"] == pytest.approx(0.02, abs=dt)
-    assert set(data["displacement"]) == {"mean_m", "p2p_m"}
-    assert data["displacement"]["p2p_m"] > 0
-    acc = data["acceleration"]
-    assert set(acc) == {"peak", "rms", "crest", "kurtosis"}
-    assert acc["crest"] == pytest.approx(acc["peak"] / acc["rms"], rel=1e-12)
+    assert {"x2_mean_m", "x2_p2p_m", "a2_peak_m_s2", "a2_rms_m_s2", "a2_crest",
+            "a2_kurtosis"} <= set(data)
+    assert "displacement" not in data and "acceleration" not in data  # one name each
+    assert data["x2_p2p_m"] > 0
+    assert data["a2_crest"] == pytest.approx(data["a2_peak_m_s2"] / data["a2_rms_m_s2"],
+                                             rel=1e-12)
     assert data["peaks"], "no spectral peaks reported"
     for peak in data["peaks"]:
         assert set(peak) == {"frequency_hz", "amplitude_m", "label"}
@@ -97,7 +98,7 @@ def test_simulate_netcdf_file(simulated):
         n_settle = round(data["settle_s"] / data["dt_s"])
         steady = ds["x2"].values[n_settle : t.size - 1]
         assert float(steady.max() - steady.min()) == pytest.approx(
-            data["displacement"]["p2p_m"], rel=1e-12)
+            data["x2_p2p_m"], rel=1e-12)
 
 
 def test_simulate_figure(simulated):

@@ -83,7 +83,7 @@ def test_zero_preload_json_is_standard(tmp_path: Path,
     assert code == 0
     data = json.loads(out)  # strict JSON: undefined indicators are null, not NaN
     assert data["vibration"] is False and data["peaks"] == []
-    assert data["acceleration"]["crest"] is None
+    assert data["a2_crest"] is None
 
 
 def test_step_beyond_rk4_stability_is_refused() -> None:

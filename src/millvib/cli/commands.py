@@ -254,14 +254,13 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
         f"({rule}), {s['duration_s']:.3g} s simulated, first {s['settle_s']:.3g} s discarded, "
         f"{s['backend']} backend, {s['elapsed_s']:.2f} s wall", markup=False,
     )
-    d, a = s["displacement"], s["acceleration"]
     t = table("Work roll (steady window)", [("quantity", "left"), ("value", "right")])
-    t.add_row("displacement mean [m]", f"{d['mean_m']:.4g}")
-    t.add_row("displacement peak-to-peak [m]", f"{d['p2p_m']:.4g}")
-    t.add_row("acceleration peak [m/s^2]", f"{a['peak']:.4g}")
-    t.add_row("acceleration RMS [m/s^2]", f"{a['rms']:.4g}")
-    t.add_row("crest factor", f"{a['crest']:.4g}")
-    t.add_row("kurtosis (Pearson)", f"{a['kurtosis']:.4g}")
+    t.add_row("displacement mean [m]", f"{s['x2_mean_m']:.4g}")
+    t.add_row("displacement peak-to-peak [m]", f"{s['x2_p2p_m']:.4g}")
+    t.add_row("acceleration peak [m/s^2]", f"{s['a2_peak_m_s2']:.4g}")
+    t.add_row("acceleration RMS [m/s^2]", f"{s['a2_rms_m_s2']:.4g}")
+    t.add_row("crest factor", f"{s['a2_crest']:.4g}")
+    t.add_row("kurtosis (Pearson)", f"{s['a2_kurtosis']:.4g}")
     out.print(t)
     p = table("Largest peaks of the x2 spectrum",
               [("frequency [Hz]", "right"), ("amplitude [m]", "right"), ("label", "left")])

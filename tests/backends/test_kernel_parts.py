@@ -56,8 +56,8 @@ def test_roller_angles_within_stated_bound(speed_rpm: float, c_stage: float) -> 
     offsets = ld(2.0) * ld(np.pi) * np.arange(46, dtype=ld) / ld(46)
     for t in (0.0, 0.37, 1.3 - dt, 7.9):
         s, co = kernels.roller_sin_cos(p, t, dt, c_stage)
-        phi = offsets + ld(c.omega_c) * (ld(t) + ld(c_stage) * ld(dt))
-        bound = kernels.ANGLE_ERROR_BOUND * (1.0 + c.omega_c * (t + dt))
+        phi = offsets + ld(c.omega_c_rad_s) * (ld(t) + ld(c_stage) * ld(dt))
+        bound = kernels.ANGLE_ERROR_BOUND * (1.0 + c.omega_c_rad_s * (t + dt))
         assert float(np.max(np.abs(s - np.sin(phi)))) < bound
         assert float(np.max(np.abs(co - np.cos(phi)))) < bound
 
@@ -68,13 +68,13 @@ def test_bearing_force_matches_reference(formulation: str, severity: str) -> Non
     c = constants(severity, 2300.0, formulation=formulation)
     rng = np.random.default_rng(7)
     # random times, and times packed around the first load-zone passage of the inner pit
-    zone = (faults.LOAD_ZONE[0] / c.omega_s, faults.LOAD_ZONE[1] / c.omega_s)
+    zone = (faults.LOAD_ZONE[0] / c.omega_s_rad_s, faults.LOAD_ZONE[1] / c.omega_s_rad_s)
     t = np.concatenate([rng.uniform(0.0, 1.3, 3000), np.linspace(*zone, 3000)])
     u = rng.normal(0.0, 2e-7, t.size)
     ref = model.bearing_force_at(t, u, c)
     fast = kernels.bearing_force(c, t, u)
     # the scale of one roller's force: healthy sums cancel to rounding noise around 0
-    scale = c.rows * math.cos(c.alpha) * kernels.pack(c)[kernels.P_K_HEALTHY] * 0.01
+    scale = c.rows * math.cos(c.alpha_rad) * kernels.pack(c)[kernels.P_K_HEALTHY] * 0.01
     assert float(np.max(np.abs(fast - ref))) <= 1e-11 * scale
 
 
@@ -83,9 +83,9 @@ def test_inner_pit_at_the_load_zone_edge_is_exact() -> None:
     de6 a roller is always over the pit: the pit is wider than the roller spacing); the
     kernel must switch it on at exactly the reference's float."""
     c = constants("de6", 1300.0)
-    t_cross = faults.LOAD_ZONE[0] / c.omega_s
+    t_cross = faults.LOAD_ZONE[0] / c.omega_s_rad_s
     t = t_cross + np.arange(-40, 41) * np.spacing(t_cross)
-    inside = faults.in_load_zone(faults.inner_fault_angle(t, c.omega_s, c.inner_start))
+    inside = faults.in_load_zone(faults.inner_fault_angle(t, c.omega_s_rad_s, c.inner_start_rad))
     assert inside.any() and not inside.all()  # the scan straddles the edge
     u = np.full(t.size, 1e-7)
     ref = model.bearing_force_at(t, u, c)
@@ -100,9 +100,9 @@ def test_pack_layout() -> None:
     p = kernels.pack(c)
     assert p.shape == (kernels.N_PACKED,)
     assert p[kernels.P_M2] == c.m2 and p[kernels.P_Z] == c.rollers
-    assert p[kernels.P_OMEGA_C] == c.omega_c and p[kernels.P_CONSISTENT] == 1.0
+    assert p[kernels.P_OMEGA_C] == c.omega_c_rad_s and p[kernels.P_CONSISTENT] == 1.0
     assert p[kernels.P_OUT_HALF] == 0.5 * faults.outer_fault_angular_width(
-        c.outer_width, 0.5 * c.outer_race_diameter)
-    assert p[kernels.P_IN_HALF] == 2.0 * c.inner_circ / c.outer_race_diameter
+        c.outer_width_mm, 0.5 * c.outer_race_diameter_mm)
+    assert p[kernels.P_IN_HALF] == 2.0 * c.inner_circumferential_mm / c.outer_race_diameter_mm
     healthy = kernels.pack(constants("healthy"))
     assert healthy[kernels.P_OUTER] == 0.0 and healthy[kernels.P_INNER] == 0.0

@@ -39,8 +39,8 @@ def test_simulate_exits_0_without_traceback(simulated):
 def test_simulate_json_summary(simulated):
     result, _, _ = simulated
     data = json.loads(result.stdout)
-    for key in ("speed_rpm", "severity", "dt_s", "duration_s", "settle_s", "displacement",
-                "acceleration", "peaks"):
+    for key in ("speed_rpm", "severity", "dt_s", "duration_s", "settle_s", "x2_p2p_m",
+                "a2_rms_m_s2", "peaks"):
         assert key in data, key
     assert data["speed_rpm"] == 1000.0
     assert data["severity"] == "de3"

@@ -26,9 +26,9 @@ def _independent_modes(params: Parameters) -> np.ndarray:
     averaged over a roller pass (scipy fsolve on all three equations), its numerical
     derivative there, and the eigenvalues of M^-1 K (scipy.linalg.eig)."""
     m = params.mill
-    c = dataclasses.replace(model.prepare(params), inner_axial=0.0, inner_circ=0.0,
-                            outer_width=0.0)
-    t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c, 128, endpoint=False)
+    c = dataclasses.replace(model.prepare(params), inner_axial_mm=0.0, inner_circumferential_mm=0.0,
+                            outer_width_mm=0.0)
+    t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c_rad_s, 128, endpoint=False)
 
     def force(u: float) -> float:
         return float(np.mean(model.bearing_force_at(t, u, c)))

@@ -171,9 +171,9 @@ def test_healthy_preloaded_model_agrees_with_dop853_at_fourth_order():
     c = model.prepare(params)
     from millvib.bearing import contact, kinematics
 
-    phi = kinematics.roller_angles(fine.time, c.rollers, c.omega_c)
+    phi = kinematics.roller_angles(fine.time, c.rollers, c.omega_c_rad_s)
     u_mm = (fine.state("x2") - fine.state("x3"))[:, None] * 1e3
-    delta = contact.contact_deformation(phi, u_mm, 0.0, 0.0, c.y0, c.z0, c.alpha)
+    delta = contact.contact_deformation(phi, u_mm, 0.0, 0.0, c.y0_mm, c.z0_mm, c.alpha_rad)
     assert delta.min() > 0.0
 
     err_coarse = np.max(np.abs(coarse.state("x2") - reference[::2])) / scale

@@ -73,7 +73,7 @@ def test_force_along_a_schedule_matches_reference_at_pit_and_zone_edges() -> Non
     lo, hi = 0.0, 0.5
     for _ in range(200):  # the first time the pit angle passes 5*pi/4
         mid = 0.5 * (lo + hi)
-        if c.inner_start + sched.angles(mid)[0] > faults.LOAD_ZONE[0]:
+        if c.inner_start_rad + sched.angles(mid)[0] > faults.LOAD_ZONE[0]:
             hi = mid
         else:
             lo = mid

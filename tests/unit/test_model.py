@@ -70,7 +70,7 @@ def test_bearing_force_with_a_roller_at_the_outer_pit_centre_by_hand():
         operation=Operation(speed_rpm=1000.0),
     )
     c = model.prepare(params)
-    t0 = 1.5 * math.pi / c.omega_c
+    t0 = 1.5 * math.pi / c.omega_c_rad_s
     K = 8.06e4 * LE ** (8 / 9) / 2 ** (10 / 9)
     gamma = DB / 2 - math.sqrt((DB / 2) ** 2 - (width / 2) ** 2)
     z0 = 0.02
@@ -96,5 +96,5 @@ def test_prepare_uses_no_inner_pit_when_a_semi_axis_is_zero():
     params = Parameters(fault=CompoundFault(outer_width_mm=1.0, inner_axial_mm=2.0,
                                             inner_circumferential_mm=0.0, label=None))
     c = model.prepare(params)
-    assert c.inner_axial == 0.0 and c.inner_circ == 0.0
-    assert c.omega_s == pytest.approx(2 * math.pi * 100 / 60, rel=RTOL)
+    assert c.inner_axial_mm == 0.0 and c.inner_circumferential_mm == 0.0
+    assert c.omega_s_rad_s == pytest.approx(2 * math.pi * 100 / 60, rel=RTOL)

@@ -80,27 +80,27 @@ def pack(c: ModelConstants) -> Array:
     p[P_C1], p[P_C2], p[P_C3] = c.c1, c.c2, c.c3
     p[P_Z] = c.rollers
     p[P_ROWS] = c.rows
-    p[P_COS_A], p[P_SIN_A] = np.cos(c.alpha), np.sin(c.alpha)
-    p[P_LE], p[P_DB], p[P_D0] = c.roller_length, c.roller_diameter, c.outer_race_diameter
-    p[P_A_IN], p[P_B_IN] = c.inner_axial, c.inner_circ
-    p[P_OMEGA_S], p[P_OMEGA_C] = c.omega_s, c.omega_c
-    p[P_IN_START] = c.inner_start
-    p[P_Y0], p[P_Z0] = c.y0, c.z0
+    p[P_COS_A], p[P_SIN_A] = np.cos(c.alpha_rad), np.sin(c.alpha_rad)
+    p[P_LE], p[P_DB], p[P_D0] = c.roller_length_mm, c.roller_diameter_mm, c.outer_race_diameter_mm
+    p[P_A_IN], p[P_B_IN] = c.inner_axial_mm, c.inner_circumferential_mm
+    p[P_OMEGA_S], p[P_OMEGA_C] = c.omega_s_rad_s, c.omega_c_rad_s
+    p[P_IN_START] = c.inner_start_rad
+    p[P_Y0], p[P_Z0] = c.y0_mm, c.z0_mm
     p[P_CONSISTENT] = 1.0 if c.consistent else 0.0
     p[P_COEF] = c.coefficient
-    p[P_K_HEALTHY] = contact.roller_stiffness(np.array([c.roller_length]), c.coefficient)[0]
-    r0 = 0.5 * c.outer_race_diameter
+    p[P_K_HEALTHY] = contact.roller_stiffness(np.array([c.roller_length_mm]), c.coefficient)[0]
+    r0 = 0.5 * c.outer_race_diameter_mm
     p[P_OUT_R0] = r0
     p[P_OUT_CENTRE] = faults.OUTER_FAULT_CENTRE
     p[P_ZONE_LO], p[P_ZONE_HI] = faults.LOAD_ZONE
     p[P_M_TO_MM] = M_TO_MM
-    if c.outer_width > 0.0:
+    if c.outer_width_mm > 0.0:
         p[P_OUTER] = 1.0
-        p[P_OUT_HALF] = 0.5 * faults.outer_fault_angular_width(c.outer_width, r0)
-    if c.inner_axial > 0.0 and c.inner_circ > 0.0:
+        p[P_OUT_HALF] = 0.5 * faults.outer_fault_angular_width(c.outer_width_mm, r0)
+    if c.inner_axial_mm > 0.0 and c.inner_circumferential_mm > 0.0:
         p[P_INNER] = 1.0
-        p[P_IN_HALF] = 0.5 * faults.inner_fault_angular_width(c.inner_circ,
-                                                               c.outer_race_diameter)
+        p[P_IN_HALF] = 0.5 * faults.inner_fault_angular_width(c.inner_circumferential_mm,
+                                                               c.outer_race_diameter_mm)
     return p
 
 
@@ -118,5 +118,5 @@ def tableau_arrays(tableau: ButcherTableau) -> tuple[Array, Array, Array]:
 def schedule_table(c: ModelConstants, schedule: SpeedSchedule | None) -> Array:
     """The schedule's table for the kernel; without one, the constant speeds of ``c``."""
     if schedule is None:
-        schedule = SpeedSchedule.constant(c.omega_s, c.omega_c)
+        schedule = SpeedSchedule.constant(c.omega_s_rad_s, c.omega_c_rad_s)
     return schedule.table()

@@ -46,19 +46,19 @@ class ModelConstants:
     c3: float
     rollers: int
     rows: int
-    alpha: float  #: contact angle [rad]
+    alpha_rad: float  #: contact angle [rad]
     coefficient: float  #: eq. (9) constant
-    roller_length: float  #: Le [mm]
-    roller_diameter: float  #: Db [mm]
-    outer_race_diameter: float  #: D0 [mm]
-    inner_axial: float  #: a [mm]
-    inner_circ: float  #: b_i [mm]
-    outer_width: float  #: b_o [mm]
-    omega_s: float  #: roll angular speed [rad/s]
-    omega_c: float  #: cage angular speed [rad/s]
-    inner_start: float  #: inner pit angle at t = 0 [rad]
-    y0: float  #: [mm]
-    z0: float  #: [mm]
+    roller_length_mm: float  #: Le [mm]
+    roller_diameter_mm: float  #: Db [mm]
+    outer_race_diameter_mm: float  #: D0 [mm]
+    inner_axial_mm: float  #: a [mm]
+    inner_circumferential_mm: float  #: b_i [mm]
+    outer_width_mm: float  #: b_o [mm]
+    omega_s_rad_s: float  #: roll angular speed [rad/s]
+    omega_c_rad_s: float  #: cage angular speed [rad/s]
+    inner_start_rad: float  #: inner pit angle at t = 0 [rad]
+    y0_mm: float  #: [mm]
+    z0_mm: float  #: [mm]
     consistent: bool  #: formulation == "consistent"
 
     def as_dict(self) -> dict[str, float | int | bool]:
@@ -170,16 +170,16 @@ def prepare(params: Parameters) -> ModelConstants:
     return ModelConstants(
         m1=m.m1, m2=m.m2, m3=m.m3, k0=m.k0, k1=m.k1, k2=m.k2, k3=m.k3,
         c1=m.c1, c2=m.c2, c3=m.c3,
-        rollers=b.rollers, rows=b.rows, alpha=b.alpha_rad, coefficient=b.stiffness_coefficient,
-        roller_length=b.roller_length_mm, roller_diameter=b.roller_diameter_mm,
-        outer_race_diameter=b.outer_race_diameter_mm,
-        inner_axial=f.inner_axial_mm if f.has_inner else 0.0,
-        inner_circ=f.inner_circumferential_mm if f.has_inner else 0.0,
-        outer_width=f.outer_width_mm,
-        omega_s=kinematics.shaft_angular_speed(op.speed_rpm),
-        omega_c=kinematics.cage_angular_speed(b, op.speed_rpm),
-        inner_start=math.radians(op.inner_fault_start_deg),
-        y0=op.preload_y0_mm, z0=op.preload_z0_mm,
+        rollers=b.rollers, rows=b.rows, alpha_rad=b.alpha_rad, coefficient=b.stiffness_coefficient,
+        roller_length_mm=b.roller_length_mm, roller_diameter_mm=b.roller_diameter_mm,
+        outer_race_diameter_mm=b.outer_race_diameter_mm,
+        inner_axial_mm=f.inner_axial_mm if f.has_inner else 0.0,
+        inner_circumferential_mm=f.inner_circumferential_mm if f.has_inner else 0.0,
+        outer_width_mm=f.outer_width_mm,
+        omega_s_rad_s=kinematics.shaft_angular_speed(op.speed_rpm),
+        omega_c_rad_s=kinematics.cage_angular_speed(b, op.speed_rpm),
+        inner_start_rad=math.radians(op.inner_fault_start_deg),
+        y0_mm=op.preload_y0_mm, z0_mm=op.preload_z0_mm,
         consistent=params.formulation == "consistent",
     )
 
@@ -188,28 +188,30 @@ def bearing_force_at(t: ArrayLike, u_m: ArrayLike, c: ModelConstants,
                      schedule: SpeedSchedule | None = None) -> Array:
     """Bearing force F_b(x2 - x3, t) of eq. (21) [N] at times ``t`` [s] and relative
     displacements ``u_m`` = x2 - x3 [m] (broadcast together). Without a ``schedule`` the roll
-    turns at the constant c.omega_s; with one, at the schedule's omega_s(t)."""
+    turns at the constant c.omega_s_rad_s; with one, at the schedule's omega_s(t)."""
     t_arr, u_arr = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(u_m, dtype=float))
     if schedule is None:
-        phi = kinematics.roller_angles(t_arr, c.rollers, c.omega_c)  # (..., Z), eq. (22)
-        phi_de = faults.inner_fault_angle(t_arr, c.omega_s, c.inner_start)[..., None]  # (4)
+        phi = kinematics.roller_angles(t_arr, c.rollers, c.omega_c_rad_s)  # (..., Z), eq. (22)
+        phi_de = faults.inner_fault_angle(t_arr, c.omega_s_rad_s,  # eq. (4)
+                                          c.inner_start_rad)[..., None]
     else:  # eqs. (4), (22) with the integrated angles
         roll, cage = schedule.angles(t_arr)
         phi = kinematics.roller_angles(0.0, c.rollers, 0.0) + cage[..., None]
-        phi_de = np.mod(c.inner_start + roll, faults.TWO_PI)[..., None]
+        phi_de = np.mod(c.inner_start_rad + roll, faults.TWO_PI)[..., None]
     length = faults.effective_contact_length(  # eqs. (6), (8)
-        phi, phi_de, c.roller_length, c.inner_axial, c.inner_circ, c.outer_race_diameter
+        phi, phi_de, c.roller_length_mm, c.inner_axial_mm, c.inner_circumferential_mm,
+        c.outer_race_diameter_mm,
     )
     stiffness = contact.roller_stiffness(length, c.coefficient)  # eq. (12)
     gamma = faults.outer_release(  # eqs. (15)-(17)
-        phi, c.outer_width, 0.5 * c.outer_race_diameter, c.roller_diameter
+        phi, c.outer_width_mm, 0.5 * c.outer_race_diameter_mm, c.roller_diameter_mm
     )
-    tau_x, tau_z = faults.release_components(gamma, c.alpha)  # eqs. (18), (19)
+    tau_x, tau_z = faults.release_components(gamma, c.alpha_rad)  # eqs. (18), (19)
     delta = contact.contact_deformation(  # eq. (20)
-        phi, (u_arr * M_TO_MM)[..., None], tau_x, tau_z, c.y0, c.z0, c.alpha,
+        phi, (u_arr * M_TO_MM)[..., None], tau_x, tau_z, c.y0_mm, c.z0_mm, c.alpha_rad,
         "consistent" if c.consistent else "paper",
     )
-    return contact.bearing_force(stiffness, delta, phi, c.alpha, c.rows)  # eqs. (21), (24)
+    return contact.bearing_force(stiffness, delta, phi, c.alpha_rad, c.rows)  # eqs. (21), (24)
 
 
 def eom(x1: Any, x2: Any, x3: Any, v1: Any, v2: Any, v3: Any, fb: Any,
@@ -250,10 +252,10 @@ def linear_bearing_stiffness(c: ModelConstants, du_m: float = 1e-9, samples: int
     sin(phi_j)."""
     from dataclasses import replace
 
-    healthy = replace(c, inner_axial=0.0, inner_circ=0.0, outer_width=0.0)
-    if c.omega_c == 0.0:
+    healthy = replace(c, inner_axial_mm=0.0, inner_circumferential_mm=0.0, outer_width_mm=0.0)
+    if c.omega_c_rad_s == 0.0:
         return 0.0
-    t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c, samples, endpoint=False)
+    t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c_rad_s, samples, endpoint=False)
     f_plus = bearing_force_at(t, du_m, healthy)
     f_minus = bearing_force_at(t, -du_m, healthy)
     return float(-np.mean(f_plus - f_minus) / (2 * du_m))

@@ -147,21 +147,22 @@ def operating_point(params: Parameters) -> OperatingPoint:
     :func:`millvib.mill.model.linear_bearing_stiffness`, as before."""
     from dataclasses import replace
 
-    c = replace(model.prepare(params), inner_axial=0.0, inner_circ=0.0, outer_width=0.0)
+    c = replace(model.prepare(params), inner_axial_mm=0.0, inner_circumferential_mm=0.0,
+                outer_width_mm=0.0)
     mill = params.mill
     K = stiffness_matrix(mill)
     e = np.array([0.0, 1.0, -1.0])
     g = float(e @ np.linalg.solve(K, e))
-    if c.omega_c == 0.0:
+    if c.omega_c_rad_s == 0.0:
         t = np.zeros(1)
     else:
-        t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c, PASS_SAMPLES, endpoint=False)
+        t = np.linspace(0.0, 2 * np.pi / c.rollers / c.omega_c_rad_s, PASS_SAMPLES, endpoint=False)
     f0 = _mean_force(0.0, c, t)
-    phi = kinematics.roller_angles(t, c.rollers, c.omega_c)
+    phi = kinematics.roller_angles(t, c.rollers, c.omega_c_rad_s)
     delta0 = contact.contact_deformation(
-        phi, np.zeros((t.size, 1)), 0.0, 0.0, c.y0, c.z0, c.alpha,
+        phi, np.zeros((t.size, 1)), 0.0, 0.0, c.y0_mm, c.z0_mm, c.alpha_rad,
         "consistent" if c.consistent else "paper")
-    k_roller = contact.roller_stiffness(c.roller_length, c.coefficient)
+    k_roller = contact.roller_stiffness(c.roller_length_mm, c.coefficient)
     scale = c.rows * float(np.mean(np.sum(
         k_roller * np.maximum(delta0, 0.0) ** contact.CONTACT_EXPONENT, axis=-1)))
     if abs(f0) <= STATIC_LOAD_RELATIVE * scale or f0 == 0.0:

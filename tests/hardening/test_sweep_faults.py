@@ -144,12 +144,26 @@ def test_divergence_advice_fits_the_sweep_command(tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
     config = tmp_path / "tiny.toml"
     config.write_text(TINY_TOML)
-    monkeypatch.setattr(sweep_executors, "run_many", _diverge_at(100.0))  # the shortest: last
+    real = sweep_executors.run_many
+    calls: list[float] = []
+
+    def third_call_diverges(points, settings, max_hz, threads=None):  # type: ignore[no-untyped-def]
+        # The point run third diverges, whatever the executor's order (observed, not assumed).
+        if len(points) == 1:
+            calls.append(points[0].operation.speed_rpm)
+            if len(calls) == 3:
+                raise IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
+                                       "try a smaller dt_s")
+        return real(points, settings, max_hz, threads=threads)
+
+    monkeypatch.setattr(sweep_executors, "run_many", third_call_diverges)
     assert main(["waterfall", "--speeds", "100:200:50", "--config", str(config),
                  "--duration", "0.2", "--settle", "0.1", "--max-frequency", "300",
-                 "--workers", "1", "--out", str(tmp_path / "w.nc")]) == 2
+                 "--workers", "1", "--chunk-size", "1", "--out", str(tmp_path / "w.nc")]) == 2
     line = _one_line(capsys)
-    assert "sweep point 0 (speed_rpm = 100) diverged" in line
+    speed = calls[2]
+    index = [100.0, 150.0, 200.0].index(speed)
+    assert f"sweep point {index} (speed_rpm = {speed:g}) diverged" in line
     assert "dt_s" not in line and "--dt" not in line  # the command has no --dt
     assert "steps_per_period" in line and "--config" in line
     assert len(list((tmp_path / "w.nc.parts").glob("*.npz"))) == 2  # finished runs kept

@@ -64,3 +64,10 @@ def characteristic_frequencies(
         speed_rpm=speed_rpm, f_axis=f_axis, ftf=ftf, bpfo=z * ftf,
         bpfi=z * (f_axis - ftf), bsf=bsf,
     )
+
+
+def line_slopes_hz_per_rpm(bearing: BearingGeometry) -> dict[str, float]:
+    """The fault lines f_axis, BPFO and BPFI per unit roll speed [Hz per r/min]: each is
+    proportional to the speed, so this is the line of a waterfall or speed-frequency map."""
+    per_rpm = characteristic_frequencies(bearing, 1.0)
+    return {"f_axis": per_rpm.f_axis, "BPFO": per_rpm.bpfo, "BPFI": per_rpm.bpfi}

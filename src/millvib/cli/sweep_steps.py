@@ -95,24 +95,30 @@ class Limits:
 
 def sweep_solver_settings(settings: SolverSettings, backend: str | None, duration: float | None,
               settle: float | None) -> SolverSettings:
-    """Settings with the backend and one fixed duration/settle for every point."""
-    from millvib.simulate import DEFAULT_SETTLE_S
-    from millvib.sweep import DEFAULT_WINDOW_S
+    """Settings with the backend and one fixed duration/settle for every point (the
+    library's :func:`millvib.sweep.sweep_settings` decides the defaults)."""
+    from millvib.sweep import sweep_settings
 
     settings = replace(settings, {"backend": "--backend"}, backend=backend)
     for flag, value in (("--duration", duration), ("--settle", settle)):
         if value is not None and not (math.isfinite(value) and value >= 0):
             raise MillvibError(f"{flag} = {value:g}: must be a finite time >= 0 in seconds")
-    settle_s = settle if settle is not None else settings.settle_s
-    settle_s = DEFAULT_SETTLE_S if settle_s is None else settle_s
-    duration_s = duration if duration is not None else settings.duration_s
-    duration_s = settle_s + DEFAULT_WINDOW_S if duration_s is None else duration_s
-    if duration_s <= settle_s:
-        raise MillvibError(f"--duration = {duration_s:g}: must exceed the settling time "
-                           f"--settle = {settle_s:g} (duration is the total simulated time, "
-                           "in seconds)")
-    settings = replace(settings, {"duration_s": "--duration", "settle_s": "--settle"},
-                       duration_s=float(duration_s), settle_s=float(settle_s))
+    typed = {key: flag for key, flag, value in (("duration_s", "--duration", duration),
+                                                 ("settle_s", "--settle", settle))
+             if value is not None}
+    try:
+        fixed = sweep_settings(settings, duration, settle)
+    except MillvibError as exc:
+        message = str(exc)
+        for key, flag in typed.items():
+            message = message.replace(key, flag)
+        raise MillvibError(message) from None
+    assert fixed.duration_s is not None and fixed.settle_s is not None
+    if fixed.duration_s <= fixed.settle_s:
+        raise MillvibError(f"--duration = {fixed.duration_s:g}: must exceed the settling time "
+                           f"--settle = {fixed.settle_s:g} (duration is the total simulated "
+                           "time, in seconds)")
+    settings = fixed
     if settings.backend == "fast":
         try:
             from millvib.integrate import kernels  # noqa: F401

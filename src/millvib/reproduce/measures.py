@@ -18,7 +18,7 @@ import xarray as xr
 
 from millvib.analysis import Peak
 from millvib.bearing.faults import max_outer_release
-from millvib.bearing.kinematics import characteristic_frequencies
+from millvib.bearing.kinematics import line_slopes_hz_per_rpm
 from millvib.parameters import BearingGeometry
 from millvib.reproduce.release import release_curve
 from millvib.simulate import PointResult, SimulationResult
@@ -29,8 +29,7 @@ RESONANCE_BAND = 0.03
 
 def source_slopes(bearing: BearingGeometry) -> dict[str, float]:
     """Frequency per r/min of each bearing source [Hz/(r/min)]."""
-    per_rpm = characteristic_frequencies(bearing, 1.0)
-    return {"f_axis": per_rpm.f_axis, "BPFO": per_rpm.bpfo, "BPFI": per_rpm.bpfi}
+    return line_slopes_hz_per_rpm(bearing)
 
 
 def line_amplitude(ds: xr.Dataset, speed_rpm: float, frequency_hz: float) -> float:

@@ -35,12 +35,11 @@ _PER_RUN: dict[str, tuple[str, str]] = {
 def reference_lines(params: Parameters) -> dict[str, Any]:
     """Data for waterfall plots: the slopes of f_axis, BPFO and BPFI against speed
     [Hz per r/min] and the natural frequencies of the mill structure [Hz]."""
-    from millvib.bearing.kinematics import characteristic_frequencies
+    from millvib.bearing.kinematics import line_slopes_hz_per_rpm
     from millvib.simulate import natural_frequencies
 
-    fr = characteristic_frequencies(params.bearing, 1.0)
     return {
-        "slopes_hz_per_rpm": {"f_axis": fr.f_axis, "BPFO": fr.bpfo, "BPFI": fr.bpfi},
+        "slopes_hz_per_rpm": line_slopes_hz_per_rpm(params.bearing),
         "natural_frequencies_hz": [float(f) for f in
                                    natural_frequencies(params)],
     }

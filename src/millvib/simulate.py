@@ -326,8 +326,8 @@ class PointResult:
 
     frequency_hz: Array
     amplitude: Array  #: x2 amplitude spectrum [m]
-    x2_mean: float  #: [m]
-    p2p: float  #: steady x2 peak-to-peak [m]
+    x2_mean_m: float  #: steady x2 mean [m]
+    x2_p2p_m: float  #: steady x2 peak-to-peak [m]
     indicators: Indicators  #: of steady a2 [m/s^2]
     dt_s: float
     n_steps: int
@@ -337,8 +337,8 @@ def summarise_window(x2: Array, a2: Array, plan: RunPlan, max_frequency_hz: floa
                      ) -> PointResult:
     """Reduce the steady-window x2 and a2 of a run to a :class:`PointResult`."""
     f, amp = amplitude_spectrum(x2, plan.dt_s, max_frequency_hz)
-    return PointResult(frequency_hz=f, amplitude=amp, x2_mean=float(np.mean(x2)),
-                       p2p=float(np.max(x2) - np.min(x2)), indicators=indicators(a2),
+    return PointResult(frequency_hz=f, amplitude=amp, x2_mean_m=float(np.mean(x2)),
+                       x2_p2p_m=float(np.max(x2) - np.min(x2)), indicators=indicators(a2),
                        dt_s=plan.dt_s, n_steps=plan.n_steps)
 
 

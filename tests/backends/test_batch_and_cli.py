@@ -64,7 +64,7 @@ def test_map_batch_reduces_in_the_workers() -> None:
     for i, ((j, got), (x2, a2)) in enumerate(zip(reduced, windows, strict=True)):
         want = summarise_window(x2, a2, plans[i], 500.0)
         assert j == i and np.array_equal(got.amplitude, want.amplitude)
-        assert got.p2p == want.p2p and got.indicators == want.indicators
+        assert got.x2_p2p_m == want.x2_p2p_m and got.indicators == want.indicators
 
 
 def test_sample_force_is_the_first_stage_force() -> None:

@@ -92,9 +92,9 @@ def assert_spectrum(fast: np.ndarray, ref: np.ndarray, what: str) -> None:
 def assert_points(fast: PointResult, ref: PointResult, what: str) -> None:
     assert (fast.dt_s, fast.n_steps) == (ref.dt_s, ref.n_steps), what
     assert np.array_equal(fast.frequency_hz, ref.frequency_hz), what
-    assert ref.p2p > 0.0, f"{what}: the case has no signal to compare"
-    assert_scalar(fast.p2p, ref.p2p, f"{what} x2 peak-to-peak")
-    assert abs(fast.x2_mean - ref.x2_mean) <= REL * max(abs(ref.x2_mean), ref.p2p), what
+    assert ref.x2_p2p_m > 0.0, f"{what}: the case has no signal to compare"
+    assert_scalar(fast.x2_p2p_m, ref.x2_p2p_m, f"{what} x2 peak-to-peak")
+    assert abs(fast.x2_mean_m - ref.x2_mean_m) <= REL * max(abs(ref.x2_mean_m), ref.x2_p2p_m), what
     assert_indicators(fast.indicators, ref.indicators, f"{what} a2")
     assert_spectrum(fast.amplitude, ref.amplitude, what)
 
@@ -122,7 +122,7 @@ def test_roller_counts_and_contact_angles(formulation: Formulation) -> None:
     for (z, a), f, r in zip(geometry, fast, ref, strict=True):
         what = f"Z = {z}, alpha = {a:g} deg, {formulation}"
         if formulation == "consistent" and a == 0.0:
-            assert r.p2p == 0.0 and f.p2p == 0.0, what
+            assert r.x2_p2p_m == 0.0 and f.x2_p2p_m == 0.0, what
             continue
         assert_points(f, r, what)
 

@@ -149,7 +149,7 @@ def test_fig21_fluctuation_grows_with_contact_angle() -> None:
     for z in (35, 37, 46):
         points = [dataclasses.replace(base, bearing=dataclasses.replace(
             base.bearing, rollers=z, contact_angle_deg=a)) for a in (10.0, 12.0, 14.0)]
-        p2p = [p.p2p for p in run_many(points, settings, 1000.0)]
+        p2p = [p.x2_p2p_m for p in run_many(points, settings, 1000.0)]
         assert m.grows(p2p), (z, p2p)
 
 

@@ -97,8 +97,8 @@ def test_equals_individual_run_many(waterfall: xr.Dataset, spec: SweepSpec) -> N
         assert r.frequency_hz.size == waterfall.sizes["frequency"]
         np.testing.assert_allclose(r.frequency_hz, waterfall["frequency"].values, rtol=1e-12)
         np.testing.assert_array_equal(waterfall["amplitude"].values[i], r.amplitude)
-        assert waterfall["x2_p2p"].values[i] == r.p2p
-        assert waterfall["x2_mean"].values[i] == r.x2_mean
+        assert waterfall["x2_p2p"].values[i] == r.x2_p2p_m
+        assert waterfall["x2_mean"].values[i] == r.x2_mean_m
         for key, value in r.indicators.as_dict().items():
             assert waterfall[f"a2_{key}"].values[i] == value
         assert waterfall["dt_s"].values[i] == r.dt_s

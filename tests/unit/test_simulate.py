@@ -210,7 +210,7 @@ def test_result_views(short_run):
 def test_run_many_reduces_like_simulate(short_run):
     params, settings = short_run.params, short_run.settings
     (point,) = run_many([params], settings)
-    assert point.p2p == pytest.approx(short_run.displacement()["p2p_m"], rel=1e-12)
+    assert point.x2_p2p_m == pytest.approx(short_run.displacement()["p2p_m"], rel=1e-12)
     assert point.indicators.rms == pytest.approx(short_run.indicators("a2").rms, rel=1e-12)
     assert point.n_steps == short_run.plan.n_steps
 

@@ -58,8 +58,8 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     shape, dims = spec.shape, spec.dims
     amplitude = np.stack([np.asarray(r.amplitude, dtype=float) for r in results])
     columns: dict[str, Any] = {
-        "x2_p2p": [r.p2p for r in results],
-        "x2_mean": [r.x2_mean for r in results],
+        "x2_p2p": [r.x2_p2p_m for r in results],
+        "x2_mean": [r.x2_mean_m for r in results],
         "a2_peak": [r.indicators.peak for r in results],
         "a2_rms": [r.indicators.rms for r in results],
         "a2_crest": [r.indicators.crest for r in results],

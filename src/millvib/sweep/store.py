@@ -153,7 +153,8 @@ class PartStore:
             return None
         s = dict(zip(_SCALARS, (float(v) for v in scalars), strict=True))
         return PointResult(
-            frequency_hz=np.empty(0), amplitude=amplitude, x2_mean=s["x2_mean"], p2p=s["p2p"],
+            frequency_hz=np.empty(0), amplitude=amplitude, x2_mean_m=s["x2_mean"],
+            x2_p2p_m=s["p2p"],
             indicators=Indicators(peak=s["peak"], rms=s["rms"], crest=s["crest"],
                                   kurtosis=s["kurtosis"]),
             dt_s=s["dt_s"], n_steps=n_steps)
@@ -161,7 +162,7 @@ class PartStore:
     def save(self, index: int, result: PointResult) -> None:
         """Store one finished run durably (fsync, atomic rename, fsync of the folder)."""
         ind = result.indicators
-        scalars = np.array([result.x2_mean, result.p2p, ind.peak, ind.rms, ind.crest,
+        scalars = np.array([result.x2_mean_m, result.x2_p2p_m, ind.peak, ind.rms, ind.crest,
                             ind.kurtosis, result.dt_s], dtype=float)
         amplitude = np.asarray(result.amplitude, dtype=float)
         checksum = _checksum(self.digest, index, amplitude, scalars, result.n_steps)

@@ -12,6 +12,7 @@ from millvib.parameters import (
     SolverSettings,
 )
 from millvib.diagnosis import analyze
+from millvib.identify import identify
 from millvib.simulate import SimulationResult, plan_run, simulate
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "SolverSettings",
     "__version__",
     "analyze",
+    "identify",
     "plan_run",
     "simulate",
 ]

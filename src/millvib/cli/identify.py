@@ -1,0 +1,141 @@
+"""``millvib identify``: estimate the fault sizes (or other parameters) of a recording by
+fitting the model to it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.table import Table
+
+from millvib.cli.analyze import FLAG_NAMES
+from millvib.cli.app import app, check_writable, emit_json, one_line_warnings, out
+from millvib.errors import MillvibError
+
+NAMES = {**FLAG_NAMES, "free": "--free", "bounds": "--bounds", "budget": "--budget",
+         "window": "--window"}
+
+
+def parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
+    """``KEY=LO:HI`` items (repeatable, or comma-separated) -> {KEY: (LO, HI)}."""
+    out_: dict[str, tuple[float, float]] = {}
+    for text in [p for item in items or [] for p in item.split(",") if p.strip()]:
+        key, eq, rng = text.partition("=")
+        lo, colon, hi = rng.partition(":")
+        try:
+            if not eq or not colon:
+                raise ValueError
+            out_[key.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise MillvibError(f"--bounds {text!r}: give KEY=LO:HI, e.g. "
+                               f"outer_width_mm=0:6") from None
+    return out_
+
+
+@app.command()
+def identify(
+    signal: Annotated[Path, typer.Argument(
+        help="Recording: .csv/.tsv (header; time column or --fs), .wav, .nc/.zarr from "
+             "'millvib simulate', .npy (with --fs).")],
+    speed: Annotated[float | None, typer.Option(
+        "--speed", help="Roll speed [r/min] (a simulate file carries its own).")] = None,
+    column: Annotated[str | None, typer.Option(
+        "--column", help="Column name (CSV/TSV), variable (nc/zarr) or number from 0.")] = None,
+    fs: Annotated[float | None, typer.Option(
+        "--fs", help="Sampling rate [Hz] where the file has no time base.")] = None,
+    scale: Annotated[float, typer.Option(
+        "--scale", help="Factor from file values (e.g. WAV counts) to SI units.")] = 1.0,
+    quantity: Annotated[str | None, typer.Option(
+        "--quantity", help="acceleration (default), velocity or displacement.")] = None,
+    config: Annotated[Path | None, typer.Option(
+        "--config", "-c", help="TOML config: mill, bearing, preload, pit aspect.")] = None,
+    band: Annotated[tuple[float, float] | None, typer.Option(
+        "--band", help="Demodulation band LO HI [Hz] (default: the kurtogram's).")] = None,
+    free: Annotated[str | None, typer.Option(
+        "--free", help="Free parameters, comma-separated (default outer_width_mm,"
+                       "inner_area_mm2; also preload_z0_mm, preload_y0_mm, inner_aspect, "
+                       "contact_angle_deg).")] = None,
+    bounds: Annotated[list[str] | None, typer.Option(
+        "--bounds", help="KEY=LO:HI search range of a free parameter (repeatable).")] = None,
+    budget: Annotated[int, typer.Option(
+        "--budget", help="Most simulations the fit may run.")] = 300,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="Address of a dask scheduler to evaluate on.")] = None,
+    out_file: Annotated[Path | None, typer.Option(
+        "--out", help="Write every candidate and its misfit to NetCDF (.nc) or zarr.")] = None,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
+    json: Annotated[bool, typer.Option("--json", help="Print machine-readable JSON.")] = False,
+) -> None:
+    """Estimate the outer pit width and inner pit area (or other parameters) of a recording."""
+    from millvib.diagnosis.signals import read_recording
+    from millvib.identify import identify as fit
+
+    check_writable(out_file, "--out")
+    check_writable(plot, "--plot", figure=True)
+    if band is not None and band[0] >= band[1]:
+        raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
+    rng = parse_bounds(bounds)
+    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+    params = None
+    if config is not None:
+        from millvib.cli.commands import load
+
+        params, _ = load(config)
+    client = None
+    if scheduler is not None:
+        from millvib.sweep import connect_dask
+
+        client = connect_dask(scheduler)
+    progress = None
+    if not json:
+        from rich.progress import Progress
+
+        bar = Progress(transient=True, console=out)
+        task = bar.add_task("simulations", total=budget)
+        bar.start()
+
+        def progress(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+    try:
+        with one_line_warnings():
+            result = fit(rec, speed_rpm=speed, free=free, bounds=rng, budget=budget,
+                         params=params, quantity=quantity, band=band, client=client,
+                         progress=progress, names=NAMES)
+    finally:
+        if not json:
+            bar.stop()
+        if client is not None:
+            client.close()
+    if out_file is not None:
+        from millvib.io import write_dataset
+
+        write_dataset(result.to_xarray(), out_file)
+    if plot is not None:
+        result.plot(str(plot))
+    if json:
+        emit_json(result.to_dict())
+        return
+    _print(result.to_dict())
+    for path in (out_file, plot):
+        if path is not None:
+            out.print(f"wrote {path}", markup=False)
+
+
+def _print(d: dict[str, Any]) -> None:
+    out.print(f"{d['source']}: {d['duration_s']:.4g} s of {d['quantity']} at {d['fs_hz']:g} "
+              f"Hz, {d['speed_rpm']:g} r/min; {d['windows']} fit windows of "
+              f"{d['window_s']:.3g} s; detected: {', '.join(d['detected']) or 'none'}",
+              markup=False)
+    t = Table(title=f"Estimate ({d['evaluations']} simulations, misfit {d['misfit']:.3g} "
+                    f"over {d['features']} features; range: misfit within the noise)")
+    for col in ("parameter", "value", "low", "high", "bounds", "identifiable"):
+        t.add_column(col, justify="left" if col == "parameter" else "right")
+    for k, e in d["estimate"].items():
+        lo, hi = d["bounds"][k]
+        t.add_row(k, f"{e['value']:.4g}", f"{e['low']:.4g}", f"{e['high']:.4g}",
+                  f"{lo:g}..{hi:g}", "yes" if d["identifiable"][k] else "NO")
+    out.print(t)
+    for s in d["statements"]:
+        out.print(f"note: {s}", markup=False)

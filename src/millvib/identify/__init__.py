@@ -1,0 +1,19 @@
+"""Fault sizing: fit the mill model to a recording (``millvib identify``).
+
+Modules:
+
+- ``features``: the feature vector (log amplitudes of the BPFO/BPFI harmonics and BPFI shaft
+  sidebands in the direct and envelope spectra, plus indicators) computed alike for the
+  recording and for each simulated candidate.
+- ``space``: the free parameters, their physical and default bounds, the unit cube.
+- ``search``: batched evaluation of candidates (local cores or dask), the Sobol design and
+  the least-squares polish.
+- ``uncertainty``: the recording's feature noise, ranges, identifiability and trade-offs.
+- ``result``: :class:`IdentifyResult` with its JSON, xarray and figure views.
+- ``core``: :func:`identify`, which chains the steps above.
+"""
+
+from millvib.identify.core import DEFAULT_BUDGET, identify
+from millvib.identify.result import FitWarning, IdentifyResult
+
+__all__ = ["DEFAULT_BUDGET", "FitWarning", "IdentifyResult", "identify"]

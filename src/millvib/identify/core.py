@@ -1,0 +1,267 @@
+""":func:`identify`: a recording in, the fault sizes (or other free parameters) out.
+
+1. The whole recording is analysed (:func:`millvib.analyze`, outer and inner race); its
+   demodulation band is kept for everything after, and a warning says so when no race line
+   is found where the kinematics put it.
+2. The fit window is the shortest the analysis accepts (5 shaft revolutions, 10 BPFO
+   periods) with a margin, or ``window_s``; the recording is cut into up to
+   :data:`MAX_WINDOWS` overlapping windows of that length, whose features give the target
+   (their mean) and the noise level (their scatter, :mod:`millvib.identify.uncertainty`).
+3. Candidates are simulated from rest with the fast engine, their steady window exactly one
+   fit window long, resampled to the recording's rate, given the recording's noise level,
+   analysed like the recording (:mod:`millvib.identify.features`).
+4. Global Sobol design, least-squares polish, ranges (:mod:`millvib.identify.search`,
+   :mod:`millvib.identify.uncertainty`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from millvib.diagnosis import analyze_recording
+from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
+from millvib.errors import MillvibError
+from millvib.identify import features as ft
+from millvib.identify.result import FitWarning, IdentifyResult
+from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
+from millvib.identify.space import make_space
+from millvib.identify.uncertainty import assess, feature_noise
+from millvib.parameters import Parameters, SolverSettings
+
+DEFAULT_BUDGET = 300
+MIN_BUDGET = 8
+MAX_BUDGET = 100_000
+#: Fit window: this many times the shortest window the analysis accepts.
+WINDOW_MARGIN = 1.2
+MAX_WINDOWS = 8
+#: A best misfit per feature this many times the noise means the model misses the recording.
+POOR_FIT = 10.0
+#: Share of the budget of the global design.
+GLOBAL_SHARE = 0.6
+#: Window phases tried at the best candidate (:func:`millvib.identify.uncertainty.assess`).
+PHASES = 6
+
+API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
+             "harmonics": "harmonics", "slip": "slip", "components": "components",
+             "free": "free", "bounds": "bounds", "budget": "budget", "window": "window_s"}
+
+
+def identify(
+    signal: ArrayLike | str | os.PathLike[str] | Recording,
+    fs: float | None = None,
+    speed_rpm: float | None = None,
+    *,
+    free: Sequence[str] | str | None = None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    budget: int = DEFAULT_BUDGET,
+    params: Parameters | None = None,
+    quantity: str | None = None,
+    column: str | None = None,
+    scale: float = 1.0,
+    band: tuple[float, float] | None = None,
+    harmonics: int = 5,
+    slip: float = 0.01,
+    window_s: float | None = None,
+    seed: int = 0,
+    threads: int | None = None,
+    client: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+    names: Mapping[str, str] | None = None,
+) -> IdentifyResult:
+    """Fit the mill model to a recording and estimate the free parameters.
+
+    ``signal`` is an array sampled at ``fs`` [Hz], a recording's path (the formats of
+    :func:`millvib.analyze`) or a :class:`~millvib.diagnosis.signals.Recording`;
+    ``speed_rpm`` the roll speed [r/min]. ``free`` names the parameters fitted (default
+    ``outer_width_mm``, ``inner_area_mm2``; also ``preload_z0_mm``, ``preload_y0_mm``,
+    ``inner_aspect``, ``contact_angle_deg``), ``bounds`` maps a free key to (lo, hi) in its
+    units; ``budget`` caps the number of simulations. ``params`` gives the mill, bearing,
+    preload and the pit aspect a/b kept fixed (default: the paper's). ``client`` is a
+    dask.distributed Client to evaluate on (default: the local cores, ``threads``);
+    ``progress(done, budget)`` is called after each batch. Bad input raises MillvibError
+    naming the argument (``names`` renames them, e.g. to CLI flags).
+    """
+    nm = {**API_NAMES, **(names or {})}
+    if isinstance(budget, bool) or not isinstance(budget, int) or not (
+            MIN_BUDGET <= budget <= MAX_BUDGET):
+        raise MillvibError(f"{nm['budget']} = {budget!r}: allowed an integer "
+                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable progress(done, total), got "
+                        f"{type(progress).__name__}")
+    if isinstance(signal, Recording):
+        rec = signal
+    elif isinstance(signal, str | os.PathLike):
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+    else:
+        rec = Recording(check_samples(signal, "signal") * scale, check_fs(fs, nm["fs"]),
+                        "signal", "signal", nm["fs"])
+    if params is None:
+        params = Parameters()
+    elif not isinstance(params, Parameters):
+        raise TypeError(f"params: expected a millvib.Parameters, got {type(params).__name__}")
+    race = ["outer race", "inner race"]
+    full = analyze_recording(rec, speed_rpm, bearing=params.bearing, mill=params.mill,
+                             quantity=quantity, band=band, harmonics=harmonics, slip=slip,
+                             components=race, names=nm)
+    speed = full.speed_rpm
+    params = params.with_speed(speed)
+    space = make_space(params, free, bounds, nm)
+    notes: list[str] = []
+    if not full.detected:
+        notes.append(
+            f"the fault lines were not found where expected: no BPFO or BPFI harmonics above "
+            f"the detection threshold at {speed:g} r/min (BPFO {full.frequencies.bpfo:.2f} Hz,"
+            f" BPFI {full.frequencies.bpfi:.2f} Hz); a healthy bearing looks like this, "
+            f"otherwise check {nm['speed']} and the bearing")
+
+    n, starts = _windows(rec, full, window_s, nm)
+    x = rec.values
+    settings = ft.AnalysisSettings(
+        speed_rpm=speed, fs_hz=rec.fs_hz, quantity=full.quantity, band_hz=full.band_hz,
+        harmonics=harmonics, slip=float(slip), bearing=params.bearing, mill=params.mill,
+        natural_frequencies_hz=full.natural_frequencies_hz)
+    window_results = [settings.analyse(x[s:s + n]) for s in starts]
+    names_f = ft.feature_names(window_results[0])
+    levels = np.median([ft.detection_levels(r) for r in window_results], axis=0)
+    wf = np.array([ft.feature_vector(r, levels, names_f) for r in window_results])
+    target, sigma, measured = feature_noise(wf)
+    if not measured:
+        notes.append(f"the recording holds only one fit window ({n / rec.fs_hz:.3g} s): the "
+                     f"noise of its features could not be measured, a level of "
+                     f"{sigma[0]:.2g} (log amplitude) is assumed; a longer recording gives an "
+                     f"honest range")
+    noise = float(np.median([ft.noise_std(x[s:s + n]) for s in starts]))
+    sim = SolverSettings(min_window_s=n / rec.fs_hz, min_window_revolutions=0.0,
+                         backend="fast")
+    problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
+                      n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
+    ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
+                   progress=progress)
+    global_search(ev, int(budget * GLOBAL_SHARE), seed)
+    reserve = min(PHASES, max(0, budget - ev.count - 2 * (space.dim + 2)))
+    ev.budget -= reserve
+    jac = polish(ev)
+    ev.budget += reserve
+    costs = ev.costs()
+    phases = _phase_features(ev, int(np.argmin(costs)), min(reserve + ev.left, PHASES))
+    if phases is not None and len(phases) >= 2 and np.all(np.isfinite(phases)):
+        # the candidate is one realisation (window phase, noise): its own scatter adds in
+        new = np.sqrt(ev.sigma ** 2 + phases.var(axis=0, ddof=1))
+        if jac is not None:
+            jac = jac * (ev.sigma / new)[:, None]
+        ev.sigma = new
+        sigma = new
+    unc = assess(ev, jac, phases, wf)
+    best_theta = ev.thetas[unc.best]
+    estimate = {k: {"value": float(best_theta[i]), "low": float(unc.low[i]),
+                    "high": float(unc.high[i])} for i, k in enumerate(space.keys)}
+    per = unc.misfit / max(unc.dof, 1)
+    if per > POOR_FIT:
+        notes.append(f"the best fit misses the recording: misfit {per:.3g} times the noise "
+                     f"per feature; the model with these free parameters and bounds does not "
+                     f"explain it (wrong {nm['speed']}, another bearing or mill, or a fault "
+                     f"outside {nm['bounds']})")
+    for i, k in enumerate(space.keys):
+        if best_theta[i] >= space.hi[i] - 1e-3 * (space.hi[i] - space.lo[i]):
+            notes.append(f"{k} = {best_theta[i]:.4g} is at the upper bound: widen "
+                         f"{nm['bounds']} {k}=LO:HI")
+    for text in notes:
+        warnings.warn(text, FitWarning, stacklevel=2)
+    best_fit = _analyse_best(problem, best_theta)
+    return IdentifyResult(
+        keys=space.keys, bounds=tuple(zip(space.lo, space.hi, strict=True)),
+        estimate=estimate, identifiable=dict(zip(space.keys, unc.identifiable, strict=True)),
+        statements=unc.statements, misfit=unc.misfit, threshold=unc.threshold,
+        evaluations=ev.count, budget=budget, feature_names=names_f, target=target,
+        sigma=sigma, best_features=ev.feats[unc.best], candidates=np.array(ev.thetas),
+        misfits=ev.costs(), stages=tuple(ev.stages), accepted=unc.accepted,
+        correlation=unc.correlation, windows=len(starts), window_s=n / rec.fs_hz,
+        noise_std=noise, recording=full, recording_window=window_results[0],
+        best_fit=best_fit, base_parameters=dataclasses.asdict(params),
+        warnings=tuple(notes))
+
+
+def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str, str]
+             ) -> tuple[int, list[int]]:
+    """Samples per fit window and the start of each window."""
+    fr = full.frequencies
+    need = max(5.0 / fr.f_axis, 10.0 / min(fr.bpfo, fr.bpfi))
+    duration = rec.values.size / rec.fs_hz
+    if window_s is not None:
+        if not isinstance(window_s, int | float) or not math.isfinite(window_s) or not (
+                need <= window_s <= duration):
+            raise MillvibError(f"{nm['window']} = {window_s!r}: allowed {need:.4g} s (5 shaft "
+                               f"revolutions) to the recording's {duration:.4g} s")
+        w = float(window_s)
+    else:
+        w = min(duration, WINDOW_MARGIN * need)
+    n = min(rec.values.size, round(w * rec.fs_hz))
+    total = rec.values.size
+    if total < 1.5 * n:
+        return n, [0]
+    count = min(MAX_WINDOWS, max(2, int(2 * total / n) - 1))
+    return n, [round(float(s)) for s in np.linspace(0, total - n, count)]
+
+
+def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
+    """Features of the best candidate with its window started later by fractions of a
+    shaft revolution (golden-ratio steps: cage and inner ring at other phases) and another
+    realisation of the added noise. These are
+    simulations and count against the budget (stage "phase")."""
+    if count <= 0:
+        return None
+    from millvib.operating import settling_time
+
+    pr = ev.problem
+    p = pr.params_of(ev.thetas[best])
+    if p is None:
+        return None
+    rev = 60.0 / p.operation.speed_rpm
+    settle = settling_time(p)
+    out = []
+    for j in range(1, count + 1):
+        shift = rev * ((j * 0.6180339887498949) % 1.0)
+        st = dataclasses.replace(pr.settings, settle_s=settle + shift)
+        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j),
+                            [ev.thetas[best]],
+                            ev.threads)[0]
+        ev.units.append(ev.units[best])
+        ev.thetas.append(ev.thetas[best])
+        ev.feats.append(f)
+        ev.stages.append("phase")
+        out.append(f)
+    if ev.progress is not None:
+        ev.progress(ev.count, ev.budget)
+    return np.array(out)
+
+
+def _analyse_best(problem: Problem, theta: np.ndarray) -> Any:
+    """Analysis of the best candidate's window (one more simulation, for the views)."""
+    from millvib.integrate import kernels
+    from millvib.mill import model
+    from millvib.simulate import plan_run
+
+    p = problem.params_of(theta)
+    if p is None:
+        return None
+    plan = plan_run(p, problem.settings)
+    noise = problem.noise()
+
+    def reduce(_: int, x2: np.ndarray, a2: np.ndarray) -> Any:
+        q = ft.quantity_of(x2, a2, plan.dt_s, problem.analysis.quantity)
+        x = ft.to_recording_rate(q, plan.dt_s, problem.analysis.fs_hz, problem.n_samples)
+        return problem.analysis.analyse(x + problem.noise_std * noise)
+
+    return kernels.map_batch([model.prepare(p)], [plan], reduce, threads=1)[0]
+
+
+__all__ = ["DEFAULT_BUDGET", "evaluate_points", "identify"]

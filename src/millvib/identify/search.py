@@ -1,0 +1,245 @@
+"""The search: candidates simulated in batches, a global design, then a local polish.
+
+* :class:`Problem` holds everything one candidate needs (base parameters, the window, the
+  analysis settings, the recording's detection levels and noise); :func:`evaluate_points`
+  simulates a list of candidates with the batched fast engine
+  (:func:`millvib.integrate.kernels.map_batch`, every core; each window resampled to the
+  recording's rate, given the recording's noise level, analysed and reduced to its features
+  in the worker thread that ran it), or with the reference engine one by one.
+* :class:`Evaluator` counts simulations against the budget, keeps every candidate, and sends
+  batches to the local pool or to a dask cluster (chunks submitted to the client).
+* :func:`global_search`: a scrambled Sobol design (:class:`scipy.stats.qmc.Sobol`) over the
+  unit cube of the free parameters; :func:`polish`: :func:`scipy.optimize.least_squares` on
+  the noise-weighted feature residuals from the best design points, its forward-difference
+  Jacobian evaluated as one batch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+from numpy.typing import NDArray
+from pydantic import ValidationError
+from scipy.stats import qmc
+
+from millvib.errors import MillvibError
+from millvib.identify import features as ft
+from millvib.identify.space import Space, apply
+from millvib.parameters import Parameters, SolverSettings
+
+Array = NDArray[np.float64]
+
+#: Share of the budget spent on the global design (the rest polishes).
+GLOBAL_SHARE = 0.6
+#: Forward-difference step of the polish in unit-cube coordinates.
+JAC_STEP = 0.02
+#: Candidates per dask task.
+DASK_CHUNK = 8
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One fit: how to turn free-parameter values into a feature vector."""
+
+    base: Parameters
+    keys: tuple[str, ...]
+    settings: SolverSettings  #: its steady window is n_samples / fs_hz long
+    analysis: ft.AnalysisSettings
+    n_samples: int
+    levels: Array  #: detection levels of the recording's line features
+    names: tuple[str, ...]  #: feature names
+    noise_std: float  #: recording noise level [unit]
+    seed: int = 0
+
+    def params_of(self, theta: Array) -> Parameters | None:
+        """Parameters of one candidate, or None where the values do not make a valid
+        bearing (an inner pit longer than the roller)."""
+        try:
+            return apply(self.base, self.keys, [float(v) for v in theta])
+        except (ValidationError, MillvibError, ValueError):
+            return None
+
+    def noise(self) -> Array:
+        return np.random.default_rng(self.seed).standard_normal(self.n_samples)
+
+    def reduce(self, x2: Array, a2: Array, dt_s: float, noise: Array) -> Array:
+        q = ft.quantity_of(x2, a2, dt_s, self.analysis.quantity)
+        x = ft.to_recording_rate(q, dt_s, self.analysis.fs_hz, self.n_samples)
+        x = x + self.noise_std * noise
+        return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names)
+
+
+def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None = None
+                    ) -> list[Array]:
+    """Feature vectors of the candidates (NaN for invalid values); one simulation each."""
+    from millvib.integrate import kernels
+    from millvib.mill import model
+    from millvib.simulate import plan_run
+
+    noise = problem.noise()
+    nan = np.full(len(problem.names), np.nan)
+    params = [problem.params_of(t) for t in thetas]
+    valid = [i for i, p in enumerate(params) if p is not None]
+    out = [nan] * len(thetas)
+    pts: list[Parameters] = [params[i] for i in valid]  # type: ignore[misc]
+    plans = [plan_run(p, problem.settings) for p in pts]
+    if problem.settings.backend == "fast":
+        res = kernels.map_batch(
+            [model.prepare(p) for p in pts], plans,
+            lambda i, x2, a2: problem.reduce(x2, a2, plans[i].dt_s, noise), threads=threads)
+    else:
+        from millvib.simulate import simulate
+
+        res = []
+        for p, plan in zip(pts, plans, strict=True):
+            run = simulate(p, problem.settings)
+            res.append(problem.reduce(run.steady("x2"), run.steady("a2"), plan.dt_s, noise))
+    for i, f in zip(valid, res, strict=True):
+        out[i] = f
+    return out
+
+
+def _evaluate_chunk(problem: Problem, thetas: list[Array]) -> list[Array]:
+    """A dask task: one chunk of candidates on one worker thread."""
+    return evaluate_points(problem, thetas, threads=1)
+
+
+class BudgetSpentError(Exception):
+    """Raised inside the polish when the budget of simulations is used up."""
+
+
+@dataclass
+class Evaluator:
+    """Evaluates candidates in batches, counts them against ``budget`` and keeps them all."""
+
+    problem: Problem
+    space: Space
+    target: Array  #: the recording's features
+    sigma: Array  #: noise level of each residual
+    budget: int
+    client: Any = None  #: a dask.distributed Client, or None for the local cores
+    threads: int | None = None
+    progress: Callable[[int, int], None] | None = None
+    units: list[Array] = dataclasses.field(default_factory=list)
+    thetas: list[Array] = dataclasses.field(default_factory=list)
+    feats: list[Array] = dataclasses.field(default_factory=list)
+    stages: list[str] = dataclasses.field(default_factory=list)
+
+    @property
+    def count(self) -> int:
+        return len(self.units)
+
+    @property
+    def left(self) -> int:
+        return self.budget - self.count
+
+    def residuals(self, f: Array) -> Array:
+        return (f - self.target) / self.sigma
+
+    def cost(self, f: Array) -> float:
+        """Sum of squared noise-weighted residuals (inf for an invalid candidate)."""
+        r = self.residuals(f)
+        return float(np.sum(r * r)) if np.all(np.isfinite(r)) else math.inf
+
+    def run(self, units: Array, stage: str) -> list[Array]:
+        """Evaluate the unit-cube points (as many as the budget allows); their features."""
+        units = np.atleast_2d(units)[: max(self.left, 0)]
+        if units.shape[0] == 0:
+            raise BudgetSpentError
+        thetas = [t for t in self.space.from_unit(units)]
+        if self.client is None:
+            feats = evaluate_points(self.problem, thetas, self.threads)
+        else:
+            futures = [self.client.submit(_evaluate_chunk, self.problem,
+                                          thetas[k:k + DASK_CHUNK], pure=False)
+                       for k in range(0, len(thetas), DASK_CHUNK)]
+            feats = [f for fut in futures for f in fut.result()]
+        for u, t, f in zip(units, thetas, feats, strict=True):
+            self.units.append(np.asarray(u, dtype=np.float64))
+            self.thetas.append(t)
+            self.feats.append(f)
+            self.stages.append(stage)
+        if self.progress is not None:
+            self.progress(self.count, self.budget)
+        return feats
+
+    def costs(self) -> Array:
+        return np.array([self.cost(f) for f in self.feats])
+
+
+def global_search(ev: Evaluator, n: int, seed: int) -> None:
+    """Scrambled Sobol design of 2^m points, the largest power of two <= n (at least 2),
+    evaluated as one batch."""
+    m = max(1, math.floor(math.log2(max(n, 2))))
+    design = qmc.Sobol(d=ev.space.dim, scramble=True, seed=seed).random_base2(m)
+    ev.run(design, "sobol")
+
+
+def polish(ev: Evaluator, starts: int = 2) -> Array | None:
+    """Least-squares polish from the ``starts`` best candidates so far (distinct points), until
+    the budget is spent; returns the Jacobian (residuals per unit-cube coordinate) at the best
+    point found, or None when the budget left no room for one."""
+    d = ev.space.dim
+    best_jac: dict[str, Any] = {}
+
+    last: dict[bytes, Array] = {}
+
+    def fun(u: Array) -> Array:
+        f = ev.run(u[None, :], "polish")[0]
+        r = ev.residuals(f)
+        r = np.where(np.isfinite(r), r, 1e3)
+        last.clear()
+        last[u.tobytes()] = r
+        return r
+
+    def jac(u: Array) -> Array:
+        base = last.get(u.tobytes())
+        if base is None:
+            base = fun(u)
+        steps = np.where(u + JAC_STEP <= 1.0, JAC_STEP, -JAC_STEP)
+        pts = np.repeat(u[None, :], d, axis=0) + np.diag(steps)
+        fs = ev.run(pts, "jacobian")
+        cols = [(np.where(np.isfinite(ev.residuals(f)), ev.residuals(f), 1e3) - base)
+                / steps[k] for k, f in enumerate(fs)]
+        j = np.column_stack(cols)
+        best_jac.update(u=u.copy(), j=j)
+        return j
+
+    costs = ev.costs()
+    order = np.argsort(costs)
+    chosen: list[Array] = []
+    for i in order:
+        if len(chosen) >= starts or not math.isfinite(costs[i]):
+            break
+        u = ev.units[i]
+        if all(np.max(np.abs(u - c)) > 0.1 for c in chosen):
+            chosen.append(u)
+    for k, u0 in enumerate(chosen):
+        share = ev.left if k == len(chosen) - 1 else ev.left // (len(chosen) - k)
+        if share < d + 2:
+            break
+        nfev = max(1, share // (d + 2))
+        try:
+            scipy.optimize.least_squares(fun, np.clip(u0, 0, 1), jac=jac, bounds=(0.0, 1.0),
+                                         method="trf", max_nfev=nfev, x_scale=1.0,
+                                         diff_step=None, xtol=1e-3, ftol=1e-4)
+        except BudgetSpentError:
+            break
+    # Jacobian at the best point: reuse the last one computed there, else compute if possible
+    costs = ev.costs()
+    best = ev.units[int(np.argmin(costs))]
+    if best_jac and np.allclose(best_jac["u"], best):
+        return np.asarray(best_jac["j"])
+    if ev.left >= d:
+        steps = np.where(best + JAC_STEP <= 1.0, JAC_STEP, -JAC_STEP)
+        pts = np.repeat(best[None, :], d, axis=0) + np.diag(steps)
+        fs = ev.run(pts, "jacobian")
+        r0 = ev.residuals(ev.feats[int(np.argmin(costs))])
+        return np.column_stack([(ev.residuals(f) - r0) / steps[k] for k, f in enumerate(fs)])
+    return None

@@ -1,0 +1,140 @@
+"""How well the recording pins the free parameters down.
+
+The noise level sigma_i of each feature is measured on the recording itself: the features of
+several (overlapping) sub-windows of the same length scatter by the noise, and that scatter
+(sample standard deviation, with a floor :data:`SIGMA_FLOOR`) is what a candidate's residual
+is weighed by (:func:`feature_noise`). The misfit of a candidate is
+S = sum_i ((f_i - f_rec,i) / sigma_i)^2.
+
+A parameter's range is the extent of the candidates whose misfit lies within the noise of the
+best one, S <= S_min + c * chi2_p(0.95) (p free parameters; c = max(1, S_min / (n - p)),
+which widens the region when the best fit does not reach the noise level, the model then
+being short of the recording), joined with the linearised interval of the same level from the
+Jacobian at the best point. Two parameters trade off when the correlation of their estimates
+(from the linearised covariance, or from the accepted candidates) exceeds
+:data:`TRADE_OFF_CORRELATION`; a parameter whose range covers more than
+:data:`UNIDENTIFIED_SHARE` of its bounds is not identifiable from this recording.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.stats import chi2
+
+from millvib.identify.search import Evaluator
+
+Array = NDArray[np.float64]
+
+#: Smallest noise level of a log feature (5 %: below it, model error, not noise, dominates).
+SIGMA_FLOOR = 0.05
+#: Level of the confidence region.
+LEVEL = 0.95
+TRADE_OFF_CORRELATION = 0.9
+UNIDENTIFIED_SHARE = 0.5
+#: Factor on the largest estimate shift among the window phases tried.
+PHASE_COVERAGE = 1.5
+
+
+def feature_noise(window_features: Array) -> tuple[Array, Array, bool]:
+    """(mean, sigma, measured) of the features of the sub-windows (rows). With one
+    sub-window the noise cannot be measured: sigma is 3 * :data:`SIGMA_FLOOR` and
+    ``measured`` False."""
+    f = np.atleast_2d(window_features)
+    mean = f.mean(axis=0)
+    if f.shape[0] < 2:
+        return mean, np.full(f.shape[1], 3.0 * SIGMA_FLOOR), False
+    sd = f.std(axis=0, ddof=1)
+    # the candidate is one window with its own noise, compared with the mean of the windows
+    sigma = np.sqrt(sd * sd * (1.0 + 1.0 / f.shape[0]) + SIGMA_FLOOR ** 2)
+    return mean, sigma, True
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    best: int  #: index of the best candidate
+    misfit: float  #: S_min
+    dof: int
+    scale: float  #: c
+    threshold: float  #: S_min + c * chi2_p(LEVEL)
+    accepted: NDArray[np.bool_]  #: per candidate
+    low: Array
+    high: Array
+    identifiable: tuple[bool, ...]
+    correlation: Array  #: (p, p), NaN where unknown
+    statements: tuple[str, ...]
+
+
+def assess(ev: Evaluator, jac: Array | None, phases: Array | None = None,
+           windows: Array | None = None) -> Uncertainty:
+    """Ranges, identifiability and trade-offs from every candidate evaluated.
+
+    ``phases`` (k, n) are the features of the best candidate with its window started at
+    other phases of the cage and the inner ring (the recording's windows start at phases
+    nobody knows); projected through the Jacobian, their scatter moves the estimate by
+    du_j = -pinv(J) (r_j - r_best), and :data:`PHASE_COVERAGE` times the largest |du_j|
+    is added (in quadrature) to the linearised half-width. This is the part of the error
+    common to many features, which the per-feature noise does not describe. Likewise the
+    features of each of the recording's ``windows`` (rows) give the estimate each window
+    alone would move to; :data:`PHASE_COVERAGE` times their largest shift from the mean is
+    added too."""
+    sp = ev.space
+    p = sp.dim
+    costs = ev.costs()
+    best = int(np.argmin(costs))
+    s_min = float(costs[best])
+    n = len(ev.target)
+    dof = max(n - p, 1)
+    scale = max(1.0, s_min / dof)
+    thr = s_min + scale * float(chi2.ppf(LEVEL, p))
+    accepted = costs <= thr
+    thetas = np.array(ev.thetas)
+    low = thetas[accepted].min(axis=0)
+    high = thetas[accepted].max(axis=0)
+    corr = np.full((p, p), np.nan)
+    ub = ev.units[best]
+    if jac is not None and np.all(np.isfinite(jac)):
+        cov = np.linalg.pinv(jac.T @ jac) * scale
+        half = np.sqrt(np.maximum(np.diag(cov), 0.0) * float(chi2.ppf(LEVEL, p)))
+        if phases is not None and len(phases):
+            r0 = ev.residuals(ev.feats[best])
+            shifts = np.array([-np.linalg.pinv(jac) @ (ev.residuals(f) - r0)
+                               for f in phases if np.all(np.isfinite(f))])
+            if shifts.size:
+                half = np.hypot(half, PHASE_COVERAGE * np.max(np.abs(shifts), axis=0))
+        if windows is not None and len(windows) >= 2:
+            pj = np.linalg.pinv(jac)
+            mean = windows.mean(axis=0)
+            shifts = np.array([pj @ ((w - mean) / ev.sigma) for w in windows])
+            half = np.hypot(half, PHASE_COVERAGE * np.max(np.abs(shifts), axis=0))
+        lin = sp.from_unit(np.vstack([np.clip(ub - half, 0, 1), np.clip(ub + half, 0, 1)]))
+        low = np.minimum(low, lin.min(axis=0))
+        high = np.maximum(high, lin.max(axis=0))
+        d = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        corr = cov / np.outer(d, d)
+    units = np.array(ev.units)[accepted]
+    if units.shape[0] >= 5 and p >= 2:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c2 = np.corrcoef(units.T)
+        corr = np.where(np.isfinite(corr), corr, c2)
+    span = np.array(sp.hi) - np.array(sp.lo)
+    ident = tuple(bool((high[i] - low[i]) <= UNIDENTIFIED_SHARE * span[i]) for i in range(p))
+    notes = []
+    for i in range(p):
+        for j in range(i + 1, p):
+            r = corr[i, j]
+            if math.isfinite(r) and abs(r) > TRADE_OFF_CORRELATION and not (
+                    ident[i] and ident[j]):
+                way = "raising one and lowering the other" if r < 0 else "raising both"
+                notes.append(f"{sp.keys[i]} and {sp.keys[j]} trade off (correlation "
+                             f"{r:+.2f}): {way} fits this recording as well; they are not "
+                             f"identifiable from it separately")
+    for i in range(p):
+        if not ident[i]:
+            notes.append(f"{sp.keys[i]} is not identifiable from this recording: every value "
+                         f"in {low[i]:.4g}..{high[i]:.4g} fits within the noise")
+    return Uncertainty(best, s_min, dof, scale, thr, accepted, low, high, ident, corr,
+                       tuple(notes))

@@ -28,11 +28,11 @@ from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
 from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ResolutionWarning
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
-from millvib.identify.space import make_space
+from millvib.identify.space import apply, make_space
 from millvib.identify.uncertainty import assess, feature_noise
 from millvib.parameters import Parameters, SolverSettings
 
@@ -44,6 +44,12 @@ WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
 #: A best misfit per feature this many times the noise means the model misses the recording.
 POOR_FIT = 10.0
+#: Relative range of the speed check, and how much clearer [dB] the lines must be there.
+SPEED_SCAN = 0.3
+SPEED_SCAN_MARGIN_DB = 3.0
+#: Smallest pits the fit's time step resolves (:func:`_fit_step`) [mm], [mm^2].
+RESOLVED_OUTER_MM = 0.5
+RESOLVED_AREA_MM2 = 8.75 * math.pi * 0.2 ** 2
 #: Share of the budget of the global design.
 GLOBAL_SHARE = 0.6
 #: Window phases tried at the best candidate (:func:`millvib.identify.uncertainty.assess`).
@@ -130,6 +136,12 @@ def identify(
         harmonics=harmonics, slip=float(slip), bearing=params.bearing, mill=params.mill,
         natural_frequencies_hz=full.natural_frequencies_hz)
     window_results = [settings.analyse(x[s:s + n]) for s in starts]
+    other = _speed_check(settings, x[starts[0]:starts[0] + n], window_results[0])
+    if other is not None:
+        notes.append(
+            f"the fault lines were not found where expected at {speed:g} r/min: the BPFO and "
+            f"BPFI harmonics of this recording line up best at {other:.4g} r/min; check "
+            f"{nm['speed']}")
     names_f = ft.feature_names(window_results[0])
     levels = np.median([ft.detection_levels(r) for r in window_results], axis=0)
     wf = np.array([ft.feature_vector(r, levels, names_f) for r in window_results])
@@ -140,8 +152,8 @@ def identify(
                      f"{sigma[0]:.2g} (log amplitude) is assumed; a longer recording gives an "
                      f"honest range")
     noise = float(np.median([ft.noise_std(x[s:s + n]) for s in starts]))
-    sim = SolverSettings(min_window_s=n / rec.fs_hz, min_window_revolutions=0.0,
-                         backend="fast")
+    sim = SolverSettings(dt_s=_fit_step(params, space), min_window_s=n / rec.fs_hz,
+                         min_window_revolutions=0.0, backend="fast")
     problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
                       n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
     ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
@@ -188,6 +200,55 @@ def identify(
         noise_std=noise, recording=full, recording_window=window_results[0],
         best_fit=best_fit, base_parameters=dataclasses.asdict(params),
         warnings=tuple(notes))
+
+
+def _line_score(result: Any) -> float:
+    """Mean SNR [dB, negative clipped to 0] of the BPFO and BPFI harmonics searched."""
+    snr = [max(ln.snr_db, 0.0) for ln in result.lines if ln.name in ft.LINES
+           and math.isfinite(ln.snr_db)]
+    return float(np.mean(snr)) if snr else 0.0
+
+
+def _speed_check(settings: ft.AnalysisSettings, x: np.ndarray, at_speed: Any
+                 ) -> float | None:
+    """The speed [r/min] within +/- :data:`SPEED_SCAN` at which the race lines of ``x``
+    stand out most (mean SNR of their harmonics), when that is not the given speed (more
+    than 2 % away) and the lines stand out there by :data:`SPEED_SCAN_MARGIN_DB` more; else
+    None."""
+    given = _line_score(at_speed)
+    best, best_speed = given, settings.speed_rpm
+    for factor in np.arange(1.0 - SPEED_SCAN, 1.0 + SPEED_SCAN + 1e-9, 0.01):
+        if abs(factor - 1.0) < 0.02:
+            continue
+        trial = dataclasses.replace(settings, speed_rpm=settings.speed_rpm * float(factor))
+        try:
+            score = _line_score(trial.analyse(x))
+        except MillvibError:  # too short or too slowly sampled at that speed
+            continue
+        if score > best:
+            best, best_speed = score, trial.speed_rpm
+    if best_speed != settings.speed_rpm and best >= given + SPEED_SCAN_MARGIN_DB:
+        return best_speed
+    return None
+
+
+def _fit_step(params: Parameters, space: Any) -> float:
+    """One time step for every candidate [s]: the resolution rule's step for pits of at
+    least :data:`RESOLVED_OUTER_MM` / :data:`RESOLVED_AREA_MM2` at the lower corner of the
+    bounds, times 0.9. A common step keeps the misfit a smooth function of the sizes, and a
+    pit smaller than that (whose response is small) does not make its run arbitrarily long."""
+    from millvib.simulate import plan_run
+
+    lo = [max(v, RESOLVED_OUTER_MM) if k == "outer_width_mm" else
+          max(v, RESOLVED_AREA_MM2) if k == "inner_area_mm2" else v
+          for k, v in zip(space.keys, space.lo, strict=True)]
+    ref = apply(params, space.keys, lo)
+    f = ref.fault
+    if not f.has_outer or not f.has_inner:
+        ref = apply(ref, ("outer_width_mm", "inner_area_mm2"),
+                    (max(f.outer_width_mm, RESOLVED_OUTER_MM),
+                     max(f.inner_area_mm2, RESOLVED_AREA_MM2)))
+    return 0.9 * plan_run(ref, SolverSettings()).dt_rule_s
 
 
 def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str, str]
@@ -253,7 +314,9 @@ def _analyse_best(problem: Problem, theta: np.ndarray) -> Any:
     p = problem.params_of(theta)
     if p is None:
         return None
-    plan = plan_run(p, problem.settings)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResolutionWarning)  # see _fit_step
+        plan = plan_run(p, problem.settings)
     noise = problem.noise()
 
     def reduce(_: int, x2: np.ndarray, a2: np.ndarray) -> Any:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -28,7 +29,7 @@ from numpy.typing import NDArray
 from pydantic import ValidationError
 from scipy.stats import qmc
 
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ResolutionWarning
 from millvib.identify import features as ft
 from millvib.identify.space import Space, apply
 from millvib.parameters import Parameters, SolverSettings
@@ -88,7 +89,11 @@ def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None =
     valid = [i for i, p in enumerate(params) if p is not None]
     out = [nan] * len(thetas)
     pts: list[Parameters] = [params[i] for i in valid]  # type: ignore[misc]
-    plans = [plan_run(p, problem.settings) for p in pts]
+    with warnings.catch_warnings():
+        # the fit's common step may be coarser than the rule for a pit below the resolved
+        # size (see millvib.identify.core._fit_step); such a pit's response is small
+        warnings.simplefilter("ignore", ResolutionWarning)
+        plans = [plan_run(p, problem.settings) for p in pts]
     if problem.settings.backend == "fast":
         res = kernels.map_batch(
             [model.prepare(p) for p in pts], plans,
@@ -98,7 +103,9 @@ def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None =
 
         res = []
         for p, plan in zip(pts, plans, strict=True):
-            run = simulate(p, problem.settings)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ResolutionWarning)
+                run = simulate(p, problem.settings)
             res.append(problem.reduce(run.steady("x2"), run.steady("a2"), plan.dt_s, noise))
     for i, f in zip(valid, res, strict=True):
         out[i] = f
@@ -174,11 +181,12 @@ class Evaluator:
 
 
 def global_search(ev: Evaluator, n: int, seed: int) -> None:
-    """Scrambled Sobol design of 2^m points, the largest power of two <= n (at least 2),
-    evaluated as one batch."""
-    m = max(1, math.floor(math.log2(max(n, 2))))
+    """Scrambled Sobol design of 2^m points, the largest power of two < n (at least 2),
+    plus the lower corner of the bounds (for the default sizes: no pit at all, so a healthy
+    recording finds its answer exactly), evaluated as one batch."""
+    m = max(1, math.floor(math.log2(max(n - 1, 2))))
     design = qmc.Sobol(d=ev.space.dim, scramble=True, seed=seed).random_base2(m)
-    ev.run(design, "sobol")
+    ev.run(np.vstack([np.zeros((1, ev.space.dim)), design]), "sobol")
 
 
 def polish(ev: Evaluator, starts: int = 2) -> Array | None:

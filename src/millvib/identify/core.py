@@ -44,6 +44,10 @@ WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
 #: A best misfit per feature this many times the noise means the model misses the recording.
 POOR_FIT = 10.0
+#: Highest frequency of the fit's demodulation band, as a fraction of the sampling rate.
+BAND_TOP = 0.4
+#: Step of the discretisation check, relative to the fit's step.
+FINE_STEP = 0.5
 #: Relative range of the speed check, and how much clearer [dB] the lines must be there.
 SPEED_SCAN = 0.3
 SPEED_SCAN_MARGIN_DB = 3.0
@@ -132,7 +136,8 @@ def identify(
     n, starts = _windows(rec, full, window_s, nm)
     x = rec.values
     settings = ft.AnalysisSettings(
-        speed_rpm=speed, fs_hz=rec.fs_hz, quantity=full.quantity, band_hz=full.band_hz,
+        speed_rpm=speed, fs_hz=rec.fs_hz, quantity=full.quantity,
+        band_hz=_fit_band(full.band_hz, rec.fs_hz, band is not None),
         harmonics=harmonics, slip=float(slip), bearing=params.bearing, mill=params.mill,
         natural_frequencies_hz=full.natural_frequencies_hz)
     window_results = [settings.analyse(x[s:s + n]) for s in starts]
@@ -159,12 +164,13 @@ def identify(
     ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
                    progress=progress)
     global_search(ev, int(budget * GLOBAL_SHARE), seed)
-    reserve = min(PHASES, max(0, budget - ev.count - 2 * (space.dim + 2)))
+    reserve = min(PHASES + 1, max(0, budget - ev.count - 2 * (space.dim + 2)))
     ev.budget -= reserve
     jac = polish(ev)
     ev.budget += reserve
     costs = ev.costs()
-    phases = _phase_features(ev, int(np.argmin(costs)), min(reserve + ev.left, PHASES))
+    phases = _phase_features(ev, int(np.argmin(costs)),
+                             min(reserve + ev.left, PHASES + 1) - 1)
     if phases is not None and len(phases) >= 2 and np.all(np.isfinite(phases)):
         # the candidate is one realisation (window phase, noise): its own scatter adds in
         new = np.sqrt(ev.sigma ** 2 + phases.var(axis=0, ddof=1))
@@ -200,6 +206,20 @@ def identify(
         noise_std=noise, recording=full, recording_window=window_results[0],
         best_fit=best_fit, base_parameters=dataclasses.asdict(params),
         warnings=tuple(notes))
+
+
+def _fit_band(band_hz: tuple[float, float], fs_hz: float, given: bool
+              ) -> tuple[float, float]:
+    """The demodulation band of the fit: the given one, else the kurtogram's with its top
+    kept below :data:`BAND_TOP` * fs, where a DAQ's anti-alias filter shapes the spectrum
+    and the model has no such filter (for a band entirely above it, the octave below)."""
+    lo, hi = band_hz
+    top = BAND_TOP * fs_hz
+    if given or hi <= top:
+        return band_hz
+    if lo < 0.5 * top:
+        return (lo, top)
+    return (0.5 * top, top)
 
 
 def _line_score(result: Any) -> float:
@@ -276,9 +296,10 @@ def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str,
 def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
     """Features of the best candidate with its window started later by fractions of a
     shaft revolution (golden-ratio steps: cage and inner ring at other phases) and another
-    realisation of the added noise. These are
+    realisation of the added noise, and once on a :data:`FINE_STEP` times finer step (the
+    fit's discretisation error, which the recording does not share). These are
     simulations and count against the budget (stage "phase")."""
-    if count <= 0:
+    if count < 1:
         return None
     from millvib.operating import settling_time
 
@@ -292,7 +313,8 @@ def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
     for j in range(1, count + 1):
         shift = rev * ((j * 0.6180339887498949) % 1.0)
         st = dataclasses.replace(pr.settings, settle_s=settle + shift)
-        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j),
+        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j,
+                                                add_noise=True),
                             [ev.thetas[best]],
                             ev.threads)[0]
         ev.units.append(ev.units[best])
@@ -300,6 +322,14 @@ def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
         ev.feats.append(f)
         ev.stages.append("phase")
         out.append(f)
+    # the fit's own discretisation: the same candidate on a finer step
+    st = dataclasses.replace(pr.settings, dt_s=FINE_STEP * (pr.settings.dt_s or 0.0))
+    out.append(evaluate_points(dataclasses.replace(pr, settings=st), [ev.thetas[best]],
+                               ev.threads)[0])
+    ev.units.append(ev.units[best])
+    ev.thetas.append(ev.thetas[best])
+    ev.feats.append(out[-1])
+    ev.stages.append("fine step")
     if ev.progress is not None:
         ev.progress(ev.count, ev.budget)
     return np.array(out)

@@ -13,10 +13,10 @@ window length, demodulation band, harmonics, slip). The features are
   compares as "at most L" and not by the digits of the noise;
 * ``ln rms`` and ``ln kurtosis`` of the signal (the indicators).
 
-A simulated candidate is noiseless; before analysis it gets white noise of the recording's
-noise level (:func:`noise_std`, estimated from the median of the recording's spectrum) from a
-fixed seed, the same for every candidate, so its indicators see the same noise as the
-recording's and the misfit stays a smooth function of the parameters.
+A simulated candidate is noiseless; its indicators are those it would have with the
+recording's noise (:func:`noise_std`, estimated from the median of the recording's spectrum)
+added, in closed form (:func:`feature_vector`), so no single noise draw biases the fit and
+the misfit stays a smooth function of the parameters.
 """
 
 from __future__ import annotations
@@ -105,11 +105,14 @@ def detection_levels(result: AnalysisResult) -> Array:
 
 
 def feature_vector(result: AnalysisResult, levels: Array,
-                   names: Sequence[str] | None = None) -> Array:
+                   names: Sequence[str] | None = None, noise_std: float = 0.0) -> Array:
     """The features of one analysed window (module docstring); ``levels`` are the detection
     levels of the recording (:func:`detection_levels`). When ``names`` is given the line
     features must come out in that order (they do for windows of equal length, fs and
-    settings), else a ValueError."""
+    settings), else a ValueError. ``noise_std`` > 0 (a noiseless candidate) gives the
+    indicators the signal would have with independent Gaussian noise of that std added:
+    rms^2 + s^2 and (K rms^4 + 6 rms^2 s^2 + 3 s^4) / (rms^2 + s^2)^2 (Pearson kurtosis of
+    a sum of independent parts)."""
     rows = _rows(result)
     if names is not None and tuple(r[0] for r in rows) != tuple(names[:len(rows)]):
         raise ValueError("feature_vector: the window's lines differ from the recording's "
@@ -119,8 +122,13 @@ def feature_vector(result: AnalysisResult, levels: Array,
     a = np.array([r[1] for r in rows])
     lines = 0.5 * np.log(a * a + levels * levels)
     ind = result.indicators
-    rms = max(float(ind.rms), 1e-300)
-    kurt = float(ind.kurtosis) if math.isfinite(ind.kurtosis) and ind.kurtosis > 0 else 1.0
+    rms = float(ind.rms)
+    kurt = float(ind.kurtosis) if math.isfinite(ind.kurtosis) and ind.kurtosis > 0 else 3.0
+    if noise_std > 0:
+        s2, n2 = rms * rms, noise_std * noise_std
+        kurt = (kurt * s2 * s2 + 6.0 * s2 * n2 + 3.0 * n2 * n2) / (s2 + n2) ** 2
+        rms = math.sqrt(s2 + n2)
+    rms = max(rms, 1e-300)
     return np.concatenate([lines, [math.log(rms), math.log(kurt)]])
 
 

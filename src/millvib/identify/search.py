@@ -57,6 +57,8 @@ class Problem:
     names: tuple[str, ...]  #: feature names
     noise_std: float  #: recording noise level [unit]
     seed: int = 0
+    #: add a noise draw (seed) to the window instead of the closed-form indicators
+    add_noise: bool = False
 
     def params_of(self, theta: Array) -> Parameters | None:
         """Parameters of one candidate, or None where the values do not make a valid
@@ -72,8 +74,11 @@ class Problem:
     def reduce(self, x2: Array, a2: Array, dt_s: float, noise: Array) -> Array:
         q = ft.quantity_of(x2, a2, dt_s, self.analysis.quantity)
         x = ft.to_recording_rate(q, dt_s, self.analysis.fs_hz, self.n_samples)
-        x = x + self.noise_std * noise
-        return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names)
+        if self.add_noise:
+            x = x + self.noise_std * noise
+            return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names)
+        return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names,
+                                 self.noise_std)
 
 
 def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None = None
@@ -147,7 +152,21 @@ class Evaluator:
         return self.budget - self.count
 
     def residuals(self, f: Array) -> Array:
-        return (f - self.target) / self.sigma
+        """Noise-weighted residuals; those of the envelope features less their weighted
+        mean: the gain of the sensor and the DAQ in the demodulation band is not known (an
+        anti-alias filter, a mounting resonance), so only the envelope lines' pattern, not
+        their common level, is fitted."""
+        r = (f - self.target) / self.sigma
+        env = self.envelope
+        if env.any():
+            w = 1.0 / self.sigma[env] ** 2
+            offset = np.sum(w * (f[env] - self.target[env])) / np.sum(w)
+            r[env] = (f[env] - self.target[env] - offset) / self.sigma[env]
+        return r
+
+    @property
+    def envelope(self) -> NDArray[np.bool_]:
+        return np.array([n.startswith("envelope:") for n in self.problem.names])
 
     def cost(self, f: Array) -> float:
         """Sum of squared noise-weighted residuals (inf for an invalid candidate)."""
@@ -189,7 +208,7 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
     ev.run(np.vstack([np.zeros((1, ev.space.dim)), design]), "sobol")
 
 
-def polish(ev: Evaluator, starts: int = 2) -> Array | None:
+def polish(ev: Evaluator, starts: int = 3) -> Array | None:
     """Least-squares polish from the ``starts`` best candidates so far (distinct points), until
     the budget is spent; returns the Jacobian (residuals per unit-cube coordinate) at the best
     point found, or None when the budget left no room for one."""

@@ -87,7 +87,7 @@ def assess(ev: Evaluator, jac: Array | None, phases: Array | None = None,
     best = int(np.argmin(costs))
     s_min = float(costs[best])
     n = len(ev.target)
-    dof = max(n - p, 1)
+    dof = max(n - p - (1 if ev.envelope.any() else 0), 1)  # one envelope gain profiled out
     scale = max(1.0, s_min / dof)
     thr = s_min + scale * float(chi2.ppf(LEVEL, p))
     accepted = costs <= thr
@@ -108,7 +108,7 @@ def assess(ev: Evaluator, jac: Array | None, phases: Array | None = None,
         if windows is not None and len(windows) >= 2:
             pj = np.linalg.pinv(jac)
             mean = windows.mean(axis=0)
-            shifts = np.array([pj @ ((w - mean) / ev.sigma) for w in windows])
+            shifts = np.array([pj @ (ev.residuals(w + ev.target - mean)) for w in windows])
             half = np.hypot(half, PHASE_COVERAGE * np.max(np.abs(shifts), axis=0))
         lin = sp.from_unit(np.vstack([np.clip(ub - half, 0, 1), np.clip(ub + half, 0, 1)]))
         low = np.minimum(low, lin.min(axis=0))

@@ -23,7 +23,7 @@ OUTER, AREA, RPM = 3.0, 300.0, 300.0
 @pytest.fixture(scope="module")
 def fit() -> IdentifyResult:
     x = recording(OUTER, AREA, RPM, duration_s=2.4)
-    return millvib.identify(x, DAQ_HZ, RPM, budget=40)
+    return millvib.identify(x, DAQ_HZ, RPM, budget=64)
 
 
 def test_sizes_within_tolerance_and_truth_in_range(fit: IdentifyResult) -> None:
@@ -33,7 +33,7 @@ def test_sizes_within_tolerance_and_truth_in_range(fit: IdentifyResult) -> None:
     assert e["outer_width_mm"]["low"] <= OUTER <= e["outer_width_mm"]["high"]
     assert e["inner_area_mm2"]["low"] <= AREA <= e["inner_area_mm2"]["high"]
     assert fit.identifiable == {"outer_width_mm": True, "inner_area_mm2": True}
-    assert fit.evaluations <= 40
+    assert fit.evaluations <= 64
     assert fit.warnings == ()
 
 

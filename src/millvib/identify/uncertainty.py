@@ -2,8 +2,9 @@
 
 The noise level sigma_i of each feature is measured on the recording itself: the features of
 several (overlapping) sub-windows of the same length scatter by the noise, and that scatter
-(sample standard deviation, with a floor :data:`SIGMA_FLOOR`) is what a candidate's residual
-is weighed by (:func:`feature_noise`). The misfit of a candidate is
+(the 95 % upper confidence limit of the standard deviation, since a few windows give an
+uncertain one; with a floor :data:`SIGMA_FLOOR`) is what a candidate's residual is weighed by
+(:func:`feature_noise`). The misfit of a candidate is
 S = sum_i ((f_i - f_rec,i) / sigma_i)^2.
 
 A parameter's range is the extent of the candidates whose misfit lies within the noise of the
@@ -47,7 +48,11 @@ def feature_noise(window_features: Array) -> tuple[Array, Array, bool]:
     mean = f.mean(axis=0)
     if f.shape[0] < 2:
         return mean, np.full(f.shape[1], 3.0 * SIGMA_FLOOR), False
-    sd = f.std(axis=0, ddof=1)
+    k = f.shape[0] - 1
+    # the 95 % upper confidence limit of the scatter: from a few (overlapping) windows the
+    # sample standard deviation itself is uncertain (chi distribution with k dof), and an
+    # underestimated noise would give a false precision
+    sd = f.std(axis=0, ddof=1) * np.sqrt(k / chi2.ppf(1.0 - LEVEL, k))
     # the candidate is one window with its own noise, compared with the mean of the windows
     sigma = np.sqrt(sd * sd * (1.0 + 1.0 / f.shape[0]) + SIGMA_FLOOR ** 2)
     return mean, sigma, True

@@ -40,6 +40,10 @@ Array = NDArray[np.float64]
 GLOBAL_SHARE = 0.6
 #: Forward-difference step of the polish in unit-cube coordinates.
 JAC_STEP = 0.02
+#: Polish starts: the best candidates at least this far apart (max-norm, unit cube), so that
+#: separate basins of the misfit (a large and a small inner pit can both explain part of the
+#: spectrum) each get a start.
+START_SEPARATION = 0.25
 #: Candidates per dask task.
 DASK_CHUNK = 8
 
@@ -208,7 +212,7 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
     ev.run(np.vstack([np.zeros((1, ev.space.dim)), design]), "sobol")
 
 
-def polish(ev: Evaluator, starts: int = 3) -> Array | None:
+def polish(ev: Evaluator, starts: int = 4) -> Array | None:
     """Least-squares polish from the ``starts`` best candidates so far (distinct points), until
     the budget is spent; returns the Jacobian (residuals per unit-cube coordinate) at the best
     point found, or None when the budget left no room for one."""
@@ -245,7 +249,7 @@ def polish(ev: Evaluator, starts: int = 3) -> Array | None:
         if len(chosen) >= starts or not math.isfinite(costs[i]):
             break
         u = ev.units[i]
-        if all(np.max(np.abs(u - c)) > 0.1 for c in chosen):
+        if all(np.max(np.abs(u - c)) > START_SEPARATION for c in chosen):
             chosen.append(u)
     for k, u0 in enumerate(chosen):
         share = ev.left if k == len(chosen) - 1 else ev.left // (len(chosen) - k)

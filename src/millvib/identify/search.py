@@ -44,6 +44,11 @@ JAC_STEP = 0.02
 #: separate basins of the misfit (a large and a small inner pit can both explain part of the
 #: spectrum) each get a start.
 START_SEPARATION = 0.25
+#: ... except the second and third starts, which only need to be this far from the first (a
+#: neighbouring, narrow basin).
+NEAR_SEPARATION = 0.1
+#: Budget a polish start needs; a smaller budget polishes fewer starts.
+EVALS_PER_START = 8
 #: Candidates per dask task.
 DASK_CHUNK = 8
 
@@ -212,8 +217,9 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
     ev.run(np.vstack([np.zeros((1, ev.space.dim)), design]), "sobol")
 
 
-def polish(ev: Evaluator, starts: int = 4) -> Array | None:
-    """Least-squares polish from the ``starts`` best candidates so far (distinct points), until
+def polish(ev: Evaluator, starts: int = 6) -> Array | None:
+    """Least-squares polish from the ``starts`` best candidates so far (at least
+    :data:`START_SEPARATION` apart; fewer when the budget left is short), until
     the budget is spent; returns the Jacobian (residuals per unit-cube coordinate) at the best
     point found, or None when the budget left no room for one."""
     d = ev.space.dim
@@ -242,6 +248,7 @@ def polish(ev: Evaluator, starts: int = 4) -> Array | None:
         best_jac.update(u=u.copy(), j=j)
         return j
 
+    starts = max(1, min(starts, ev.left // EVALS_PER_START))
     costs = ev.costs()
     order = np.argsort(costs)
     chosen: list[Array] = []
@@ -249,7 +256,8 @@ def polish(ev: Evaluator, starts: int = 4) -> Array | None:
         if len(chosen) >= starts or not math.isfinite(costs[i]):
             break
         u = ev.units[i]
-        if all(np.max(np.abs(u - c)) > START_SEPARATION for c in chosen):
+        gap = NEAR_SEPARATION if len(chosen) < 3 else START_SEPARATION
+        if all(np.max(np.abs(u - c)) > gap for c in chosen):
             chosen.append(u)
     for k, u0 in enumerate(chosen):
         share = ev.left if k == len(chosen) - 1 else ev.left // (len(chosen) - k)

@@ -13,6 +13,10 @@ window length, demodulation band, harmonics, slip). The features are
   compares as "at most L" and not by the digits of the noise;
 * ``ln rms`` and ``ln kurtosis`` of the signal (the indicators).
 
+The misfit (:meth:`millvib.identify.search.Evaluator.residuals`) fits the envelope lines'
+pattern but not their common level, which depends on the unknown gain of sensor and DAQ in
+the demodulation band.
+
 A simulated candidate is noiseless; its indicators are those it would have with the
 recording's noise (:func:`noise_std`, estimated from the median of the recording's spectrum)
 added, in closed form (:func:`feature_vector`), so no single noise draw biases the fit and

@@ -33,12 +33,14 @@ _LAZY = {
     "plan_run": "millvib.simulate",
     "simulate": "millvib.simulate",
     "analyze": "millvib.diagnosis",
+    "identify": "millvib.identify",
 }
 
 if TYPE_CHECKING:
     __version__: str
 
     from millvib.diagnosis import analyze
+    from millvib.identify import identify
     from millvib.parameters import (
         BearingGeometry,
         CompoundFault,
@@ -59,6 +61,7 @@ __all__ = [
     "SolverSettings",
     "__version__",
     "analyze",
+    "identify",
     "plan_run",
     "simulate",
 ]

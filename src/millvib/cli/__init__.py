@@ -3,7 +3,8 @@
 Modules: ``app`` (the typer application, global options, error handling, progress and
 JSON helpers), ``commands`` (config, frequencies, simulate, plot), ``sweeps`` (waterfall,
 indicators, design), ``reproduce`` (the paper's figures and report), ``analyze``
-(diagnosis of a recording) and ``runup`` (variable-speed runs).
+(diagnosis of a recording), ``runup`` (variable-speed runs) and ``identify`` (fault sizes
+fitted to a recording).
 
 Importing this package is cheap: the commands, and with them numpy, numba, xarray, dask and
 matplotlib, load when :func:`main` runs (or :data:`app` is first used), so that an early
@@ -23,6 +24,7 @@ def _load_app() -> Any:
     """The typer application with every command registered."""
     from millvib.cli import analyze as _analyze  # noqa: F401  (registers analyze)
     from millvib.cli import commands as _commands  # noqa: F401  (registers the commands)
+    from millvib.cli import identify as _identify  # noqa: F401  (registers identify)
     from millvib.cli import reproduce as _reproduce  # noqa: F401  (registers reproduce)
     from millvib.cli import runup as _runup  # noqa: F401  (registers runup)
     from millvib.cli import sweeps as _sweeps  # noqa: F401  (registers the sweep commands)

@@ -1,8 +1,9 @@
 """Signal analysis on plain arrays: spectra, indicators, fault-line labelling.
 
 Modules: ``spectrum`` (amplitude spectra), ``indicators`` (peak, RMS, crest factor,
-kurtosis), ``peaks`` (peak picking and labelling with fault lines) and ``resonance``
-(resonance-risk speeds). The names below load on first use, so that importing one module
+kurtosis), ``peaks`` (peak picking and labelling with fault lines), ``resonance``
+(resonance-risk speeds) and ``orders`` (short-time spectrum over speed, resampling to the
+shaft angle, order spectrum and order tracking of a run-up). The names below load on first use, so that importing one module
 (``millvib.analysis.resonance`` for ``millvib frequencies``) does not import scipy.stats.
 """
 

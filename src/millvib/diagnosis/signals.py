@@ -118,8 +118,8 @@ def _is_time(name: str) -> bool:
     return name.strip().lower().startswith("time")
 
 
-def read_text(path: Path, column: str | None, fs_hz: float | None) -> Recording:
-    """CSV (comma, or semicolon) or TSV (tab) with one header line."""
+def _text_header(path: Path) -> tuple[str, list[str]]:
+    """Delimiter and column names of a CSV/TSV file."""
     try:
         with path.open(encoding="utf-8") as fh:
             header = fh.readline()
@@ -131,8 +131,42 @@ def read_text(path: Path, column: str | None, fs_hz: float | None) -> Recording:
     if not names or not any(names) or all(_looks_numeric(n) for n in names):
         raise MillvibError(f"{path}: first line must be a header naming the columns "
                            f"(e.g. time_s{delim}acceleration)")
+    return delim, names
+
+
+def read_text_column(path: str | os.PathLike[str], name: str, flag: str) -> Array:
+    """The values of column ``name`` of a CSV/TSV file (e.g. a speed or tacho channel);
+    ``flag`` names the option in error messages. Values are not checked here."""
+    p = Path(path)
+    if p.suffix.lower() not in TEXT_SUFFIXES:
+        raise MillvibError(f"{flag} = {name!r}: allowed only with a CSV/TSV recording "
+                           f"({', '.join(TEXT_SUFFIXES)}), not {p.suffix or p.name!r}")
+    if not p.exists():
+        raise MillvibError(f"file {str(p)!r} does not exist")
+    delim, names = _text_header(p)
+    if name not in names:
+        raise MillvibError(f"{flag} = {name!r}: no such column in {p}; columns: "
+                           f"{', '.join(names)}")
+    try:
+        with warnings.catch_warnings():
+            # An empty data part warns ("input contained no data"); callers refuse it.
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(p, delimiter=delim, skiprows=1, usecols=[names.index(name)],
+                              ndmin=1, dtype=float, encoding="utf-8")
+    except ValueError as exc:
+        detail = str(exc).split("\n")[0]
+        raise MillvibError(f"{flag} = {name!r}: cannot read the numbers of that column of {p} "
+                           f"({detail}); allowed: one number per row") from None
+    return np.asarray(data, dtype=float)
+
+
+def read_text(path: Path, column: str | None, fs_hz: float | None,
+              skip: tuple[str, ...] = ()) -> Recording:
+    """CSV (comma, or semicolon) or TSV (tab) with one header line; the default column is
+    the first that is neither a time column nor named in ``skip``."""
+    delim, names = _text_header(path)
     time_cols = [i for i, n in enumerate(names) if _is_time(n)]
-    values_cols = [i for i, n in enumerate(names) if not _is_time(n)]
+    values_cols = [i for i, n in enumerate(names) if not _is_time(n) and n not in skip]
     if column is None:
         if not values_cols:
             raise MillvibError(f"{path}: no value column (only {', '.join(names)})")
@@ -262,11 +296,13 @@ def read_npy(path: Path, column: str | None, fs_hz: float | None) -> Recording:
 
 
 def read_recording(path: str | os.PathLike[str], column: str | None = None,
-                   fs_hz: float | None = None, scale: float = 1.0) -> Recording:
+                   fs_hz: float | None = None, scale: float = 1.0,
+                   skip_columns: tuple[str, ...] = ()) -> Recording:
     """Read a recording of any supported format (chosen by the suffix) and check its samples.
 
     ``fs_hz`` [Hz] is needed where the file has no time base (text without a time column,
-    ``.npy``); ``scale`` multiplies the samples (counts -> physical units).
+    ``.npy``); ``scale`` multiplies the samples (counts -> physical units). ``skip_columns``
+    are text columns never taken as the default signal column (a speed or tacho channel).
     """
     p = Path(path)
     if fs_hz is not None:
@@ -280,7 +316,7 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     if not p.exists():
         raise MillvibError(f"file {str(p)!r} does not exist")
     if suffix in TEXT_SUFFIXES:
-        rec = read_text(p, column, fs_hz)
+        rec = read_text(p, column, fs_hz, skip_columns)
     elif suffix in WAV_SUFFIXES:
         rec = read_wav(p, column, 1.0)
         if fs_hz is not None and abs(fs_hz - rec.fs_hz) > 1e-3 * rec.fs_hz:

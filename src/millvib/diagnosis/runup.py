@@ -1,0 +1,323 @@
+"""Diagnosis of a measured run-up (or coast-down): the roll speed varies over the recording.
+
+The speed comes per sample, either given (a speed channel [r/min]) or from a once-per-
+revolution tacho channel (:func:`speed_from_tacho`). :func:`analyze_runup` then computes, with
+the array functions of :mod:`millvib.analysis.orders`:
+
+- the short-time spectrum as a speed-frequency map (with the fault lines, which are straight
+  lines through the origin, and the natural frequencies);
+- the order spectrum of the signal resampled to the shaft angle (orders of f_axis, eq. 22-27
+  divided by f_axis) and of its squared envelope in the demodulation band (kurtogram or
+  given), in which an impulse train at a fault's order makes lines at that order;
+- for FTF, BPFO, BPFI and 2xBSF, harmonics 1..``harmonics`` searched in both order spectra
+  within +/- ``slip`` of the order plus one order cell, with the SNR against the local median
+  floor and the noise-calibrated threshold of :mod:`millvib.diagnosis.verdict`;
+- the BPFO and BPFI amplitudes tracked over speed, in the signal and in its envelope.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.integrate
+from numpy.typing import ArrayLike, NDArray
+
+from millvib.analysis import orders as od
+from millvib.bearing.kinematics import characteristic_frequencies
+from millvib.diagnosis import envelope as env
+from millvib.diagnosis.kurtogram import kurtogram
+from millvib.diagnosis.lines import DEFAULT_SLIP, LineResult, search_window
+from millvib.diagnosis.signals import QUANTITIES, check_fs, check_samples
+from millvib.errors import MillvibError
+from millvib.parameters import BearingGeometry
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+Array = NDArray[np.float64]
+
+#: Fewest tacho pulses from which a speed can be derived.
+MIN_PULSES = 3
+#: Fewest shaft revolutions in a run-up analysed.
+MIN_REVOLUTIONS = 12.0
+#: Line names searched, with the key of :func:`millvib.analysis.orders.line_orders`.
+ORDER_LINES = {"FTF": "FTF", "BPFO": "BPFO", "BPFI": "BPFI", "2xBSF": "2BSF"}
+#: Lines tracked over speed.
+TRACKED = ("BPFO", "BPFI")
+#: Revolutions per window of a track.
+TRACK_REVOLUTIONS = 6.0
+
+
+def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -> Array:
+    """A roll speed per sample [r/min]: finite, positive, one per signal sample."""
+    try:
+        s = np.asarray(speed_rpm, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise MillvibError(f"{what}: must be numbers (roll speed [r/min])") from None
+    if s.size != n_samples:
+        raise MillvibError(f"{what}: {s.size} values for {n_samples} samples; allowed: one "
+                           "speed per sample")
+    bad = ~np.isfinite(s) | (s <= 0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise MillvibError(f"{what}: value {s[i]:g} at row {i + 1} ({int(bad.sum())} such); "
+                           "allowed: positive finite roll speeds [r/min]")
+    return s
+
+
+def speed_from_tacho(pulse: ArrayLike, fs_hz: float, pulses_per_rev: int = 1,
+                     what: str = "tacho") -> Array:
+    """Roll speed at every sample [r/min] from a pulse signal of ``pulses_per_rev`` pulses
+    per revolution sampled at ``fs_hz`` [Hz]: rising crossings of half the pulse height
+    (midway between the signal's minimum and maximum), located between samples by linear
+    interpolation; the speed 60 / (pulses_per_rev * interval) is placed at the middle of each
+    interval and interpolated linearly to every sample (the first and last segments extended
+    linearly to the ends, held where that would not be positive). For a linear ramp the
+    interval mean is the exact speed at its middle, so a ramp comes out exact."""
+    fs = check_fs(fs_hz, "fs")
+    if isinstance(pulses_per_rev, bool) or not isinstance(pulses_per_rev, int) \
+            or pulses_per_rev < 1:
+        raise MillvibError(f"pulses_per_rev = {pulses_per_rev!r}: allowed a whole number >= 1")
+    x = np.asarray(pulse, dtype=float).ravel()
+    if x.size < 2 or not np.all(np.isfinite(x)):
+        raise MillvibError(f"{what}: allowed finite pulse values only (at least 2 samples)")
+    lo, hi = float(x.min()), float(x.max())
+    level = 0.5 * (lo + hi)
+    i = np.flatnonzero((x[:-1] < level) & (x[1:] >= level)) if hi > lo else np.array([], int)
+    if i.size < MIN_PULSES:
+        raise MillvibError(f"{what}: {i.size} pulse(s) found (rising crossings of half height "
+                           f"{level:g}); at least {MIN_PULSES} needed")
+    frac = (level - x[i]) / (x[i + 1] - x[i])
+    t_edge = (i + frac) / fs
+    interval = np.diff(t_edge)
+    speed = 60.0 / (pulses_per_rev * interval)
+    t_mid = 0.5 * (t_edge[1:] + t_edge[:-1])
+    t = np.arange(x.size) / fs
+    out = np.interp(t, t_mid, speed)
+    if speed.size >= 2:  # beyond the first and last middles: the end segments extended
+        for end, (a, b) in ((t < t_mid[0], (0, 1)), (t > t_mid[-1], (-2, -1))):
+            slope = (speed[b] - speed[a]) / (t_mid[b] - t_mid[a])
+            ref = 0 if a == 0 else -1
+            ext = speed[ref] + slope * (t[end] - t_mid[ref])
+            out[end] = np.where(ext > 0, ext, speed[ref])
+    return np.asarray(out, dtype=float)
+
+
+@dataclass(frozen=True)
+class RunupAnalysis:
+    """The analysis of one run-up; amplitudes in the recording's units (squared for the
+    envelope). ``orders`` are the lines' orders of f_axis; ``found`` the harmonics searched."""
+
+    fs_hz: float
+    quantity: str
+    source: str
+    signal: Array
+    speed_rpm: Array
+    orders: dict[str, float]
+    spectrogram: od.Spectrogram
+    order_axis: Array
+    order_amplitude: Array
+    order_halves: tuple[Array, Array]
+    envelope_order_amplitude: Array
+    band_hz: tuple[float, float]
+    band_source: str
+    found: list[LineResult]
+    tracks: dict[str, od.Track]
+    envelope_tracks: dict[str, od.Track]
+    natural_frequencies_hz: tuple[float, ...]
+    parameters: dict[str, Any]
+    revolutions: float
+
+    @property
+    def units(self) -> str:
+        return QUANTITIES[self.quantity]
+
+    @property
+    def detected(self) -> list[str]:
+        """Lines whose fundamental order reaches the threshold in either order spectrum."""
+        return [n for n in ORDER_LINES
+                if any(f.detected and f.name == n and f.harmonic == 1 for f in self.found)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: speed range, orders found, track maxima."""
+        def peak(tr: od.Track) -> dict[str, float]:
+            k = int(np.argmax(tr.amplitude))
+            return {"speed_rpm": float(tr.speed_rpm[k]), "time_s": float(tr.time_s[k]),
+                    "amplitude": float(tr.amplitude[k])}
+
+        return {
+            "source": self.source, "fs_hz": self.fs_hz, "quantity": self.quantity,
+            "units": self.units, "duration_s": self.signal.size / self.fs_hz,
+            "speed_range_rpm": [float(self.speed_rpm.min()), float(self.speed_rpm.max())],
+            "revolutions": self.revolutions, "band_hz": list(self.band_hz),
+            "band_source": self.band_source,
+            "line_orders": dict(self.orders),
+            "orders": [{**f.as_dict(), "expected_order": f.expected_hz,
+                        "order": f.frequency_hz} for f in self.found],
+            "detected": self.detected,
+            "tracks": {n: {"direct": peak(self.tracks[n]),
+                           "envelope": peak(self.envelope_tracks[n])} for n in TRACKED},
+            "natural_frequencies_hz": list(self.natural_frequencies_hz),
+        }
+
+    def to_xarray(self) -> xr.Dataset:
+        """Time series, speed, spectrogram over (time, frequency) with the speed as a
+        coordinate, order spectra and tracks; variable names as in a simulated run-up file,
+        so :func:`millvib.plotting.runup.plot_runup` draws it."""
+        import json
+
+        import xarray as xr
+
+        from millvib.io import SCHEMA_VERSION
+        from millvib.version import __version__
+
+        u, sg = self.units, self.spectrogram
+        t = np.arange(self.signal.size) / self.fs_hz
+        first, second = self.order_halves
+        data: dict[str, Any] = {
+            "signal": ("time", self.signal, {"units": u, "long_name": self.quantity}),
+            "speed_rpm": ("time", self.speed_rpm, {"units": "r/min", "long_name": "roll speed"}),
+            "spectrogram": (("stft_time", "frequency"), sg.amplitude, {
+                "units": u, "long_name": f"short-time amplitude spectrum (Hann, "
+                f"{sg.window_s:.4g} s frames, single-sided peak)"}),
+            "order_amplitude": ("order", self.order_amplitude, {"units": u}),
+            "order_amplitude_first_half": ("order", first, {"units": u}),
+            "order_amplitude_second_half": ("order", second, {"units": u}),
+            "envelope_order_amplitude": ("order", self.envelope_order_amplitude, {
+                "units": f"({u})^2", "long_name": "order spectrum of the squared envelope"}),
+        }
+        for n in TRACKED:
+            data[f"track_{n.lower()}"] = ("track_time", self.tracks[n].amplitude, {"units": u})
+            data[f"envelope_track_{n.lower()}"] = (
+                "track_time", self.envelope_tracks[n].amplitude, {"units": f"({u})^2"})
+        tr = self.tracks[TRACKED[0]]
+        coords = {
+            "time": ("time", t, {"units": "s"}),
+            "frequency": ("frequency", sg.frequency_hz, {"units": "Hz"}),
+            "stft_time": ("stft_time", sg.time_s, {"units": "s"}),
+            "stft_speed_rpm": ("stft_time", sg.speed_rpm, {"units": "r/min"}),
+            "order": ("order", self.order_axis, {"units": "1"}),
+            "track_time": ("track_time", tr.time_s, {"units": "s"}),
+            "track_speed_rpm": ("track_time", tr.speed_rpm, {"units": "r/min"}),
+        }
+        attrs: dict[str, Any] = {
+            "millvib_kind": "runup_analysis", "millvib_version": __version__,
+            "schema_version": SCHEMA_VERSION, "source": self.source, "fs_hz": self.fs_hz,
+            "quantity": self.quantity, "band_hz": np.asarray(self.band_hz),
+            "band_source": self.band_source, "fault.label": "measured run-up",
+            "amplitude_label": f"{self.quantity} amplitude [{u}]",
+            "natural_frequencies_hz": np.asarray(self.natural_frequencies_hz),
+            "detected": ",".join(self.detected), "parameters_json": json.dumps(self.parameters),
+            "orders_json": json.dumps(self.to_dict()["orders"]),
+        }
+        bearing = BearingGeometry(**self.parameters["bearing"])
+        for key, value in characteristic_frequencies(bearing, 1.0).as_dict().items():
+            attrs[f"{key}_hz_per_rpm"] = value
+        attrs["order_f_axis"] = 1.0
+        for name, value in self.orders.items():
+            attrs[f"order_{ORDER_LINES[name].lower()}"] = value
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def analyze_runup(
+    signal: ArrayLike,
+    fs_hz: float,
+    speed_rpm: ArrayLike,
+    *,
+    bearing: BearingGeometry | None = None,
+    quantity: str = "acceleration",
+    natural_frequencies_hz: tuple[float, ...] | None = None,
+    band: tuple[float, float] | None = None,
+    harmonics: int = 3,
+    slip: float = DEFAULT_SLIP,
+    window_s: float | None = None,
+    source: str = "signal",
+    names: dict[str, str] | None = None,
+) -> RunupAnalysis:
+    """Analyse a run-up: ``signal`` sampled at ``fs_hz`` [Hz] with the roll speed
+    ``speed_rpm`` [r/min] at every sample, for ``bearing`` (default: the paper's). The order
+    spectra reach 1.2 x the highest harmonic searched; the speed-frequency map reaches the
+    larger of 1 kHz and 1.2 x the highest natural frequency (at most 0.45 fs); frames of
+    ``window_s`` [s] (default: the recording / 40, between 0.05 and 0.5 s). ``names`` maps
+    ``speed``/``band``/``quantity``/``harmonics``/``slip`` to the names used in errors."""
+    nm = {"speed": "speed_rpm", "band": "band", "quantity": "quantity",
+          "harmonics": "harmonics", "slip": "slip", **(names or {})}
+    fs = check_fs(fs_hz, "fs")
+    x = check_samples(signal, source)
+    speed = check_speed(speed_rpm, x.size, nm["speed"])
+    if quantity not in QUANTITIES:
+        raise MillvibError(f"{nm['quantity']} = {quantity!r}: allowed {', '.join(QUANTITIES)}")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, int) or not 1 <= harmonics <= 20:
+        raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 1..20")
+    if not isinstance(slip, int | float) or not 0 <= slip <= 0.1:
+        raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
+    bearing = bearing or BearingGeometry()
+    if natural_frequencies_hz is None:
+        from millvib.diagnosis.pipeline import natural_frequencies
+        from millvib.parameters import MillStructure
+
+        natural_frequencies_hz = natural_frequencies(MillStructure(), bearing)
+    natural = tuple(float(v) for v in natural_frequencies_hz)
+    t = np.arange(x.size) / fs
+    angle = scipy.integrate.cumulative_trapezoid(2 * np.pi * speed / 60.0, t, initial=0.0)
+    n_rev = float(angle[-1] / (2 * np.pi))
+    if n_rev < MIN_REVOLUTIONS:
+        raise MillvibError(f"{nm['speed']}: the recording spans {n_rev:.3g} shaft revolutions; "
+                           f"at least {MIN_REVOLUTIONS:g} needed for order analysis")
+    all_orders = od.line_orders(bearing)
+    orders = {n: all_orders[k] for n, k in ORDER_LINES.items()}
+    max_order = 1.2 * harmonics * max(orders.values()) * (1 + slip) + 2.0
+    f_hi = float(speed.max()) / 60.0
+    if max_order * f_hi > 0.45 * fs:
+        raise MillvibError(f"fs = {fs:g} Hz: too low for order {max_order:.3g} at "
+                           f"{speed.max():.0f} r/min ({max_order * f_hi:.4g} Hz); allowed: "
+                           f"fs above {max_order * f_hi / 0.45:.4g} Hz, or fewer --harmonics")
+
+    top = min(0.45 * fs, max(1000.0, 1.2 * max(natural, default=0.0)))
+    win = window_s if window_s is not None else min(0.5, max(0.05, x.size / fs / 40))
+    sg = od.spectrogram(x, 1.0 / fs, speed, window_s=win, max_frequency_hz=top)
+
+    width = min(3.0 * max(orders.values()) * f_hi, fs / 2.0)
+    if band is None:
+        kg = kurtogram(x, fs, min_width_hz=width)
+        band_hz, band_source = (kg.best.lo_hz, kg.best.hi_hz), "kurtogram"
+    else:
+        band_hz = (float(band[0]), float(band[1]))
+        env.check_band(band_hz, fs, nm["band"])
+        band_source = "given"
+    se = env.squared_envelope(env.bandpass(x, fs, band_hz))
+
+    direct = od.resample_to_angle(x, t, angle, max_order)
+    envelope = od.resample_to_angle(se, t, angle, max_order, direct.samples_per_rev)
+    n_fft = int(2 ** np.ceil(np.log2(direct.x.size)))
+    ax, amp = od.order_spectrum(direct, max_order=max_order, n_fft=n_fft)
+    _, first = od.order_spectrum(direct, 0.0, 0.5 * n_rev, max_order, n_fft)
+    _, second = od.order_spectrum(direct, 0.5 * n_rev, None, max_order, n_fft)
+    _, env_amp = od.order_spectrum(envelope, max_order=max_order, n_fft=n_fft)
+
+    cell = 1.0 / n_rev  # order resolution of the whole run
+    found: list[LineResult] = []
+    for spectrum, a in (("direct", amp), ("envelope", env_amp)):
+        for name, o in orders.items():
+            for k in range(1, harmonics + 1):
+                c = k * o
+                hit = search_window(ax, a, c * (1 - slip) - cell, c * (1 + slip) + cell, name,
+                                    k, spectrum, c)
+                if hit is not None:
+                    found.append(hit)
+
+    timeline = (t, speed)
+    revs = min(TRACK_REVOLUTIONS, n_rev / 2)
+    tracks = {n: od.track_order(direct, orders[n], timeline, revs) for n in TRACKED}
+    env_tracks = {n: od.track_order(envelope, orders[n], timeline, revs) for n in TRACKED}
+    params = {"bearing": dataclasses.asdict(bearing)}
+    return RunupAnalysis(
+        fs_hz=fs, quantity=quantity, source=source, signal=x, speed_rpm=speed, orders=orders,
+        spectrogram=sg, order_axis=ax, order_amplitude=amp, order_halves=(first, second),
+        envelope_order_amplitude=env_amp, band_hz=band_hz, band_source=band_source,
+        found=found, tracks=tracks, envelope_tracks=env_tracks,
+        natural_frequencies_hz=natural, parameters=params, revolutions=n_rev)
+

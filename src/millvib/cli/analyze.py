@@ -50,6 +50,14 @@ def analyze(
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
     json: Annotated[bool, typer.Option("--json", help="Print machine-readable JSON.")] = False,
+    speed_column: Annotated[str | None, typer.Option(
+        "--speed-column", help="Run-up: CSV/TSV column with the roll speed [r/min] at each "
+                               "sample (replaces --speed).")] = None,
+    tacho_column: Annotated[str | None, typer.Option(
+        "--tacho-column", help="Run-up: CSV/TSV column with a tacho pulse signal (replaces "
+                               "--speed).")] = None,
+    pulses_per_rev: Annotated[int, typer.Option(
+        "--pulses-per-rev", help="Tacho pulses per roll revolution.")] = 1,
 ) -> None:
     """Find the bearing's fault lines in a vibration recording and say which race is hit."""
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
@@ -57,8 +65,17 @@ def analyze(
 
     check_writable(out_file, "--out")
     check_writable(plot, "--plot", figure=True)
+    if speed_column is not None or tacho_column is not None:
+        _check_runup_flags(speed, speed_column, tacho_column, pulses_per_rev)
+    elif pulses_per_rev != 1:
+        raise MillvibError(f"--pulses-per-rev = {pulses_per_rev}: allowed only with "
+                           "--tacho-column")
     comps = _components(components)
-    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+    extra = tuple(c for c in (speed_column, tacho_column) if c is not None)
+    if extra and column is not None and column in extra:
+        raise MillvibError(f"--column = {column!r}: is the speed/tacho column; allowed: "
+                           "another column of the file")
+    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, skip_columns=extra)
     bearing = mill = natural = None
     if config is not None:
         from millvib.cli.commands import load
@@ -68,6 +85,11 @@ def analyze(
         natural = natural_frequencies(mill, bearing)
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
+    if extra:
+        _runup(signal, rec, speed_column, tacho_column, pulses_per_rev, bearing=bearing,
+               natural=natural, quantity=quantity, band=band, slip=slip,
+               out_file=out_file, plot=plot, json=json)
+        return
     with one_line_warnings():
         result = analyze_recording(rec, speed, bearing=bearing, mill=mill,
                                    natural_frequencies_hz=natural, quantity=quantity,
@@ -83,6 +105,86 @@ def analyze(
         emit_json(result.to_dict())
         return
     _print(result.to_dict())
+    for path in (out_file, plot):
+        if path is not None:
+            out.print(f"wrote {path}", markup=False)
+
+
+def _check_runup_flags(speed: float | None, speed_column: str | None,
+                       tacho_column: str | None, pulses_per_rev: int) -> None:
+    if speed_column is not None and tacho_column is not None:
+        raise MillvibError(f"--speed-column = {speed_column!r} and --tacho-column = "
+                           f"{tacho_column!r}: allowed one of the two")
+    flag = "--speed-column" if speed_column is not None else "--tacho-column"
+    if speed is not None:
+        raise MillvibError(f"--speed = {speed:g}: not allowed with {flag} (the speed comes "
+                           "from that column)")
+    if speed_column is not None and pulses_per_rev != 1:
+        raise MillvibError(f"--pulses-per-rev = {pulses_per_rev}: allowed only with "
+                           "--tacho-column")
+    if pulses_per_rev < 1:
+        raise MillvibError(f"--pulses-per-rev = {pulses_per_rev}: allowed a whole number >= 1")
+
+
+def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str | None,
+           pulses_per_rev: int, *, bearing: Any, natural: Any, quantity: str | None,
+           band: tuple[float, float] | None, slip: float, out_file: Path | None,
+           plot: Path | None, json: bool) -> None:
+    """``millvib analyze`` of a run-up: speed per sample from a column, then the run-up
+    analysis, its JSON or table, figure and Dataset."""
+    from millvib.diagnosis.runup import analyze_runup, check_speed, speed_from_tacho
+    from millvib.diagnosis.signals import read_text_column
+
+    if speed_column is not None:
+        flag = "--speed-column"
+        raw = read_text_column(signal, speed_column, flag)
+        speed_rpm = check_speed(raw, rec.values.size, f"{flag} = {speed_column!r}")
+    else:
+        flag = "--tacho-column"
+        raw = read_text_column(signal, str(tacho_column), flag)
+        speed_rpm = speed_from_tacho(raw, rec.fs_hz, pulses_per_rev,
+                                     f"{flag} = {tacho_column!r}")
+    with one_line_warnings():
+        result = analyze_runup(
+            rec.values, rec.fs_hz, speed_rpm, bearing=bearing, natural_frequencies_hz=natural,
+            quantity=quantity or rec.quantity or "acceleration", band=band, slip=slip,
+            source=rec.source, names={"speed": flag, "band": "--band", "quantity": "--quantity",
+                                      "slip": "--slip", "harmonics": "--harmonics"})
+    ds = result.to_xarray()
+    if out_file is not None:
+        from millvib.io import write_dataset
+
+        write_dataset(ds, out_file)
+    if plot is not None:
+        from millvib.io import save_figure
+        from millvib.plotting.runup import plot_runup
+
+        save_figure(plot_runup(ds), plot)
+    d = result.to_dict()
+    if json:
+        emit_json(d)
+        return
+    lo, hi = d["speed_range_rpm"]
+    out.print(f"{d['source']}: run-up of {d['duration_s']:.4g} s, {lo:.0f}-{hi:.0f} r/min "
+              f"({flag}), {d['revolutions']:.1f} revolutions; envelope band "
+              f"{d['band_hz'][0]:.0f}-{d['band_hz'][1]:.0f} Hz ({d['band_source']})",
+              markup=False)
+    t = Table(title="Characteristic orders: largest order-spectrum peak near each (SNR "
+                    "against the local median floor)")
+    for col in ("line", "k", "spectrum", "expected order", "found order", "amplitude",
+                "SNR dB", "threshold dB", ""):
+        t.add_column(col)
+    for o in d["orders"]:
+        t.add_row(o["name"], str(o["harmonic"]), o["spectrum"], f"{o['expected_order']:.3f}",
+                  f"{o['order']:.3f}", f"{o['amplitude']:.3g}", f"{o['snr_db']:.1f}",
+                  f"{o['threshold_db']:.1f}", "*" if o["detected"] else "")
+    out.print(t)
+    for name, tr in d["tracks"].items():
+        out.print(f"{name} track: largest {tr['direct']['amplitude']:.3g} at "
+                  f"{tr['direct']['speed_rpm']:.0f} r/min (signal), "
+                  f"{tr['envelope']['amplitude']:.3g} at {tr['envelope']['speed_rpm']:.0f} "
+                  "r/min (squared envelope)", markup=False)
+    out.print(f"detected orders: {', '.join(d['detected']) or 'none'}", markup=False)
     for path in (out_file, plot):
         if path is not None:
             out.print(f"wrote {path}", markup=False)

@@ -22,8 +22,9 @@ from millvib.plotting.waterfall import COLOUR_DECADES, cell_edges
 if TYPE_CHECKING:
     import xarray as xr
 
-_ORDER_LINES = (("f_axis", "f_axis", "grey"), ("ftf", "FTF", "tab:orange"), ("bpfo", "BPFO", "tab:blue"),
-                ("bpfi", "BPFI", "tab:green"), ("2bsf", "2BSF", "tab:purple"))
+_ORDER_LINES = (("f_axis", "f_axis", "grey"), ("ftf", "FTF", "tab:orange"),
+                ("bpfo", "BPFO", "tab:blue"), ("bpfi", "BPFI", "tab:green"),
+                ("2bsf", "2BSF", "tab:purple"))
 
 
 def plot_runup(ds: xr.Dataset) -> Figure:
@@ -72,7 +73,7 @@ def plot_runup(ds: xr.Dataset) -> Figure:
 
     orders = ds["order"].values
     order_label = unit_label
-    curves = (("order_amplitude_first_half", "first half", "-"),
+    curves: tuple[tuple[str, str, str], ...] = (("order_amplitude_first_half", "first half", "-"),
               ("order_amplitude_second_half", "second half", "-"))
     if "envelope_order_amplitude" in ds:  # a measured run-up: the fault orders show here
         curves = (("envelope_order_amplitude", "squared envelope, whole run", "-"),)

@@ -12,9 +12,13 @@ Modules:
 - ``severity``: RMS velocity in 10-1000 Hz and the ISO 10816-3 zones (a guide).
 - ``result``: :class:`AnalysisResult` with its JSON, xarray and figure views.
 - ``pipeline``: :func:`analyze`, which chains the steps above.
+- ``runup``: :func:`analyze_runup` for a recording whose speed varies (a speed or tacho
+  channel): speed-frequency map, order spectra with the characteristic orders, order tracks.
 """
 
 from millvib.diagnosis.pipeline import analyze, analyze_recording
 from millvib.diagnosis.result import AnalysisResult
+from millvib.diagnosis.runup import RunupAnalysis, analyze_runup, speed_from_tacho
 
-__all__ = ["AnalysisResult", "analyze", "analyze_recording"]
+__all__ = ["AnalysisResult", "RunupAnalysis", "analyze", "analyze_recording", "analyze_runup",
+           "speed_from_tacho"]

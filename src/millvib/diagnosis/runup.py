@@ -89,7 +89,7 @@ def speed_from_tacho(pulse: ArrayLike, fs_hz: float, pulses_per_rev: int = 1,
     i = np.flatnonzero((x[:-1] < level) & (x[1:] >= level)) if hi > lo else np.array([], int)
     if i.size < MIN_PULSES:
         raise MillvibError(f"{what}: {i.size} pulse(s) found (rising crossings of half height "
-                           f"{level:g}); at least {MIN_PULSES} needed")
+                           f"{level:g}); allowed: a pulse signal with at least {MIN_PULSES} pulses")
     frac = (level - x[i]) / (x[i + 1] - x[i])
     t_edge = (i + frac) / fs
     interval = np.diff(t_edge)

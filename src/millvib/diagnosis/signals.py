@@ -145,7 +145,7 @@ def read_text_column(path: str | os.PathLike[str], name: str, flag: str) -> Arra
         raise MillvibError(f"file {str(p)!r} does not exist")
     delim, names = _text_header(p)
     if name not in names:
-        raise MillvibError(f"{flag} = {name!r}: no such column in {p}; columns: "
+        raise MillvibError(f"{flag} = {name!r}: no such column in {p}; allowed: one of "
                            f"{', '.join(names)}")
     try:
         with warnings.catch_warnings():

@@ -170,11 +170,14 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
               f"{d['band_hz'][0]:.0f}-{d['band_hz'][1]:.0f} Hz ({d['band_source']})",
               markup=False)
     t = Table(title="Characteristic orders: largest order-spectrum peak near each (SNR "
-                    "against the local median floor)")
+                    "against the local median floor; fundamentals and harmonics that reach "
+                    "the threshold, all in --json)")
     for col in ("line", "k", "spectrum", "expected order", "found order", "amplitude",
                 "SNR dB", "threshold dB", ""):
         t.add_column(col)
     for o in d["orders"]:
+        if not (o["detected"] or o["harmonic"] == 1):
+            continue
         t.add_row(o["name"], str(o["harmonic"]), o["spectrum"], f"{o['expected_order']:.3f}",
                   f"{o['order']:.3f}", f"{o['amplitude']:.3g}", f"{o['snr_db']:.1f}",
                   f"{o['threshold_db']:.1f}", "*" if o["detected"] else "")
@@ -184,7 +187,8 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
                   f"{tr['direct']['speed_rpm']:.0f} r/min (signal), "
                   f"{tr['envelope']['amplitude']:.3g} at {tr['envelope']['speed_rpm']:.0f} "
                   "r/min (squared envelope)", markup=False)
-    out.print(f"detected orders: {', '.join(d['detected']) or 'none'}", markup=False)
+    out.print(f"detected: {', '.join(d['detected']) or 'none'} (rule: {d['rule']})",
+              markup=False)
     for path in (out_file, plot):
         if path is not None:
             out.print(f"wrote {path}", markup=False)

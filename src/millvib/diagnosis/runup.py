@@ -10,8 +10,11 @@ the array functions of :mod:`millvib.analysis.orders`:
   divided by f_axis) and of its squared envelope in the demodulation band (kurtogram or
   given), in which an impulse train at a fault's order makes lines at that order;
 - for FTF, BPFO, BPFI and 2xBSF, harmonics 1..``harmonics`` searched in both order spectra
-  within +/- ``slip`` of the order plus one order cell, with the SNR against the local median
-  floor and the noise-calibrated threshold of :mod:`millvib.diagnosis.verdict`;
+  within +/- ``slip`` of the order plus one order cell (1 / revolutions), with the SNR
+  against the local median floor and the noise-calibrated threshold, shaft and cage
+  sidebands, and the verdict per component by the rule of :mod:`millvib.diagnosis.verdict`
+  (fundamental and one more harmonic; roller and cage orders on a shaft harmonic or on a
+  detected race line's sidebands do not count);
 - the BPFO and BPFI amplitudes tracked over speed, in the signal and in its envelope.
 """
 
@@ -29,8 +32,9 @@ from millvib.analysis import orders as od
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
-from millvib.diagnosis.lines import DEFAULT_SLIP, LineResult, search_window
+from millvib.diagnosis.lines import DEFAULT_SLIP, LineResult, search_sidebands, search_window
 from millvib.diagnosis.signals import QUANTITIES, check_fs, check_samples
+from millvib.diagnosis.verdict import COMPONENTS, RULE, ComponentVerdict, judge
 from millvib.errors import MillvibError
 from millvib.parameters import BearingGeometry
 
@@ -125,6 +129,8 @@ class RunupAnalysis:
     band_hz: tuple[float, float]
     band_source: str
     found: list[LineResult]
+    sidebands: list[LineResult]
+    verdicts: list[ComponentVerdict]
     tracks: dict[str, od.Track]
     envelope_tracks: dict[str, od.Track]
     natural_frequencies_hz: tuple[float, ...]
@@ -137,9 +143,9 @@ class RunupAnalysis:
 
     @property
     def detected(self) -> list[str]:
-        """Lines whose fundamental order reaches the threshold in either order spectrum."""
-        return [n for n in ORDER_LINES
-                if any(f.detected and f.name == n and f.harmonic == 1 for f in self.found)]
+        """Lines of the components detected by the rule of :mod:`millvib.diagnosis.verdict`
+        applied to the order spectra (orders in place of frequencies, f_axis = order 1)."""
+        return [v.line for v in self.verdicts if v.detected]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: speed range, orders found, track maxima."""
@@ -157,7 +163,10 @@ class RunupAnalysis:
             "line_orders": dict(self.orders),
             "orders": [{**f.as_dict(), "expected_order": f.expected_hz,
                         "order": f.frequency_hz} for f in self.found],
-            "detected": self.detected,
+            "sidebands": [{**f.as_dict(), "expected_order": f.expected_hz,
+                           "order": f.frequency_hz} for f in self.sidebands],
+            "components": [v.as_dict() for v in self.verdicts],
+            "detected": self.detected, "rule": RULE,
             "tracks": {n: {"direct": peak(self.tracks[n]),
                            "envelope": peak(self.envelope_tracks[n])} for n in TRACKED},
             "natural_frequencies_hz": list(self.natural_frequencies_hz),
@@ -308,6 +317,13 @@ def analyze_runup(
                                     k, spectrum, c)
                 if hit is not None:
                     found.append(hit)
+    mods = {"f_axis": 1.0, "FTF": orders["FTF"]}
+    side = [sb for spectrum, a in (("direct", amp), ("envelope", env_amp))
+            for sb in search_sidebands(ax, a, [f for f in found if f.spectrum == spectrum],
+                                       mods, slip)]
+    # The rule of the steady analysis, with orders for frequencies (f_axis is order 1) and
+    # the order resolution of the whole run as the bin that decides coincidences.
+    verdicts = judge(found, side, list(COMPONENTS), 1.0, {"direct": cell, "envelope": cell})
 
     timeline = (t, speed)
     revs = min(TRACK_REVOLUTIONS, n_rev / 2)
@@ -318,6 +334,6 @@ def analyze_runup(
         fs_hz=fs, quantity=quantity, source=source, signal=x, speed_rpm=speed, orders=orders,
         spectrogram=sg, order_axis=ax, order_amplitude=amp, order_halves=(first, second),
         envelope_order_amplitude=env_amp, band_hz=band_hz, band_source=band_source,
-        found=found, tracks=tracks, envelope_tracks=env_tracks,
+        found=found, sidebands=side, verdicts=verdicts, tracks=tracks, envelope_tracks=env_tracks,
         natural_frequencies_hz=natural, parameters=params, revolutions=n_rev)
 

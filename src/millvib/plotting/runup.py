@@ -44,8 +44,11 @@ def plot_runup(ds: xr.Dataset) -> Figure:
     amp = ds["spectrogram"].values
     top = float(np.nanmax(amp)) if amp.size else 1.0
     top = top if top > 0 else 1.0
-    order = np.argsort(speed, kind="stable")
-    if np.unique(speed).size == speed.size:
+    # One frame per distinct speed (a hold at one speed shows once), in increasing speed.
+    _, order = np.unique(speed, return_index=True)
+    order = order[np.argsort(speed[order], kind="stable")]
+    by_speed = order.size >= 2
+    if by_speed:
         mesh = ax_map.pcolormesh(cell_edges(f), cell_edges(speed[order]),
                                  np.clip(amp[order], top * 10**-COLOUR_DECADES, None),
                                  norm=LogNorm(top * 10**-COLOUR_DECADES, top), shading="flat",
@@ -60,7 +63,7 @@ def plot_runup(ds: xr.Dataset) -> Figure:
     n_line = np.linspace(n_lo, n_hi, 50)
     for key, name, style in (("bpfo", "BPFO", "--"), ("bpfi", "BPFI", "-.")):
         slope = a.get(f"{key}_hz_per_rpm")
-        if slope is not None:
+        if slope is not None and by_speed:
             ax_map.plot(float(slope) * n_line, n_line, color="white", ls=style, lw=1.0,
                         label=name)
     for i, fn in enumerate(np.atleast_1d(a.get("natural_frequencies_hz", [])), start=1):
@@ -68,8 +71,10 @@ def plot_runup(ds: xr.Dataset) -> Figure:
             ax_map.axvline(float(fn), color="white", ls=":", lw=0.9)
             ax_map.text(float(fn), n_hi, f" f{i}", color="white", va="top", fontsize=8)
     ax_map.set(xlim=(f[0], f[-1]), ylim=(n_lo, n_hi), xlabel="frequency [Hz]",
-               ylabel="roll speed [r/min]", title="(b) Short-time spectrum over speed")
-    ax_map.legend(loc="lower right", fontsize=8)
+               ylabel="roll speed [r/min]" if by_speed else "time [s]",
+               title="(b) Short-time spectrum over speed")
+    if by_speed:
+        ax_map.legend(loc="lower right", fontsize=8)
 
     orders = ds["order"].values
     order_label = unit_label

@@ -157,3 +157,22 @@ def test_api_refuses_a_speed_of_the_wrong_length():
 
     with pytest.raises(MillvibError, match="speed_rpm"):
         analyze_runup(np.zeros(1000), 1000.0, np.full(999, 900.0))
+
+
+def test_orders_are_those_of_the_bearing_in_the_config(files, tmp_path, millvib_main):
+    cfg = tmp_path / "mill.toml"
+    cfg.write_text("[bearing]\nrollers = 30\n")
+    r = millvib_main(["analyze", files[0], "--speed-column", "speed", "--config", cfg,
+                      "--json"])
+    assert r.code == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["line_orders"]["BPFO"] == pytest.approx(BPFO_ORDER * 30 / 42, rel=1e-9)
+    assert "BPFO" not in d["detected"]  # the strikes are at the 42-roller order
+
+
+def test_speed_column_needs_a_text_recording(tmp_path, millvib_main):
+    path = tmp_path / "rec.npy"
+    np.save(path, np.zeros(2000))
+    r = millvib_main(["analyze", path, "--fs", "1000", "--speed-column", "speed"])
+    assert r.code == 2
+    assert r.stderr.count("\n") == 1 and "--speed-column = 'speed'" in r.stderr

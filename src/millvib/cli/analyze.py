@@ -87,7 +87,7 @@ def analyze(
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
     if extra:
         _runup(signal, rec, speed_column, tacho_column, pulses_per_rev, bearing=bearing,
-               natural=natural, quantity=quantity, band=band, slip=slip,
+               natural=natural, quantity=quantity, band=band, harmonics=harmonics, slip=slip,
                out_file=out_file, plot=plot, json=json)
         return
     with one_line_warnings():
@@ -128,7 +128,8 @@ def _check_runup_flags(speed: float | None, speed_column: str | None,
 
 def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str | None,
            pulses_per_rev: int, *, bearing: Any, natural: Any, quantity: str | None,
-           band: tuple[float, float] | None, slip: float, out_file: Path | None,
+           band: tuple[float, float] | None, harmonics: int, slip: float,
+           out_file: Path | None,
            plot: Path | None, json: bool) -> None:
     """``millvib analyze`` of a run-up: speed per sample from a column, then the run-up
     analysis, its JSON or table, figure and Dataset."""
@@ -147,7 +148,8 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
     with one_line_warnings():
         result = analyze_runup(
             rec.values, rec.fs_hz, speed_rpm, bearing=bearing, natural_frequencies_hz=natural,
-            quantity=quantity or rec.quantity or "acceleration", band=band, slip=slip,
+            quantity=quantity or rec.quantity or "acceleration", band=band,
+            harmonics=harmonics, slip=slip,
             source=rec.source, names={"speed": flag, "band": "--band", "quantity": "--quantity",
                                       "slip": "--slip", "harmonics": "--harmonics"})
     ds = result.to_xarray()

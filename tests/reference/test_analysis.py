@@ -220,3 +220,14 @@ def test_local_maxima_are_the_peaks_scipy_finds():
     arrays += [rng.random(200) for _ in range(20)]
     for a in arrays:
         assert np.array_equal(local_maxima(a), scipy.signal.find_peaks(a)[0]), a
+
+
+@pytest.mark.parametrize("scale", [1e-104, 1e-160, 1.0, 1e150])
+def test_indicators_of_a_sine_at_any_scale(scale: float) -> None:
+    """A sine of amplitude A: crest sqrt(2), kurtosis 1.5 (closed forms), RMS A/sqrt(2),
+    also where A**4 underflows or overflows a double."""
+    t = np.arange(4000) / 4000.0
+    ind = indicators(scale * np.sin(2 * np.pi * 10 * t))
+    assert ind.crest == pytest.approx(np.sqrt(2.0), rel=1e-9)
+    assert ind.kurtosis == pytest.approx(1.5, rel=1e-9)
+    assert ind.rms == pytest.approx(scale / np.sqrt(2.0), rel=1e-9)

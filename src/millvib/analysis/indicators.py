@@ -34,10 +34,13 @@ def indicators(signal: ArrayLike) -> Indicators:
         raise ValueError(f"signal has {x.size} samples; indicators need at least 2")
     x = x - x.mean()
     peak = float(np.max(np.abs(x)))
-    rms = float(np.sqrt(np.mean(x * x)))
-    if rms == 0.0:
+    if peak == 0.0:
         return Indicators(peak=0.0, rms=0.0, crest=float("nan"), kurtosis=float("nan"))
+    # Moments of x/peak (values in [-1, 1]): the same ratios without the underflow of x**4
+    # for a tiny response (1e-104 m/s^2 to the fourth power is below the smallest double).
+    xn = x / peak
+    rms_n = float(np.sqrt(np.mean(xn * xn)))
     return Indicators(
-        peak=peak, rms=rms, crest=peak / rms,
-        kurtosis=float(np.mean((x * x) ** 2) / (rms * rms) ** 2),  # m4 / m2^2
+        peak=peak, rms=peak * rms_n, crest=1.0 / rms_n,
+        kurtosis=float(np.mean((xn * xn) ** 2) / (rms_n * rms_n) ** 2),  # m4 / m2^2
     )

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from millvib.cli.app import app, check_writable, emit_json, one_line_warnings, out
+from millvib.cli.app import app, check_writable, deliver, emit_json, one_line_warnings, out
 from millvib.errors import MillvibError
 
 #: Flag names used in error messages of the analysis.
@@ -95,19 +95,7 @@ def analyze(
                                    natural_frequencies_hz=natural, quantity=quantity,
                                    band=band, harmonics=harmonics, slip=slip,
                                    components=comps, names=FLAG_NAMES)
-    if out_file is not None:
-        from millvib.io import write_dataset
-
-        write_dataset(result.to_xarray(), out_file)
-    if plot is not None:
-        result.plot(str(plot))
-    if json:
-        emit_json(result.to_dict())
-        return
-    _print(result.to_dict())
-    for path in (out_file, plot):
-        if path is not None:
-            out.print(f"wrote {path}", markup=False)
+    deliver(result, out_file, plot, json, _print)
 
 
 def _check_runup_flags(speed: float | None, speed_column: str | None,

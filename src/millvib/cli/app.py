@@ -343,3 +343,23 @@ def _run(argv: Sequence[str] | None) -> int:
     if rv == INTERRUPTED:  # typer turns a KeyboardInterrupt into a silent exit 130
         err_console.print("error: interrupted")
     return rv if isinstance(rv, int) else 0
+
+
+def deliver(result: Any, out_file: Path | None, plot: Path | None, json: bool,
+            print_tables: Callable[[dict[str, Any]], None]) -> None:
+    """The end of a command that made a result object (``.to_xarray()``, ``.plot(path)``,
+    ``.to_dict()``): write its Dataset (``--out``) and figure (``--plot``), then print its
+    JSON (``--json``) or its tables and what was written."""
+    if out_file is not None:
+        from millvib.io import write_dataset
+
+        write_dataset(result.to_xarray(), out_file)
+    if plot is not None:
+        result.plot(str(plot))
+    if json:
+        emit_json(result.to_dict())
+        return
+    print_tables(result.to_dict())
+    for path in (out_file, plot):
+        if path is not None:
+            out.print(f"wrote {path}", markup=False)

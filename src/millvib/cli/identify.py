@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 from millvib.cli.analyze import FLAG_NAMES
-from millvib.cli.app import app, check_writable, emit_json, one_line_warnings, out
+from millvib.cli.app import app, check_writable, deliver, one_line_warnings, out
 from millvib.errors import MillvibError
 
 NAMES = {**FLAG_NAMES, "free": "--free", "bounds": "--bounds", "budget": "--budget",
@@ -108,19 +108,7 @@ def identify(
             bar.stop()
         if client is not None:
             client.close()
-    if out_file is not None:
-        from millvib.io import write_dataset
-
-        write_dataset(result.to_xarray(), out_file)
-    if plot is not None:
-        result.plot(str(plot))
-    if json:
-        emit_json(result.to_dict())
-        return
-    _print(result.to_dict())
-    for path in (out_file, plot):
-        if path is not None:
-            out.print(f"wrote {path}", markup=False)
+    deliver(result, out_file, plot, json, _print)
 
 
 def _print(d: dict[str, Any]) -> None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import subprocess
 import sys
 
@@ -111,7 +110,7 @@ def test_default_backend_is_fast() -> None:
     assert SolverSettings().backend == "fast"
 
 
-MILLVIB = shutil.which("millvib")
+from console_script import MILLVIB  # noqa: E402
 
 
 def run_cli(*args: str) -> dict[str, object]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import shutil
 import subprocess
 import traceback
 from collections.abc import Callable, Sequence
@@ -24,7 +23,7 @@ class CliResult:
 CliRunner = Callable[[Sequence[str]], CliResult]
 
 #: The console script, if installed.
-MILLVIB = shutil.which("millvib")
+from console_script import MILLVIB  # noqa: E402
 
 
 def _run_subprocess(args: Sequence[str]) -> CliResult:

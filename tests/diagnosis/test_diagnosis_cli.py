@@ -173,10 +173,11 @@ def test_config_gives_the_users_bearing(tmp_path, millvib_main):
 
 def test_installed_command_reports_one_line(tmp_path):
     """The console script itself (when installed): one line, status 2, no traceback."""
-    import shutil
     import subprocess
 
-    exe = shutil.which("millvib")
+    from console_script import MILLVIB
+
+    exe = MILLVIB
     if exe is None:
         pytest.skip("millvib console script not on PATH")
     np.save(tmp_path / "rec.npy", np.zeros(100))

@@ -4,6 +4,7 @@ test_identify_grid.py under the ``slow`` marker)."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -66,8 +67,11 @@ def test_wrong_speed_warns_that_lines_are_missing() -> None:
     with pytest.warns(FitWarning) as rec:
         millvib.identify(x, DAQ_HZ, 0.8 * RPM, budget=12)
     texts = [str(w.message) for w in rec]
-    assert any("fault lines were not found where expected at 240 r/min" in t
-               and "line up best at 29" in t for t in texts), texts
+    found = [re.search(r"line up best at ([0-9.]+) r/min", t) for t in texts
+             if "fault lines were not found where expected at 240 r/min" in t]
+    speeds = [float(m.group(1)) for m in found if m]
+    # the recording's true speed is RPM; the scan steps by 1 % of the given speed
+    assert speeds and abs(speeds[0] - RPM) <= 0.03 * RPM, texts
 
 
 def test_white_noise_level() -> None:

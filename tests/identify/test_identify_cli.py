@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -11,7 +10,8 @@ import numpy as np
 import pytest
 from identify_recordings import DAQ_HZ, recording
 
-MILLVIB = shutil.which("millvib")
+from console_script import MILLVIB
+
 pytestmark = pytest.mark.skipif(MILLVIB is None, reason="the millvib script is not on PATH")
 
 

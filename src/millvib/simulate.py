@@ -251,6 +251,7 @@ class SimulationResult:
             "speed_rpm": self.params.operation.speed_rpm,
             "severity": self.params.fault.label,
             "dt_s": self.plan.dt_s,
+            "integration_steps": self.plan.integration_steps,
             "duration_s": self.plan.duration_s,
             "settle_s": self.plan.settle_s,
             "backend": self.settings.backend,

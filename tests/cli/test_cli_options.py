@@ -47,10 +47,12 @@ def test_verbose_prints_the_plan(millvib_cli):
     result = millvib_cli(["-v", "simulate", *SHORT, "--json"])
     assert result.code == 0, result.stderr
     data = json.loads(result.stdout)
-    m = re.search(r"plan: (\d+) RK4 steps of ([0-9.e+-]+) s", result.stderr)
+    m = re.search(r"plan: (\d+) output samples every ([0-9.e+-]+) s .*, (\d+) RK4 steps",
+                  result.stderr)
     assert m is not None, result.stderr
-    # Steps x step = the simulated time the summary reports.
+    # Samples x interval = the simulated time the summary reports; the steps are the JSON's.
     assert int(m.group(1)) == round(data["duration_s"] / data["dt_s"])
+    assert int(m.group(3)) == data["integration_steps"] >= int(m.group(1))
 
 
 def test_quiet_and_verbose_together_are_refused(millvib_cli):

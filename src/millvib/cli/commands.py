@@ -227,7 +227,8 @@ def simulate(
             from millvib.simulate import plan_run
 
             plan = plan_run(params, settings)
-            note(f"plan: {plan.n_steps} RK4 steps of {plan.dt_s:.4g} s ({plan.rule}), "
+            note(f"plan: {plan.n_steps} output samples every {plan.dt_s:.4g} s ({plan.rule}), "
+                 f"{plan.integration_steps} RK4 steps, "
                  f"{settings.backend} backend", level=1)
         with progress_display() as display:
             result = run_simulation(params, settings, progress=display.task("simulating"))
@@ -250,8 +251,9 @@ def simulate(
 
 def _print_summary(s: dict[str, Any], rule: str) -> None:
     out.print(
-        f"n = {s['speed_rpm']:g} r/min, fault {s['severity']}, dt = {s['dt_s']:.3g} s "
-        f"({rule}), {s['duration_s']:.3g} s simulated, first {s['settle_s']:.3g} s discarded, "
+        f"n = {s['speed_rpm']:g} r/min, fault {s['severity']}, output every {s['dt_s']:.3g} s "
+        f"({rule}), {s['integration_steps']} RK4 steps, {s['duration_s']:.3g} s simulated, "
+        f"first {s['settle_s']:.3g} s discarded, "
         f"{s['backend']} backend, {s['elapsed_s']:.2f} s wall", markup=False,
     )
     t = table("Work roll (steady window)", [("quantity", "left"), ("value", "right")])

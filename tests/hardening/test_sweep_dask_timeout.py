@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from dask_cluster import local_cluster
 from millvib.errors import MillvibError
 from millvib.parameters import Parameters, SolverSettings
 from millvib.sweep import SweepProgress, connect_dask, make_spec, run_sweep
@@ -23,34 +22,8 @@ TINY = SolverSettings(backend="reference", steps_per_period=8, steps_per_event=4
 
 @pytest.fixture
 def one_worker(tmp_path: Path) -> Iterator[tuple[Path, subprocess.Popen[bytes]]]:
-    scheduler_file = tmp_path / "scheduler.json"
-    log = open(tmp_path / "cluster.log", "wb")  # closed in the teardown
-    procs: list[subprocess.Popen[bytes]] = []
-    try:
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-             "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-            stdout=log, stderr=log, cwd=tmp_path))
-        deadline = time.monotonic() + 60  # a guard against a hang, not a measurement
-        while not scheduler_file.exists():
-            assert time.monotonic() < deadline, "the dask scheduler did not start"
-            time.sleep(0.05)
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
-             str(scheduler_file), "--nworkers", "1", "--nthreads", "1", "--no-nanny",
-             "--no-dashboard", "--host", "127.0.0.1", "--local-directory", str(tmp_path)],
-            stdout=log, stderr=log, cwd=tmp_path))
-        yield scheduler_file, procs[1]
-    finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        log.close()
+    with local_cluster(tmp_path, 1) as cluster:
+        yield cluster.scheduler_file, cluster.workers[0]
 
 
 def test_last_worker_dying_stops_the_sweep_and_keeps_runs(

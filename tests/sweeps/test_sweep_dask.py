@@ -7,15 +7,14 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 
+from dask_cluster import Cluster, local_cluster
 from millvib.cli import main
 from millvib.errors import MillvibError
 from millvib.io import read_dataset
@@ -29,51 +28,15 @@ TINY = SolverSettings(backend="reference", steps_per_period=8, steps_per_event=4
 SPEEDS = (100.0, 140.0, 180.0, 220.0, 260.0, 300.0)
 
 
-@dataclass
-class Cluster:
-    scheduler_file: Path
-    scheduler: subprocess.Popen[bytes]
-    workers: list[subprocess.Popen[bytes]]
-
-
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Cluster]:
-    folder = tmp_path_factory.mktemp("dask")
-    scheduler_file = folder / "scheduler.json"
-    log = open(folder / "cluster.log", "wb")  # closed in the teardown
-    procs: list[subprocess.Popen[bytes]] = []
-    try:
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-             "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-            stdout=log, stderr=log, cwd=folder))
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists():
-            assert time.monotonic() < deadline, "the dask scheduler did not start"
-            time.sleep(0.05)
-        for i in range(2):
-            procs.append(subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
-                 str(scheduler_file), "--nworkers", "1", "--nthreads", "1", "--no-nanny",
-                 "--no-dashboard", "--host", "127.0.0.1", "--name", f"worker-{i}",
-                 "--local-directory", str(folder)],
-                stdout=log, stderr=log, cwd=folder))
-        client = connect_dask(scheduler_file=scheduler_file)
+    with local_cluster(tmp_path_factory.mktemp("dask"), 2) as started:
+        client = connect_dask(scheduler_file=started.scheduler_file)
         try:
             client.wait_for_workers(2, timeout=60)
         finally:
             client.close()
-        yield Cluster(scheduler_file, procs[0], procs[1:])
-    finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        log.close()
+        yield started
 
 
 @pytest.fixture(scope="module")

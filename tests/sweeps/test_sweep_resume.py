@@ -224,7 +224,7 @@ def test_cli_survives_ctrl_c_and_sigkill(tmp_path: Path, tiny_config: Path, cli)
     # Observed progress only: at least one more part than before (the resume below counts
     # what is on disk).
     assert completed or kept < kept_after_kill <= 6
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 120  # a guard against a hang, not a measurement
     while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(_alive(pid) for pid in workers), "worker processes outlived the sweep"

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from millvib.cli.app import app, check_writable, deliver, emit_json, one_line_warnings, out
+from millvib.cli.commands import JsonOption, load
 from millvib.errors import MillvibError
 
 #: Flag names used in error messages of the analysis.
@@ -49,7 +50,7 @@ def analyze(
         "--out", help="Write spectra, lines and parameters to NetCDF (.nc) or zarr.")] = None,
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
-    json: Annotated[bool, typer.Option("--json", help="Print machine-readable JSON.")] = False,
+    json: JsonOption = False,
     speed_column: Annotated[str | None, typer.Option(
         "--speed-column", help="Run-up: CSV/TSV column with the roll speed [r/min] at each "
                                "sample (replaces --speed).")] = None,
@@ -78,8 +79,6 @@ def analyze(
     rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, skip_columns=extra)
     bearing = mill = natural = None
     if config is not None:
-        from millvib.cli.commands import load
-
         params, _ = load(config)
         bearing, mill = params.bearing, params.mill
         natural = natural_frequencies(mill, bearing)

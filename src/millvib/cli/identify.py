@@ -11,6 +11,7 @@ from rich.table import Table
 
 from millvib.cli.analyze import FLAG_NAMES
 from millvib.cli.app import app, check_writable, deliver, one_line_warnings, out
+from millvib.cli.commands import JsonOption, load
 from millvib.errors import MillvibError
 
 NAMES = {**FLAG_NAMES, "free": "--free", "bounds": "--bounds", "budget": "--budget",
@@ -66,7 +67,7 @@ def identify(
         "--out", help="Write every candidate and its misfit to NetCDF (.nc) or zarr.")] = None,
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
-    json: Annotated[bool, typer.Option("--json", help="Print machine-readable JSON.")] = False,
+    json: JsonOption = False,
 ) -> None:
     """Estimate the outer pit width and inner pit area (or other parameters) of a recording."""
     from millvib.diagnosis.signals import read_recording
@@ -80,8 +81,6 @@ def identify(
     rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
     params = None
     if config is not None:
-        from millvib.cli.commands import load
-
         params, _ = load(config)
     client = None
     if scheduler is not None:

@@ -160,9 +160,15 @@ def _positive_int(value: int | None, flag: str) -> None:
 
 
 def build_spec(base: Parameters, settings: SolverSettings, axes: list[Axis], max_frequency: float,
-          kind: str) -> SweepSpec:
-    from millvib.sweep import SweepSpec
+               kind: str, backend: str | None, duration: float | None, settle: float | None
+               ) -> SweepSpec:
+    """The sweep of the command: its grid, and the settings with the flags applied (without
+    --settle or a configured settle_s, the longest settling time over the grid)."""
+    from millvib.sweep import SweepSpec, grid_settling_time
 
+    if settle is None and settings.settle_s is None:
+        settle = grid_settling_time(base, axes)
+    settings = sweep_solver_settings(settings, backend, duration, settle)
     return SweepSpec(base=base, settings=settings, axes=tuple(axes),
                      max_frequency_hz=max_frequency, kind=kind)
 

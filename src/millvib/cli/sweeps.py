@@ -41,7 +41,6 @@ from millvib.cli.sweep_steps import (
     report_written,
     save_plot,
     single_fault,
-    sweep_solver_settings,
     where,
 )
 
@@ -79,10 +78,10 @@ def waterfall(
     limits = Limits(max_points, max_steps, max_memory, dask_timeout)
     params, settings = load(config)
     params = replace(params, {}, fault=single_fault(severity, params.fault))
-    settings = sweep_solver_settings(settings, backend, duration, settle)
     with flag_names():
         axis = Axis("speed_rpm", parse_range(speeds, "--speeds", example="100:2300:10"))
-        spec = build_spec(params, settings, [axis], max_frequency, "waterfall")
+        spec = build_spec(params, settings, [axis], max_frequency, "waterfall",
+                          backend, duration, settle)
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     lines = reference_lines(params)
@@ -149,10 +148,10 @@ def indicators(
     limits = Limits(max_points, max_steps, max_memory, dask_timeout)
     params, settings = load(config)
     params = with_speed(params, speed)
-    settings = sweep_solver_settings(settings, backend, duration, settle)
     with flag_names():
         axis = Axis("severity", parse_severities(severities, "--severities"))
-        spec = build_spec(params, settings, [axis], max_frequency, "indicators")
+        spec = build_spec(params, settings, [axis], max_frequency, "indicators",
+                          backend, duration, settle)
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     if plot is not None:
@@ -212,13 +211,13 @@ def design(
     params, settings = load(config)
     params = with_speed(params, speed)
     params = replace(params, {}, fault=single_fault(severity, params.fault))
-    settings = sweep_solver_settings(settings, backend, duration, settle)
     with flag_names():
         axes = [Axis("rollers", parse_range(rollers, "--rollers", integer=True,
                                             example="34:46")),
                 Axis("contact_angle_deg", parse_range(angles, "--angles",
                                                       example="10:14:0.5"))]
-        spec = build_spec(params, settings, axes, max_frequency, "design")
+        spec = build_spec(params, settings, axes, max_frequency, "design",
+                          backend, duration, settle)
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     if plot is not None:

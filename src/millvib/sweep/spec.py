@@ -321,5 +321,35 @@ def make_spec(base: Parameters, settings: SolverSettings,
     duration and settling time on the settings (see :func:`sweep_settings`)."""
     axes = (tuple(grid) if not isinstance(grid, Mapping)
             else tuple(Axis(name, tuple(values)) for name, values in grid.items()))
+    if settle_s is None and settings.settle_s is None:
+        settle_s = grid_settling_time(base, axes)
     return SweepSpec(base=base, settings=sweep_settings(settings, duration_s, settle_s),
                      axes=axes, max_frequency_hz=max_frequency_hz, kind=kind)
+
+
+#: Axes along which the settling time of :func:`millvib.simulate.settling_time` does not
+#: change: it depends on the mill, the bearing and the preloads (the operating point under
+#: the mean healthy bearing force), not on the speed or the pits.
+_SETTLE_INDEPENDENT = ("speed_rpm", "severity")
+#: Most grid points :func:`grid_settling_time` evaluates; beyond, the axes' end values.
+MAX_SETTLE_PROBES = 256
+
+
+def grid_settling_time(base: Parameters, axes: Sequence[Axis]) -> float:
+    """The longest settling time [s] over the grid, so that every point's steady window
+    starts after its preload transient (0.3 s where no point carries a static load)."""
+    from millvib.simulate import DEFAULT_SETTLE_S, settling_time
+
+    y0_axis = [a for a in axes if a.name == "preload_y0_mm"]
+    if base.operation.preload_y0_mm == 0.0 and not any(
+            float(v) != 0.0 for a in y0_axis for v in a.values):  # type: ignore[arg-type]
+        return DEFAULT_SETTLE_S  # no point carries a static load: nothing to compute
+    reduced = tuple(Axis(a.name, a.values[:1]) if a.name in _SETTLE_INDEPENDENT else a
+                    for a in axes)
+    if math.prod(len(a.values) for a in reduced) > MAX_SETTLE_PROBES:
+        # a large grid (checked against the sweep limits only later): its axes' end values
+        reduced = tuple(Axis(a.name, tuple(dict.fromkeys((a.values[0], a.values[-1]))))
+                        for a in reduced)
+    probe = SweepSpec(base=base, settings=sweep_settings(SolverSettings()), axes=reduced,
+                      max_frequency_hz=DEFAULT_MAX_FREQUENCY_HZ)
+    return max(settling_time(p) for p in probe.points())

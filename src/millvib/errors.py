@@ -19,7 +19,10 @@ class ConfigError(MillvibError):
 
 
 class IntegrationError(MillvibError):
-    """The integration produced a non-finite state."""
+    """The integration produced a non-finite state; in a batch, ``run_index`` is the run's
+    position in it."""
+
+    run_index: int | None = None
 
 
 class MillvibWarning(UserWarning):

@@ -6,9 +6,10 @@ through it (or through its batched twin in :mod:`millvib.sweep`).
 
 from __future__ import annotations
 
+import threading
 import time as _time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -56,7 +57,8 @@ __all__ = [
     "DEFAULT_SETTLE_S", "RK4_STABILITY", "SETTLE_DECAY", "PointResult", "ResolutionWarning",
     "RunPlan",
     "SimulationResult", "check_run", "event_times", "natural_frequencies", "operating_point",
-    "plan_run", "run_many", "run_warnings", "settling_time", "simulate", "slowest_fault_line",
+    "plan_run", "plan_runs", "run_many", "run_warnings", "settling_time", "simulate",
+    "slowest_fault_line",
     "summarise_window",
 ]
 
@@ -343,41 +345,65 @@ def summarise_window(x2: Array, a2: Array, plan: RunPlan, max_frequency_hz: floa
                        dt_s=plan.dt_s, n_steps=plan.n_steps)
 
 
+def plan_runs(points: Sequence[Parameters], settings: SolverSettings) -> list[RunPlan]:
+    """``plan_run(p, settings)`` for every point; many event-aligned plans are built on all
+    cores (numpy on arrays of ~1e5 steps releases the GIL)."""
+    if len(points) > 8 and settings.dt_s is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        from millvib.integrate import kernels
+
+        with ThreadPoolExecutor(max_workers=kernels.default_threads()) as pool:
+            return list(pool.map(lambda p: plan_run(p, settings), points))
+    return [plan_run(p, settings) for p in points]
+
+
 def run_many(
     points: list[Parameters],
     settings: SolverSettings,
     max_frequency_hz: float = SPECTRUM_MAX_HZ,
     threads: int | None = None,
+    *,
+    plans: Sequence[RunPlan] | None = None,
+    on_result: Callable[[int, PointResult], None] | None = None,
+    cancel: threading.Event | None = None,
 ) -> list[PointResult]:
     """Run every parameter set with the same settings and reduce each to a
     :class:`PointResult`. The fast backend integrates the runs as one batch on ``threads``
     threads (default: all cores), each window reduced in the thread that produced it, so only
-    the runs in progress are held in memory."""
+    the runs in progress are held in memory.
+
+    ``plans`` are the runs' plans when the caller has them already (``plan_run(p,
+    settings)`` for each point); ``on_result(i, result)`` is called as each run finishes (in
+    the thread that ran it); once ``cancel`` is set, runs not yet started are skipped (fast
+    backend; their entries are None)."""
     for i, p in enumerate(points):
         _require_params(p, f"points[{i}]")
-    if settings.backend == "fast" and len(points) > 8 and settings.dt_s is None:
-        from concurrent.futures import ThreadPoolExecutor
-
-        from millvib.integrate import kernels
-
-        # planning is numpy on arrays of ~1e5 steps (GIL released): overlap it across cores
-        with ThreadPoolExecutor(max_workers=kernels.default_threads()) as pool:
-            plans = list(pool.map(lambda p: plan_run(p, settings), points))
+    if plans is not None:
+        if len(plans) != len(points):
+            raise MillvibError(f"run_many: {len(plans)} plans for {len(points)} points")
+        plans = list(plans)
     else:
-        plans = [plan_run(p, settings) for p in points]
+        plans = plan_runs(points, settings)
+    chosen: list[RunPlan] = plans
+
+    def reduce(i: int, x2: Array, a2: Array) -> PointResult:
+        result = summarise_window(x2, a2, chosen[i], max_frequency_hz)
+        if on_result is not None:
+            on_result(i, result)
+        return result
+
     if settings.backend == "fast":
         from millvib.integrate import kernels
 
-        return kernels.map_batch(
-            [model.prepare(p) for p in points], plans,
-            lambda i, x2, a2: summarise_window(x2, a2, plans[i], max_frequency_hz),
-            threads=threads)
-    out = []
+        return kernels.map_batch([model.prepare(p) for p in points], chosen, reduce,
+                                 threads=threads, cancel=cancel)
+    out: list[PointResult] = []
     for p, plan in zip(points, plans, strict=True):
         c = model.prepare(p)
         states, force = integrate_reference(c, plan)
         window = slice(plan.n_settle, plan.n_settle + plan.n_window)
         _, a2, _ = model.accelerations(states[window, :3].T, states[window, 3:].T,
                                        force[window], c)
-        out.append(summarise_window(states[window, 1], a2, plan, max_frequency_hz))
+        out.append(reduce(len(out), states[window, 1], a2))
     return out

@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
@@ -198,6 +199,7 @@ def map_batch(
     plans: list[RunPlan],
     reduce: Callable[[int, Array, Array], _T],
     threads: int | None = None,
+    cancel: threading.Event | None = None,
 ) -> list[_T]:
     """Integrate every run (constants[i] on plans[i]) from rest and hand its steady window
     (samples n_settle .. n_settle + n_window - 1) of x2 [m] and of the work-roll acceleration
@@ -208,7 +210,8 @@ def map_batch(
     first; the kernel releases the GIL, and so do numpy and scipy.fft on large arrays, so a
     reduction overlaps the other runs. Only the windows of the runs in progress are held.
     Results do not depend on the thread count. A run that diverges raises
-    :class:`~millvib.errors.IntegrationError` (runs not yet started are cancelled).
+    :class:`~millvib.errors.IntegrationError` whose ``run_index`` is i (runs not yet started
+    are cancelled). Once ``cancel`` is set, runs not yet started are skipped and give None.
     """
     if len(constants) != len(plans):
         raise MillvibError(
@@ -220,6 +223,15 @@ def map_batch(
     tables = [schedule_table(c, None) for c in constants]
 
     def one(i: int) -> _T:
+        if cancel is not None and cancel.is_set():
+            return None  # type: ignore[return-value]
+        try:
+            return integrate(i)
+        except IntegrationError as exc:
+            exc.run_index = i
+            raise
+
+    def integrate(i: int) -> _T:
         plan = plans[i]
         x2w, a2w, y = np.empty(plan.n_window), np.empty(plan.n_window), np.zeros(6)
         if plan.boundaries is not None:

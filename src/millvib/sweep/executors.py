@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import queue
 import threading
 import time
 import warnings
@@ -24,7 +25,7 @@ from typing import Any, Literal
 
 from millvib.errors import IntegrationError, MillvibError
 from millvib.parameters import Parameters, SolverSettings
-from millvib.simulate import PointResult, ResolutionWarning, run_many
+from millvib.simulate import PointResult, ResolutionWarning, RunPlan, run_many
 
 #: Seconds a dask sweep waits with no worker connected before it gives up (the default of
 #: ``dask_timeout_s``); finished runs stay in the parts folder.
@@ -121,6 +122,53 @@ def _worker_init(parent_pid: int, abort: Any) -> None:
                 os._exit(1)
 
     threading.Thread(target=watch, name="millvib-watchdog", daemon=True).start()
+
+
+def stream_local(todo: Sequence[int], points: Sequence[Parameters],
+                 plans: Sequence[RunPlan], settings: SolverSettings, max_hz: float) -> Runner:
+    """The fast backend in this process: every pending run in one batch on all cores (no
+    chunk boundaries to idle at), each yielded as ``([index], [result])`` the moment it
+    finishes. ``plans`` are the sweep's plans (not computed again). When the consumer stops
+    (Ctrl-C, an error), runs not yet started are skipped and the batch ends after the runs
+    in progress."""
+    if not todo:
+        return
+    done: queue.Queue[tuple[int, PointResult] | BaseException | None] = queue.Queue()
+    cancel = threading.Event()
+    subset = [points[i] for i in todo]
+
+    def batch() -> None:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ResolutionWarning)  # reported by plan_sweep
+                run_many(subset, settings, max_hz, plans=[plans[i] for i in todo],
+                         on_result=lambda k, r: done.put((k, r)), cancel=cancel)
+        except BaseException as exc:  # handed to the consumer's thread
+            done.put(exc)
+        else:
+            done.put(None)
+
+    worker = threading.Thread(target=batch, name="millvib-sweep", daemon=True)
+    worker.start()
+    try:
+        while True:
+            try:
+                item = done.get(timeout=0.2)  # a timeout keeps Ctrl-C responsive
+            except queue.Empty:
+                continue
+            if item is None:
+                return
+            if isinstance(item, IntegrationError):
+                k = item.run_index
+                if k is None:  # pragma: no cover - map_batch always names the run
+                    raise item
+                raise SweepDivergedError(todo[k], _detail(item)) from None
+            if isinstance(item, BaseException):
+                raise item
+            k, result = item
+            yield [todo[k]], [result]
+    finally:
+        cancel.set()
 
 
 def run_local(chunks: Chunks, points: Sequence[Parameters], settings: SolverSettings,

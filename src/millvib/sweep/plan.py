@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from millvib.errors import MillvibError
 from millvib.parameters import Parameters
-from millvib.simulate import ResolutionWarning, RunPlan, plan_run
+from millvib.simulate import ResolutionWarning, RunPlan, plan_runs
 from millvib.sweep.spec import SweepSpec, SweepValueError
 
 Array = NDArray[np.float64]
@@ -132,7 +132,7 @@ def plan_sweep(spec: SweepSpec, *, max_points: int = MAX_POINTS,
     points = spec.points()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ResolutionWarning)
-        plans = tuple(plan_run(p, spec.settings) for p in points)
+        plans = tuple(plan_runs(points, spec.settings))
     coarse = [w for w in caught if issubclass(w.category, ResolutionWarning)]
     for w in caught:
         if not issubclass(w.category, ResolutionWarning):

@@ -31,6 +31,7 @@ from millvib.sweep.executors import (
     default_chunk_size,
     run_dask,
     run_local,
+    stream_local,
 )
 from millvib.sweep.plan import SweepPlan, plan_sweep
 from millvib.sweep.spec import SweepSpec
@@ -97,10 +98,12 @@ def run_sweep(
             progress(SweepProgress(done, n, done_steps, total_steps, resumed))
         if client is None:
             nworkers = workers if workers is not None else (os.cpu_count() or 1)
-            if spec.settings.backend != "reference":
-                nworkers = 1  # the fast backend parallelises inside each chunk
-            runner = run_local(chunks, plan.points, spec.settings, plan.request_max_hz,
-                               nworkers)
+            if spec.settings.backend == "fast":  # one batch over all cores, run by run
+                runner = stream_local([i for chunk in chunks for i in chunk], plan.points,
+                                      plan.plans, spec.settings, plan.request_max_hz)
+            else:
+                runner = run_local(chunks, plan.points, spec.settings, plan.request_max_hz,
+                                   nworkers)
         else:
             runner = run_dask(chunks, plan.points, spec.settings, plan.request_max_hz,
                               client, spec.digest, idle_timeout_s=dask_timeout_s)

@@ -4,6 +4,7 @@ addresses and scheduler files that cannot work, work bounds, and the commands' -
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import zipfile
 from pathlib import Path
@@ -118,6 +119,33 @@ def test_divergence_names_the_point_in_the_api(monkeypatch: pytest.MonkeyPatch) 
     assert info.value.index == 1
     assert "sweep point 1 (speed_rpm = 150)" in str(info.value)
     assert "try a smaller dt_s" not in str(info.value)
+
+
+def test_divergence_in_the_streamed_fast_batch_names_the_point(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fast backend runs a local sweep as one batch; the run that diverges is reported by
+    its place in the batch, which must map back to its sweep point (here: resumed runs
+    shift the batch, so batch place != sweep index)."""
+    fast = dataclasses.replace(TINY, backend="fast")
+    spec = make_spec(Parameters(), fast, {"speed_rpm": [100.0, 125.0, 150.0, 175.0]}, 300.0,
+                     duration_s=0.2, settle_s=0.1)
+
+    def run_many(points, settings, max_hz, threads=None, *, plans=None, on_result=None,
+                 cancel=None):  # type: ignore[no-untyped-def]
+        for k, p in enumerate(points):
+            if p.operation.speed_rpm == 150.0:
+                exc = IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
+                                       "try a smaller dt_s")
+                exc.run_index = k
+                raise exc
+        raise AssertionError("the 150 r/min point was not handed to the batch")
+
+    monkeypatch.setattr(sweep_executors, "run_many", run_many)
+    plan = plan_sweep(spec)
+    todo = [3, 2, 1]  # point 0 already finished; longest first
+    with pytest.raises(SweepDivergedError) as info:
+        list(sweep_executors.stream_local(todo, plan.points, plan.plans, fast, 300.0))
+    assert info.value.index == 2
 
 
 def test_sweep_errors_survive_the_trip_from_a_worker_process() -> None:

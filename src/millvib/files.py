@@ -74,11 +74,18 @@ def _public_mode(path: Path) -> None:
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp",
+                durable: bool = True) -> Iterator[Path]:
     """Yield a temporary path in the folder of ``path`` for a writer to fill; on success the
     file is fsynced, renamed over ``path`` and the folder fsynced. On any error or
     interruption the temporary file is removed and ``path`` is left as it was; an OSError
-    (ENOSPC included) is raised as one MillvibError line naming ``path``."""
+    (ENOSPC included) is raised as one MillvibError line naming ``path``.
+
+    With ``durable=False`` the fsyncs are left out: the rename still makes the file appear
+    whole or not at all to every process (a kill at any moment leaves the old or the new
+    file), but after a power loss the file may be empty or short. Only for files whose
+    reader verifies them (the sweep's part files carry a checksum and are run again when it
+    fails)."""
     target = Path(path)
     parent = _parent(target)
     remove_stale_temporaries(target)
@@ -91,11 +98,12 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     tmp = Path(tmp_name)
     try:
         yield tmp
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        if durable:
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
         _public_mode(tmp)
         os.replace(tmp, target)
     except OSError as exc:
@@ -104,13 +112,15 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    fsync_dir(parent)
+    if durable:
+        fsync_dir(parent)
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None]) -> Path:
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None],
+                 durable: bool = True) -> Path:
     """Write ``path`` atomically through ``write(binary_file)`` (see :func:`atomic_path`)."""
     target = Path(path)
-    with atomic_path(target) as tmp, open(tmp, "wb") as fh:
+    with atomic_path(target, durable=durable) as tmp, open(tmp, "wb") as fh:
         write(fh)
         fh.flush()
     return target

@@ -1,6 +1,7 @@
-"""The durable part store of a sweep: one verified ``.npz`` per finished run, for resume.
+"""The part store of a sweep: one verified ``.npz`` per finished run, for resume.
 
-Each finished run is written atomically (:func:`millvib.files.atomic_write`) as
+Each finished run is written atomically (:func:`millvib.files.atomic_write`, without fsync)
+as
 ``<digest16>-<index>.npz`` in ``<out>.parts`` before it is reported done. A part carries the
 spec digest, its index and a SHA-256 over its arrays' bytes; one that does not verify (a
 flipped byte, a truncated file, another spec's) is discarded with a one-line note and its run
@@ -160,7 +161,10 @@ class PartStore:
             dt_s=s["dt_s"], n_steps=n_steps)
 
     def save(self, index: int, result: PointResult) -> None:
-        """Store one finished run durably (fsync, atomic rename, fsync of the folder)."""
+        """Store one finished run: written whole under a temporary name and renamed in, so a
+        kill at any moment leaves it complete or absent. It is not fsynced (one fsync per run
+        cost more than a fast run itself): a part that a power loss leaves short fails its
+        checksum on :meth:`open` and is run again."""
         ind = result.indicators
         scalars = np.array([result.x2_mean_m, result.x2_p2p_m, ind.peak, ind.rms, ind.crest,
                             ind.kurtosis, result.dt_s], dtype=float)
@@ -168,7 +172,8 @@ class PartStore:
         checksum = _checksum(self.digest, index, amplitude, scalars, result.n_steps)
         atomic_write(self.folder / self._name(index), lambda fh: np.savez(
             fh, digest=np.array(self.digest), index=np.array(index), amplitude=amplitude,
-            scalars=scalars, n_steps=np.array(result.n_steps), sha256=np.array(checksum)))
+            scalars=scalars, n_steps=np.array(result.n_steps), sha256=np.array(checksum)),
+            durable=False)
 
     def recreate(self) -> None:
         """Make the folder again (with its parents) after it vanished, and lock it."""

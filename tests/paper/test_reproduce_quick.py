@@ -74,3 +74,26 @@ def test_rerun_reuses_finished_sweeps(report: Path, capsys: pytest.CaptureFixtur
     capsys.readouterr()
     assert main(["reproduce", "--quick", "--out", str(report)]) == 0
     assert "waterfall_de6: reusing" in capsys.readouterr().err
+
+
+def test_preload_study_settles_its_horizontal_preload(report: Path) -> None:
+    """The (y0 = 0.01, z0 = 0.02) rows start their steady window after the static-load
+    transient: 13.8 decay times of the slowest mode, from the modes' damping ratios
+    (not from the settling function); the y0 = 0 rows keep the profile's settling time."""
+    import math
+
+    import xarray as xr
+
+    from millvib.operating import operating_point
+    from millvib.parameters import Operation, Parameters
+
+    modal = operating_point(Parameters(operation=Operation(preload_y0_mm=0.01,
+                                                           preload_z0_mm=0.02))).modal
+    rate = min(z * 2 * math.pi * f for z, f in
+               zip(modal.damping_ratios, modal.natural_frequencies_hz, strict=True))
+    expected = math.log(1e6) / rate
+    for name in ("preload_y0.01_z0.02_indicators", "preload_y0.01_z0.02_de3"):
+        with xr.open_dataset(report / "data" / f"{name}.nc") as ds:
+            assert ds.attrs["settings.settle_s"] == pytest.approx(expected, rel=1e-4), name
+    with xr.open_dataset(report / "data" / "preload_y0_z0.04_de3.nc") as ds:
+        assert ds.attrs["settings.settle_s"] == pytest.approx(0.2)

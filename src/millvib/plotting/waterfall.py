@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from millvib.plotting.labels import MARKER_GID, mathtext, place_labels, renderer_of
 
@@ -92,9 +93,12 @@ def plot_waterfall(
     cmap = matplotlib.colormaps["viridis"]
     step = max(1, math.ceil(speeds.size / MAX_3D_LINES))
     span = float(speeds[-1] - speeds[0]) or 1.0
-    for i in range(0, speeds.size, step):
-        ax3.plot(freq, np.full_like(freq, speeds[i]), values[i], lw=0.6,
-                 color=cmap((speeds[i] - speeds[0]) / span))
+    shown_rows = np.arange(0, speeds.size, step)
+    segments = [np.column_stack((freq, np.full_like(freq, speeds[i]), values[i]))
+                for i in shown_rows]  # one artist for all spectra: drawn in one pass
+    ax3.add_collection3d(Line3DCollection(
+        segments, linewidths=0.6, colors=[cmap((speeds[i] - speeds[0]) / span)
+                                          for i in shown_rows]))
     ax3.set_xlabel("frequency [Hz]", labelpad=8)
     ax3.set_ylabel("roll speed n [r/min]", labelpad=10)
     ax3.set_zlabel("amplitude [m]", labelpad=12)

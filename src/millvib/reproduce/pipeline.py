@@ -28,7 +28,7 @@ from millvib.reproduce.claims import evaluate_claims
 from millvib.reproduce.release import release_curve
 from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
 from millvib.reproduce.results import FULL, QUICK, Profile, Reproduction
-from millvib.simulate import SimulationResult, natural_frequencies, simulate
+from millvib.simulate import SimulationResult, natural_frequencies, settling_time, simulate
 from millvib.sweep import SweepProgress, SweepSpec, make_spec, reference_lines, run_to_file
 from millvib.version import __version__
 
@@ -57,6 +57,15 @@ def waterfall_speeds(params: Parameters, profile: Profile) -> list[float]:
     if profile.add_crossings:
         grid += crossing_speeds(params)
     return sorted({float(round(s, 6)) for s in grid if lo <= s <= hi})
+
+
+def settle_for(base: Parameters, settle_s: float) -> float:
+    """The profile's settling time [s], or longer where a horizontal preload y0 gives the
+    mill a static load whose transient lasts longer (:func:`millvib.simulate.settling_time`;
+    the speed and the pits do not change it)."""
+    if base.operation.preload_y0_mm == 0.0:
+        return settle_s
+    return max(settle_s, settling_time(base))
 
 
 Notify = Callable[[str], None]
@@ -118,8 +127,9 @@ class Reproducer:
     def _spec(self, base: Parameters, grid: dict[str, Any], kind: str,
               max_frequency_hz: float = WATERFALL_MAX_HZ) -> SweepSpec:
         p = self.profile
+        settle = settle_for(base, p.settle_s)
         return make_spec(base, self.r.settings, grid, max_frequency_hz, kind=kind,
-                         duration_s=p.settle_s + p.window_s, settle_s=p.settle_s)
+                         duration_s=settle + p.window_s, settle_s=settle)
 
     # -- the steps --------------------------------------------------------------------
 
@@ -167,8 +177,9 @@ class Reproducer:
 
     def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
         # The paper's 100 r/min statistics: the single-run default window (2 revolutions).
+        settle = settle_for(base, 0.3)
         return make_spec(base, self.r.settings, {"severity": faults}, WATERFALL_MAX_HZ,
-                         kind="indicators", duration_s=0.3 + 1.2, settle_s=0.3)
+                         kind="indicators", duration_s=settle + 1.2, settle_s=settle)
 
     def design(self) -> None:
         p = self.profile

@@ -79,8 +79,8 @@ def integrate_reference(
             progress=progress,
         )
     else:
-        states = rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6),
-                                  plan.boundaries, plan.kinds, progress=progress)
+        states = rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6), plan,
+                                  progress=progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     force = _force_chunked(t, states[:, 1] - states[:, 2], c)
     return states, force

@@ -85,7 +85,9 @@ def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
         entry = (faults.LOAD_ZONE[0] - math.radians(215.0)) / (2 * math.pi * 2300.0 / 60.0)
         events = plan.boundaries[plan.kinds == EVENT]
         assert np.min(np.abs(events - entry)) < 1e-15
-        assert plan.integration_steps > plan.n_steps
+        assert plan.dense_samples is not None
+        if refine == 1:  # coarse steps span two samples: some samples come from dense output
+            assert plan.dense_samples.size > 0
     else:
         assert plan.boundaries is None and plan.dt_s == dt_s
     c = model.prepare(p)

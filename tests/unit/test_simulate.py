@@ -54,18 +54,26 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert fixed.n_settle == round(0.025 / fixed.dt_s)
     assert fixed.n_steps == fixed.n_settle + fixed.n_window
     # Event-aligned default: the output interval follows the highest natural period (40
-    # steps a period), the steps over a pit the rule.
+    # samples a period: 2 * steps_per_period), the steps over a pit the rule.
     plan = plan_run(params, settings)
     assert plan.n_window == 40 * math.ceil(0.02 * F3_HZ)
     assert plan.window_s == pytest.approx(0.02, rel=1e-12)
     assert plan.n_steps == plan.n_settle + plan.n_window
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
     assert plan.boundaries is not None and plan.kinds is not None
-    samples = plan.boundaries[plan.kinds >= 0]
-    assert np.array_equal(plan.kinds[plan.kinds >= 0], np.arange(plan.n_steps + 1))
-    assert np.allclose(samples, np.arange(plan.n_steps + 1) * plan.dt_s, rtol=0, atol=1e-15)
+    assert plan.dense_samples is not None and plan.dense_steps is not None
+    # every sample is once either a boundary or inside a step (dense output)
+    on = plan.kinds[plan.kinds >= 0]
+    assert np.array_equal(np.sort(np.concatenate((on, plan.dense_samples))),
+                          np.arange(plan.n_steps + 1))
+    assert np.allclose(plan.boundaries[plan.kinds >= 0], on * plan.dt_s, rtol=0, atol=1e-15)
+    t_dense = plan.dense_samples * plan.dt_s
+    assert np.all(plan.boundaries[plan.dense_steps] < t_dense)
+    assert np.all(t_dense < plan.boundaries[plan.dense_steps + 1])
     steps = np.diff(plan.boundaries)
-    assert np.all(steps > 0) and np.max(steps) <= plan.dt_s * (1 + 1e-9)
+    # coarse steps span two output intervals: at most the period / steps_per_period (20)
+    assert np.all(steps > 0) and np.max(steps) <= 2 * plan.dt_s * (1 + 1e-9)
+    assert 2 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -92,7 +100,7 @@ def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
     # most the rule's 1/20 of the passage
     passage = 2 * half / omega_c
     for t in t_edge:
-        inside = (tb[:-1] >= t) & (tb[1:] <= t + passage)
+        inside = (tb[:-1] >= t) & (tb[1:] <= t + passage + 1e-12)  # (rounding of the times)
         assert np.count_nonzero(inside) >= 20
         assert np.max(np.diff(tb)[inside]) <= passage / 20 * (1 + 1e-9)
 
@@ -104,8 +112,9 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
     b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
     assert a.boundaries is not None and b.boundaries is not None
-    # the step limits halve: the output interval off the pits, and min(output interval,
-    # passage / steps_per_event) over each pit (events still cut steps shorter in both plans)
+    # the step limits halve: two output intervals (period / steps_per_period) off the pits,
+    # and min(that, passage / steps_per_event) over each pit (events and the grading next to
+    # the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
     events = event_times(params)
     assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
@@ -115,12 +124,14 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
         steps = np.diff(plan.boundaries)
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
-        assert np.max(steps) <= plan.dt_s * (1 + 1e-9)
-        assert plan.max_step_s == pytest.approx(plan.dt_s, rel=1e-9)
+        coarse = 2 * plan.dt_s
+        assert coarse <= events["highest natural period"] / per_event * (1 + 1e-9)
+        assert np.max(steps) <= coarse * (1 + 1e-9)
+        assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
         for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):
-            limit = min(plan.dt_s, events[name] / per_event)
+            limit = min(coarse, events[name] / per_event)
             assert np.max(steps[over]) <= limit * (1 + 1e-9)
-            if limit < plan.dt_s:
+            if limit < coarse:
                 assert np.max(steps[over]) > 0.5 * limit  # the limit is used, not undercut
 
 

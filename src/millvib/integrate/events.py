@@ -12,23 +12,30 @@ At constant speed every angle is linear in time: roller j is at phi_j = 2*pi*j/Z
 
 and each of these is a time t = (angle - offset + 2*pi*m)/speed. :func:`event_boundaries`
 makes them step boundaries, uses fine steps while a roller is over a pit, and one step per
-output interval elsewhere. The contact switch max(delta, 0) of eq. (24) depends on the
-state, not on the angles alone, and has no closed-form time; it is resolved by the fine steps
-while a roller is over a pit, where the release of eqs. (15)-(20) moves it.
+two output intervals elsewhere. Next to a point where the inner pit's stiffness has an
+unbounded slope (an edge of eq. 8: K_j - K ~ sqrt(distance); the zero of L_e - y:
+K_j ~ distance^(8/9)) the steps grow from 1/8 of the pit step (:data:`GRADE`), so that RK4
+does not lose its order there. The contact switch max(delta, 0) of eq. (24) depends on the
+state, not on the angles alone, and has no closed-form time.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing import faults, kinematics
+from millvib.integrate.plan import EVENT_MERGE as MERGE
 from millvib.parameters import Parameters
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
+#: Boundaries next to a singular point of the inner pit's stiffness, as fractions of the pit
+#: step h from the point: steps h/8, h/8, h/4, h/2, then h [-].
+GRADE = (0.125, 0.25, 0.5)
 
 
 def _times(base: Array, speed: float, t_end: float, pad: int = 1) -> Array:
@@ -56,6 +63,20 @@ def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Arra
     """Event times in (0, t_end) [s] (sorted) and the over-pit intervals as (starts [s],
     length [s], which pit) at constant speed; an inner interval counts only while the pit is
     in the load zone (see :func:`over_pit`)."""
+    ev, spans, _ = _pit_events(params, t_end)
+    return ev, spans
+
+
+def singular_points(params: Parameters, t_end: float) -> tuple[Array, Array]:
+    """Times in (0, t_end) [s] at which the inner pit's stiffness has an unbounded slope, while
+    the pit is in the load zone: where a roller enters the pit (singular after it) and where
+    it leaves (singular before it); the zero of the contact length counts as both."""
+    _, _, (after, before) = _pit_events(params, t_end)
+    return after, before
+
+
+def _pit_events(params: Parameters, t_end: float
+                ) -> tuple[Array, list[tuple[Array, float, str]], tuple[Array, Array]]:
     b, f = params.bearing, params.fault
     n = params.operation.speed_rpm
     omega_s = kinematics.shaft_angular_speed(n)
@@ -64,6 +85,7 @@ def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Arra
     offsets = TWO_PI * np.arange(z) / z
     events: list[Array] = []
     spans: list[tuple[Array, float, str]] = []
+    singular = (np.empty(0), np.empty(0))
     if f.has_outer:
         half = 0.5 * faults.outer_fault_angular_width(f.outer_width_mm,
                                                       0.5 * b.outer_race_diameter_mm)
@@ -88,13 +110,20 @@ def pit_events(params: Parameters, t_end: float) -> tuple[Array, list[tuple[Arra
             d_k = half * math.sqrt(1.0 - (length / (2.0 * axial)) ** 2)
             marks += [d_k, -d_k]
         geo: list[Array] = [_times(offsets - start - a, w, t_end) for a in marks]
-        inner = np.sort(np.concatenate(geo))
-        events.append(inner[_covered(inner, zone, zone_len)])
+        in_zone = [g[_covered(np.sort(g), zone, zone_len)] for g in (np.sort(x) for x in geo)]
+        inner = np.sort(np.concatenate(in_zone))
+        events.append(inner)
+        # rel decreases with t: +half is the entry, -half the exit; the zero of L_e - y
+        # (when there is one) is singular on both sides
+        after = np.concatenate([in_zone[0], *in_zone[2:]])
+        before = np.concatenate([in_zone[1], *in_zone[2:]])
+        singular = (np.sort(after[(after > 0.0) & (after < t_end)]),
+                    np.sort(before[(before > 0.0) & (before < t_end)]))
         spans.append((_times(offsets - start - half, w, t_end), 2 * half / w, "inner"))
         spans.append((zone, zone_len, "zone"))
     ev = np.concatenate(events) if events else np.empty(0)
     ev = np.sort(ev[(ev > 0.0) & (ev < t_end)])
-    return ev, spans
+    return ev, spans, singular
 
 
 def over_pit(x: Array, spans: list[tuple[Array, float, str]]) -> tuple[NDArray[np.bool_],
@@ -108,33 +137,82 @@ def over_pit(x: Array, spans: list[tuple[Array, float, str]]) -> tuple[NDArray[n
     return outer, inner
 
 
-def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[str, float],
-                     refine: int = 1, max_steps: int | None = None
-                     ) -> tuple[Array, NDArray[np.int64]] | int:
-    """Step boundaries [s] and their kinds (sample index k >= 0 at t = k*dt, -1 an event,
-    -2 a plain substep) for a run of n_steps output intervals of dt [s].
+class Grid(NamedTuple):
+    """Step boundaries of a run and where its output samples are (see
+    :class:`millvib.integrate.plan.RunPlan`)."""
 
-    ``steps`` gives the largest step [s] while a roller is over the outer pit ("outer pit
-    passage") or the inner pit ("inner pit passage") and elsewhere ("coarse"); events (of
-    :func:`pit_events`, only with the pit steps given) split the intervals, and every
-    piece is cut into equal steps no longer than its limit, each then into ``refine``.
-    With more than ``max_steps`` steps, returns their number instead (nothing is built)."""
+    boundaries: Array  #: increasing times [s], from 0 to the end of the run
+    kinds: NDArray[np.int64]  #: per boundary: the sample index k >= 0, -1 an event, -2 neither
+    nudge: NDArray[np.bool_]  #: per boundary: a jump or kink of the force is there
+    dense_steps: NDArray[np.int64]  #: per sample inside a step: the step's index
+    dense_samples: NDArray[np.int64]  #: the indices of those samples (increasing)
+
+
+def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[str, float],
+                     refine: int = 1, max_steps: int | None = None, knot_every: int = 1
+                     ) -> Grid | int:
+    """Step boundaries [s] for a run of n_steps output intervals of dt [s] (samples at
+    t_k = k*dt).
+
+    Every ``knot_every``-th sample (and the first and last) is a boundary, except where a
+    roller is over a pit whose step limit is finer than the coarse one; so are the events of
+    :func:`pit_events` (only with a pit step given) and, next to the singular points of
+    :func:`singular_points`, the points :data:`GRADE` of the inner pit step from them. An
+    event within :data:`~millvib.integrate.plan.EVENT_MERGE` dt of a sample moves onto it
+    (the sample is then marked as an event). ``steps`` gives the largest step [s] while a
+    roller is over the outer pit ("outer pit passage") or the inner pit ("inner pit passage") and elsewhere ("coarse");
+    every piece between boundaries is cut into equal steps no longer than its limit, each then
+    into ``refine``. A step boundary within 1e-9 dt of a sample becomes that sample; the
+    other samples lie inside steps (dense output). With more than ``max_steps`` steps,
+    returns their number instead (nothing is built)."""
     t_end = n_steps * dt
-    samples = np.arange(n_steps + 1, dtype=np.float64) * dt
+    knots = np.arange(0, n_steps + 1, knot_every, dtype=np.int64)
+    if knots[-1] != n_steps:
+        knots = np.append(knots, n_steps)
     has_events = "outer pit passage" in steps or "inner pit passage" in steps
+    at_sample = np.empty(0, dtype=np.int64)
+    grade = np.empty(0)
     if has_events:
-        ev, spans = pit_events(params, t_end)
-        near = np.abs(ev / dt - np.round(ev / dt)) < 1e-6  # on a sample: the sample serves
+        ev, spans, (after, before) = _pit_events(params, t_end)
+        pos = ev / dt
+        near = np.abs(pos - np.round(pos)) < MERGE  # on a sample: the sample serves
+        at_sample = np.unique(np.round(pos[near]).astype(np.int64))
         ev = ev[~near]
         if ev.size > 1:
-            ev = ev[np.concatenate(([True], np.diff(ev) > 1e-6 * dt))]
+            ev = ev[np.concatenate(([True], np.diff(ev) > MERGE * dt))]
+        if "inner pit passage" in steps and (after.size or before.size):
+            h = min(steps["coarse"], steps["inner pit passage"])
+            fr = np.asarray(GRADE) * h
+            g = np.concatenate(((after[:, None] + fr).ravel(), (before[:, None] - fr).ravel()))
+            g = np.sort(g[(g > 0.0) & (g < t_end)])
+            gp = g / dt
+            g = g[np.abs(gp - np.round(gp)) >= MERGE]  # a sample serves
+            if ev.size and g.size:  # an event serves
+                j = np.clip(np.searchsorted(ev, g), 1, ev.size) - 1
+                k = np.clip(j + 1, 0, ev.size - 1)
+                gap = np.minimum(np.abs(g - ev[j]), np.abs(g - ev[k]))
+                g = g[gap > MERGE * dt]
+            if g.size > 1:
+                g = g[np.concatenate(([True], np.diff(g) > MERGE * dt))]
+            grade = g
     else:
         ev, spans = np.empty(0), []
-    times = np.concatenate((samples, ev))
-    kind = np.concatenate((np.arange(n_steps + 1, dtype=np.int64),
-                           np.full(ev.size, -1, dtype=np.int64)))
+    if has_events:  # where the pit steps are finer than the coarse ones, no sample is a knot
+        mid_outer, mid_inner = over_pit(knots.astype(np.float64) * dt, spans)
+        drop = np.zeros(knots.size, dtype=bool)
+        for name, over in (("outer pit passage", mid_outer), ("inner pit passage", mid_inner)):
+            if name in steps and steps[name] < steps["coarse"]:
+                drop |= over
+        drop[0] = drop[-1] = False
+        knots = knots[~drop]
+    samples = np.union1d(knots, at_sample)
+    times = np.concatenate((samples * dt, ev, grade))
+    kind = np.concatenate((samples, np.full(ev.size, -1, dtype=np.int64),
+                           np.full(grade.size, -2, dtype=np.int64)))
+    flag = np.concatenate((np.isin(samples, at_sample), np.ones(ev.size, dtype=bool),
+                           np.zeros(grade.size, dtype=bool)))
     order = np.argsort(times, kind="stable")
-    times, kind = times[order], kind[order]
+    times, kind, flag = times[order], kind[order], flag[order]
     starts, lens = times[:-1], np.diff(times)
     limit = np.full(starts.size, steps["coarse"])
     if has_events:
@@ -156,7 +234,20 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     kinds = np.full(seg.size + 1, -2, dtype=np.int64)
     kinds[first] = kind[:-1]
     kinds[-1] = n_steps
-    return bounds, kinds
+    nudge = np.zeros(seg.size + 1, dtype=bool)
+    nudge[first] = flag[:-1]
+    sub = np.flatnonzero(kinds == -2)  # substeps on a sample become the sample
+    pos = bounds[sub] / dt
+    on = np.abs(pos - np.round(pos)) < 1e-9
+    k_on = np.round(pos[on]).astype(np.int64)
+    bounds[sub[on]] = k_on * dt
+    kinds[sub[on]] = k_on
+    held = np.zeros(n_steps + 1, dtype=bool)
+    held[kinds[kinds >= 0]] = True
+    dense_samples = np.flatnonzero(~held).astype(np.int64)
+    dense_steps = (np.searchsorted(bounds, dense_samples * dt, "right") - 1).astype(np.int64)
+    return Grid(bounds, kinds, nudge, dense_steps, dense_samples)
 
 
-__all__ = ["event_boundaries", "over_pit", "pit_events"]
+__all__ = ["GRADE", "Grid", "event_boundaries", "over_pit", "pit_events",
+           "singular_points"]

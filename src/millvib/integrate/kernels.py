@@ -96,6 +96,7 @@ _T = TypeVar("_T")
 # Python entry points.
 # --------------------------------------------------------------------------------------------
 _TABLEAU = tableau_arrays(RK4)
+_DENSE = np.ascontiguousarray(RK4.dense, dtype=np.float64)
 _NO_STATES = np.empty((0, 6))
 _NONE = np.empty(0)
 
@@ -144,12 +145,13 @@ def _on_grid(p: Array, table: Array, plan: RunPlan, y: Array, states: Array, for
     if table.shape[0] != 1 or table[0, S_AS] != 0.0 or table[0, S_AC] != 0.0:
         raise MillvibError("a plan with event-aligned steps needs a constant speed; plan a "
                            "run-up with fixed_step=True")
-    assert plan.boundaries is not None and plan.kinds is not None
-    status = grid_loop(p, table[0, S_WC], table[0, S_WS], *_TABLEAU, plan.boundaries,
-                       plan.kinds, y, states, force, first, x2w, a2w)
+    tb, kinds, nudge, dense_steps, dense_samples = plan.grid_arrays()
+    status = grid_loop(p, table[0, S_WC], table[0, S_WS], *_TABLEAU, _DENSE, tb, kinds, nudge,
+                       dense_steps, dense_samples, plan.dt_s, y, states, force, first, x2w,
+                       a2w)
     if status >= 0:
         raise IntegrationError(
-            f"integration diverged at t = {plan.boundaries[status]:.6g} s (state "
+            f"integration diverged at t = {tb[status]:.6g} s (state "
             f"{y.tolist()}); try a smaller dt_s")
 
 

@@ -1,9 +1,10 @@
 """The run plan: the output grid of a run and the integration steps that reach it.
 
 Output samples are at t_k = k*dt_s for k = 0..n_steps (a uniform grid: spectra and the
-time-domain indicators are taken on it). Between two samples the integrator takes one or more
-steps (:attr:`RunPlan.boundaries`); see :func:`plan_run` for the rule and the theory document
-("Numerics") for why.
+time-domain indicators are taken on it). The integrator steps on its own boundaries
+(:attr:`RunPlan.boundaries`): a sample is either one of them or lies inside a step and is
+read from the step's continuous extension (dense output); see :func:`plan_run` for the rule
+and the theory document ("Numerics") for why.
 """
 
 from __future__ import annotations
@@ -36,9 +37,12 @@ RK4_STABILITY = 2.0 * math.sqrt(2.0)
 #: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
 #: there; EVENT a closed-form event time (a jump or kink of the force); SUBSTEP neither.
 EVENT, SUBSTEP = -1, -2
-#: A stage on an event boundary is evaluated this fraction of its step inside the step, so
-#: that it sees the force of the step's own side of the jump [-].
+#: A stage on an event boundary (:attr:`RunPlan.nudge`) is evaluated this fraction of its
+#: step inside the step, so that it sees the force of the step's own side of the jump [-].
 EVENT_NUDGE = 1e-7
+#: Output intervals per coarse step with event-aligned steps: the output grid has
+#: 2*steps_per_period samples per highest natural period, the coarse steps span two.
+SAMPLES_PER_STEP = 2
 #: Events closer than this fraction of the output interval to a sample or to each other are
 #: merged into it [-].
 EVENT_MERGE = 1e-6
@@ -52,8 +56,10 @@ class RunPlan:
     samples from index ``n_settle`` on, so its length is exactly ``window_s`` = n_window*dt_s
     and its spectrum has bins every 1/window_s Hz. Without ``boundaries`` the integrator
     steps from sample to sample (a fixed step dt_s); with them it steps from boundary to
-    boundary (increasing times [s], from 0 to duration_s), and ``kinds`` says which boundary
-    is which sample (see :data:`EVENT`, :data:`SUBSTEP`).
+    boundary (increasing times [s], from 0 to duration_s), ``kinds`` says which boundary
+    is which sample (see :data:`EVENT`, :data:`SUBSTEP`), ``nudge`` which boundaries are on a
+    jump or kink of the force (their stages are evaluated :data:`EVENT_NUDGE` inside the
+    step), and the samples ``dense_samples`` lie inside the steps ``dense_steps``.
     """
 
     dt_s: float
@@ -66,6 +72,11 @@ class RunPlan:
     boundaries: Array | None = field(default=None, repr=False)
     #: per boundary: the sample index, EVENT or SUBSTEP
     kinds: NDArray[np.int64] | None = field(default=None, repr=False)
+    #: per boundary: on a closed-form event (None: where kinds is EVENT)
+    nudge: NDArray[np.bool_] | None = field(default=None, repr=False)
+    #: samples inside a step (dense output) and the index of the step of each
+    dense_samples: NDArray[np.int64] | None = field(default=None, repr=False)
+    dense_steps: NDArray[np.int64] | None = field(default=None, repr=False)
 
     def _key(self) -> tuple[float, int, int, int, float, str]:
         return (self.dt_s, self.n_steps, self.n_settle, self.n_window, self.dt_rule_s,
@@ -79,10 +90,21 @@ class RunPlan:
             return False
         if self.boundaries is None or other.boundaries is None:
             return self.boundaries is None and other.boundaries is None
-        kinds_a = np.empty(0) if self.kinds is None else self.kinds
-        kinds_b = np.empty(0) if other.kinds is None else other.kinds
-        return bool(np.array_equal(self.boundaries, other.boundaries)
-                    and np.array_equal(kinds_a, kinds_b))
+        return bool(np.array_equal(self.boundaries, other.boundaries) and all(
+            np.array_equal(a, b) for a, b in zip(self.grid_arrays()[1:],
+                                                 other.grid_arrays()[1:], strict=True)))
+
+    def grid_arrays(self) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_],
+                                   NDArray[np.int64], NDArray[np.int64]]:
+        """(boundaries, kinds, nudge, dense_steps, dense_samples) of a plan with boundaries,
+        the defaults filled in (nudge where kinds is EVENT; no dense samples)."""
+        if self.boundaries is None or self.kinds is None:
+            raise ValueError("a fixed-step plan has no step boundaries")
+        nudge = self.kinds == EVENT if self.nudge is None else self.nudge
+        none = np.empty(0, dtype=np.int64)
+        steps = none if self.dense_steps is None else self.dense_steps
+        samples = none if self.dense_samples is None else self.dense_samples
+        return self.boundaries, self.kinds, nudge, steps, samples
 
     def __hash__(self) -> int:
         return hash(self._key())
@@ -103,6 +125,17 @@ class RunPlan:
     def integration_steps(self) -> int:
         """RK4 steps the run takes (n_steps with a fixed step)."""
         return self.n_steps if self.boundaries is None else self.boundaries.size - 1
+
+    @property
+    def force_evaluations(self) -> int:
+        """Bearing-force evaluations of a run with the classical RK4: four a step, one at each
+        sample inside a step, one at the last sample, and one at a sample on an event (whose
+        steps see the force inside them)."""
+        if self.boundaries is None:
+            return 4 * self.n_steps + 1
+        _, kinds, nudge, _, samples = self.grid_arrays()
+        return (4 * self.integration_steps + samples.size + 1
+                + int(np.count_nonzero(nudge & (kinds >= 0))))
 
     @property
     def max_step_s(self) -> float:
@@ -136,17 +169,21 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
              fixed_step: bool = False) -> RunPlan:
     """Choose the time grid.
 
-    Resolution rule: each fault passage spans at least ``steps_per_event`` steps and the
-    highest natural period at least ``steps_per_period`` steps.
+    Resolution rule: each fault passage spans at least ``steps_per_event`` steps, the highest
+    natural period at least ``steps_per_period`` steps and 2*``steps_per_period`` output
+    samples.
 
     Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s divides the
-    steady window into ``steps_per_period`` steps for each of the whole highest natural
-    periods that cover it (so it is at most that period/``steps_per_period``, and doubling
-    the key halves it exactly), and the steps follow the events: every closed-form time at
-    which the force jumps or kinks (:func:`millvib.integrate.events.event_boundaries`) is a
-    step boundary, and while a roller is over a pit the steps are at most (pit passage)/
-    ``steps_per_event``. ``refine`` splits every step into that many equal steps on the same
-    output grid (for convergence checks).
+    steady window into 2*``steps_per_period`` samples for each of the whole highest natural
+    periods that cover it (so it is at most that period/(2*``steps_per_period``), and doubling
+    the key halves it exactly), and the steps follow the events: every second sample and every
+    closed-form time at which the force jumps or kinks
+    (:func:`millvib.integrate.events.event_boundaries`) is a step boundary, so the coarse steps
+    are at most period/``steps_per_period``; while a roller is over a pit the steps are at most
+    (pit passage)/``steps_per_event``, graded down to 1/8 of that next to the singular points
+    of the inner pit's stiffness. The samples between boundaries come from RK4's continuous
+    extension. ``refine`` splits every step into that many equal steps on the same output grid
+    (for convergence checks).
 
     A run beyond the limits of ``settings`` (``max_steps`` on the steps it takes,
     ``max_memory_mb`` on its output samples) gets no boundaries and is refused by
@@ -154,9 +191,10 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     ``max_steps`` is refused here, with the same message.
 
     With a user ``dt_s`` (or ``fixed_step``: the largest fixed step the rule allows, as used
-    at variable speed) every step is dt_s. A user step coarser than the rule gives a
-    :class:`ResolutionWarning`; one beyond the RK4 stability limit of the stiffest mode is
-    refused.
+    at variable speed) every step is dt_s and every step ends on a sample, so the rule asks
+    for at most period/(2*``steps_per_period``) and (pit passage)/``steps_per_event``. A user
+    step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
+    stability limit of the stiffest mode is refused.
     """
     _require_params(params)
     _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
@@ -164,8 +202,9 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
         raise ValueError(f"refine = {refine!r}: must be an integer >= 1")
     events = event_times(params)
     period = events["highest natural period"]
+    per_period = SAMPLES_PER_STEP * settings.steps_per_period  # output samples a period
     rule_steps = {
-        name: (T / settings.steps_per_period if name == "highest natural period"
+        name: (T / per_period if name == "highest natural period"
                else T / settings.steps_per_event)
         for name, T in events.items()
     }
@@ -201,11 +240,12 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     elif fixed_step:
         n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
         dt = window / n_window
-    else:  # steps_per_period samples in each of the whole periods that cover the window
-        n_window = max(4, settings.steps_per_period * math.ceil(window / period * (1 - 1e-12)))
+    else:  # 2*steps_per_period samples in each of the whole periods that cover the window
+        n_window = max(4, per_period * math.ceil(window / period * (1 - 1e-12)))
         dt = window / n_window
     n_settle = round(settle / dt)
     n_steps = n_settle + n_window
+    knot_every = 1
     if settings.dt_s is not None or fixed_step:
         if refine == 1:
             return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
@@ -213,7 +253,8 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
         fine = {"coarse": dt}
     else:
         fine = {name: rule_steps[name] for name in rule_steps if name != "highest natural period"}
-        fine["coarse"] = dt
+        fine["coarse"] = SAMPLES_PER_STEP * dt
+        knot_every = SAMPLES_PER_STEP
     try:  # a run the limits refuse anyway gets no boundaries (they could not be held)
         limits.check_run(n_steps, dt, n_steps * dt, settings.max_steps, settings.max_memory_mb)
     except MillvibError:
@@ -221,17 +262,18 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
                        dt_rule_s=dt_rule, rule=rule)
     from millvib.integrate.events import event_boundaries
 
-    built = event_boundaries(params, dt, n_steps, fine, refine, settings.max_steps)
+    built = event_boundaries(params, dt, n_steps, fine, refine, settings.max_steps, knot_every)
     if isinstance(built, int):  # refused with the limits' own message, on the steps it takes
         limits.check_run(built, dt, n_steps * dt, settings.max_steps, math.inf)
         raise AssertionError("unreachable: the limits refuse more than max_steps steps")
-    boundaries, kinds = built
     return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
-                   dt_rule_s=dt_rule, rule=rule, boundaries=boundaries, kinds=kinds)
+                   dt_rule_s=dt_rule, rule=rule, boundaries=built.boundaries,
+                   kinds=built.kinds, nudge=built.nudge, dense_samples=built.dense_samples,
+                   dense_steps=built.dense_steps)
 
 
-__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "SUBSTEP", "RunPlan", "event_times",
-           "plan_run"]
+__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "SAMPLES_PER_STEP", "SUBSTEP", "RunPlan",
+           "event_times", "plan_run"]
 
 
 def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWarning], str]]:

@@ -8,9 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from millvib.integrate.plan import RunPlan
 
 Array = NDArray[np.float64]
 RHS = Callable[[float, Array], Array]
@@ -18,12 +22,15 @@ RHS = Callable[[float, Array], Array]
 
 @dataclass(frozen=True)
 class ButcherTableau:
-    """c (nodes), A (stage coefficients, strictly lower triangular) and b (weights)."""
+    """c (nodes), A (stage coefficients, strictly lower triangular) and b (weights); ``dense``
+    the continuous extension: y(t + theta*h) = y + h*sum_i b_i(theta)*k_i with
+    b_i(theta) = sum_p dense[i, p]*theta^(p+1) (Horner in theta), so b_i(1) = b_i."""
 
     c: Array
     A: Array
     b: Array
     order: int
+    dense: Array
 
 
 #: The classical RK4 tableau.
@@ -39,7 +46,27 @@ RK4 = ButcherTableau(
     ),
     b=np.array([1.0, 2.0, 2.0, 1.0]) / 6.0,
     order=4,
+    # the third-order continuous extension of the classical RK4 (Hairer, Norsett and Wanner,
+    # Solving ODEs I, sec. II.6): b1 = theta - 3/2 theta^2 + 2/3 theta^3, b2 = b3 = theta^2 -
+    # 2/3 theta^3, b4 = -1/2 theta^2 + 2/3 theta^3
+    dense=np.array(
+        [
+            [1.0, -1.5, 2.0 / 3.0],
+            [0.0, 1.0, -2.0 / 3.0],
+            [0.0, 1.0, -2.0 / 3.0],
+            [0.0, -0.5, 2.0 / 3.0],
+        ]
+    ),
 )
+
+
+def dense_weight(coefficients: Array, theta: float) -> float:
+    """b_i(theta) of one row of :attr:`ButcherTableau.dense`, by Horner's rule (the compiled
+    engine repeats these operations)."""
+    acc = 0.0
+    for d in coefficients[::-1]:
+        acc = acc * theta + float(d)
+    return acc * theta
 
 
 def step(f: RHS, t: float, y: Array, dt: float, tableau: ButcherTableau = RK4) -> Array:
@@ -88,36 +115,44 @@ def integrate(
 def integrate_on(
     f: RHS,
     y0: Array,
-    boundaries: Array,
-    kinds: NDArray[np.int64],
+    plan: RunPlan,
     tableau: ButcherTableau = RK4,
     progress: Callable[[int], None] | None = None,
 ) -> Array:
-    """States at the output samples of a grid of step boundaries (see
+    """States at the output samples of a plan with step boundaries (see
     :class:`millvib.integrate.plan.RunPlan`): one step from each boundary [s] to the next;
-    the state at a boundary of kind k >= 0 is row k of the result. A stage at the start or end
-    of a step whose boundary is an event (kind -1) is evaluated ``EVENT_NUDGE`` of the step
-    inside it, so it sees the right-hand side of the step's own side of a jump."""
+    row k of the result is the state at sample k, at a boundary of kind k or, for a sample
+    inside a step, from the step's continuous extension (:attr:`ButcherTableau.dense`) at
+    theta = (k*dt - t)/h. A stage at the start or end of a step whose boundary is on an event
+    (``nudge``) is evaluated ``EVENT_NUDGE`` of the step inside it, so it sees the right-hand
+    side of the step's own side of a jump."""
     from millvib.errors import IntegrationError
-    from millvib.integrate.plan import EVENT, EVENT_NUDGE
+    from millvib.integrate.plan import EVENT_NUDGE
 
-    n_out = int(np.max(kinds)) + 1
-    out = np.empty((n_out, len(y0)))
+    boundaries, kinds, nudge, dense_steps, dense_samples = plan.grid_arrays()
+    out = np.empty((plan.n_steps + 1, len(y0)))
     y = np.asarray(y0, dtype=float)
     if kinds[0] >= 0:
         out[kinds[0]] = y
+    j = 0
     for i in range(boundaries.size - 1):
         t, t1 = float(boundaries[i]), float(boundaries[i + 1])
         h = t1 - t
         stages: list[Array] = []
         for s in range(len(tableau.b)):
-            yi = y + h * sum((tableau.A[s, j] * stages[j] for j in range(s)), np.zeros_like(y))
+            yi = y + h * sum((tableau.A[s, m] * stages[m] for m in range(s)), np.zeros_like(y))
             ti = t + tableau.c[s] * h
             if s == 0:
-                ti = t + (EVENT_NUDGE * h if kinds[i] == EVENT else 0.0)
+                ti = t + (EVENT_NUDGE * h if nudge[i] else 0.0)
             elif tableau.c[s] == 1.0 == tableau.c[-1]:
-                ti = t1 - (EVENT_NUDGE * h if kinds[i + 1] == EVENT else 0.0)
+                ti = t1 - (EVENT_NUDGE * h if nudge[i + 1] else 0.0)
             stages.append(f(ti, yi))
+        while j < dense_steps.size and dense_steps[j] == i:
+            theta = (float(dense_samples[j]) * plan.dt_s - t) / h
+            out[dense_samples[j]] = y + h * sum(
+                (dense_weight(tableau.dense[s], theta) * stages[s] for s in range(len(stages))),
+                np.zeros_like(y))
+            j += 1
         y = y + h * sum((bi * ki for bi, ki in zip(tableau.b, stages, strict=True)),
                         np.zeros_like(y))
         if not np.all(np.isfinite(y)):

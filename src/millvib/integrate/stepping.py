@@ -3,11 +3,13 @@
 
 The steps go from boundary to boundary of a :class:`~millvib.integrate.plan.RunPlan`
 (event times, substeps, output samples); samples are recorded at the boundaries whose kind
-is a sample index. The arithmetic per stage is that of :func:`.loops.integrate_loop` at
-constant speed, except that the sin/cos of the cage angle come from the stage time itself
-(the steps are not all equal, so there is no fixed rotation per stage), and a stage on an
-event boundary is evaluated :data:`~millvib.integrate.plan.EVENT_NUDGE` of its step inside
-the step, as in the reference.
+is a sample index, and the samples inside a step from the step's continuous extension. The
+arithmetic per stage is that of :func:`.loops.integrate_loop` at constant speed, except that
+the sin/cos of the cage angle come from the stage time itself (the steps are not all equal,
+so there is no fixed rotation per stage), and a stage on an event boundary is evaluated
+:data:`~millvib.integrate.plan.EVENT_NUDGE` of its step inside the step, as in the reference.
+The force at a sample (recorded, and in a2) is F_b at the sample's own time: the first
+stage's where that is the sample, else one more evaluation.
 """
 
 from __future__ import annotations
@@ -48,20 +50,39 @@ from millvib.integrate.packing import (
     P_ZONE_LO,
     Array,
 )
-from millvib.integrate.plan import EVENT, EVENT_NUDGE
+from millvib.integrate.plan import EVENT_NUDGE
 from millvib.integrate.scalars import jit
+
+
+@jit(inline=True)
+def _marked(p: Array, ws: Array, touched: NDArray[np.int64], n_touched: int, ti: float,
+            oc: float, os_: float) -> int:
+    """The pit marks of time ``ti`` (see :func:`.loops.mark_pits`): the new count."""
+    z = int(p[P_Z])
+    theta = oc * ti
+    phase = p[P_IN_START] + os_ * ti
+    if n_touched > 0 or pits_near(theta, phase, z, p[P_OUTER] != 0.0, p[P_OUT_CENTRE],
+                                  p[P_OUT_HALF], p[P_INNER] != 0.0, p[P_IN_HALF],
+                                  p[P_ZONE_LO], p[P_ZONE_HI]):
+        n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
+    return n_touched
 
 
 @jit()
 def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b: Array,
-              tb: Array, kinds: NDArray[np.int64], y: Array, states: Array, force: Array,
-              first: int, x2w: Array, a2w: Array) -> int:
-    """Explicit Runge-Kutta (tableau tab_c, tab_a, tab_b) from rest over the boundaries
-    ``tb`` [s] at constant cage and roll speeds ``oc``, ``os_`` [rad/s]. A boundary of kind
-    k >= 0 is sample k: with ``states`` of rows, its state and F_b [N] (of the step's first
-    stage) go to ``states[k]``, ``force[k]``; with ``states`` of no rows, x2 [m] and a2
-    [m/s^2] of samples first .. first + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or
-    the index of the boundary at which the state is first not finite."""
+              tab_d: Array, tb: Array, kinds: NDArray[np.int64], nudge: NDArray[np.bool_],
+              dense_steps: NDArray[np.int64], dense_samples: NDArray[np.int64], dt: float,
+              y: Array, states: Array, force: Array, first: int, x2w: Array,
+              a2w: Array) -> int:
+    """Explicit Runge-Kutta (tableau tab_c, tab_a, tab_b; continuous extension tab_d) from rest
+    over the boundaries ``tb`` [s] at constant cage and roll speeds ``oc``, ``os_`` [rad/s];
+    the stages of a step starting or ending on a boundary with ``nudge`` are evaluated
+    EVENT_NUDGE of the step inside it. A boundary of kind k >= 0 is sample k; sample
+    dense_samples[j] (at its own time dense_samples[j]*dt) lies inside step dense_steps[j].
+    With ``states`` of rows, the state and F_b [N] of each sample go to ``states[k]``,
+    ``force[k]``; with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples first .. first
+    + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the boundary at which
+    the state is first not finite."""
     full = states.shape[0] > 0
     m1, m2, m3 = p[P_M1], p[P_M2], p[P_M3]
     k0, k1, k2, k3 = p[P_K0], p[P_K1], p[P_K2], p[P_K3]
@@ -71,31 +92,42 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     rows_ca = p[P_ROWS] * ca
     p_0 = p[P_Z0] * p[P_SIN_A]
     y0_ca = p[P_Y0] * ca
-    start, to_mm = p[P_IN_START], p[P_M_TO_MM]
-    z = int(p[P_Z])
-    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
-    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
-    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
+    to_mm = p[P_M_TO_MM]
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     part = np.zeros(LANES)
     n_touched = 0
     t_marked = math.nan
     n_stages = tab_b.size
+    n_dense = tab_d.shape[1]
     kx = np.zeros((n_stages, 6))
     yi = np.zeros(6)
+    wd = np.zeros(n_stages)
     n_win = x2w.size
     n_b = tb.size
+    n_ds = dense_samples.size
+    j_d = 0
     last_c = tab_c[n_stages - 1]
     for i in range(n_b):
         t = tb[i]
         kind = kinds[i]
         last = i == n_b - 1
-        if last and not (full or (kind >= 0 and first <= kind < first + n_win)):
+        wanted = kind >= 0 and (full or first <= kind < first + n_win)
+        if last and not wanted:
             break
         h = 0.0 if last else tb[i + 1] - t
-        nudge_lo = EVENT_NUDGE * h if kind == EVENT else 0.0
-        nudge_hi = 0.0 if last or kinds[i + 1] != EVENT else EVENT_NUDGE * h
+        nudge_lo = EVENT_NUDGE * h if nudge[i] else 0.0
+        nudge_hi = 0.0 if last or not nudge[i + 1] else EVENT_NUDGE * h
+        if wanted and (nudge[i] or last):  # ---- a sample whose steps see F_b inside them
+            if t != t_marked:
+                n_touched = _marked(p, ws, touched, n_touched, t, oc, os_)
+                t_marked = t
+            fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * t), math.sin(oc * t),
+                           y[1] - y[2], to_mm, y0_ca, ca, p_0, rows_ca, consistent)
+            _record(kind, y, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
+                    k1, k2, k3, c1, c2, c3)
+        if last:
+            break
         for s in range(n_stages):
             ti = t + tab_c[s] * h
             if s == 0:
@@ -104,34 +136,46 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
                 ti = tb[i + 1] - nudge_hi
             for m in range(6):
                 acc = 0.0
-                for j in range(s):
-                    acc += tab_a[s, j] * kx[j, m]
+                for jj in range(s):
+                    acc += tab_a[s, jj] * kx[jj, m]
                 yi[m] = y[m] + h * acc
-            theta = oc * ti
             if ti != t_marked:
-                phase = start + os_ * ti
-                if n_touched > 0 or pits_near(theta, phase, z, has_outer, out_centre, out_half,
-                                              has_inner, in_half, zone_lo, zone_hi):
-                    n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
+                n_touched = _marked(p, ws, touched, n_touched, ti, oc, os_)
                 t_marked = ti
-            fb = force_sum(so, co, kj, qj, rj, terms, part, math.cos(theta), math.sin(theta),
-                           yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca, consistent)
-            if s == 0 and kind >= 0:  # ---- a sample
-                if full:
-                    for m in range(6):
-                        states[kind, m] = y[m]
-                    force[kind] = fb
-                elif first <= kind < first + n_win:
-                    x2w[kind - first] = y[1]
-                    a2w[kind - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2,
-                                            m3, k0, k1, k2, k3, c1, c2, c3)[1]
-            if last:
-                break
+            fb = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * ti),
+                           math.sin(oc * ti), yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca,
+                           consistent)
+            if s == 0 and wanted and not nudge[i]:  # ---- a sample: the first stage's F_b
+                _record(kind, y, fb, full, states, force, first, n_win, x2w, a2w, m1, m2,
+                        m3, k0, k1, k2, k3, c1, c2, c3)
             kx[s, 0], kx[s, 1], kx[s, 2] = yi[3], yi[4], yi[5]  # ---- eq. (25)
             kx[s, 3], kx[s, 4], kx[s, 5] = eom(yi[0], yi[1], yi[2], yi[3], yi[4], yi[5], fb,
                                                m1, m2, m3, k0, k1, k2, k3, c1, c2, c3)
-        if last:
-            break
+        while j_d < n_ds and dense_steps[j_d] == i:  # ---- samples inside the step
+            kd = dense_samples[j_d]
+            j_d += 1
+            if not (full or first <= kd < first + n_win):
+                continue
+            td = float(kd) * dt
+            theta = (td - t) / h
+            for s in range(n_stages):
+                acc = 0.0
+                for q in range(n_dense - 1, -1, -1):
+                    acc = acc * theta + tab_d[s, q]
+                wd[s] = acc * theta
+            for m in range(6):
+                acc = 0.0
+                for s in range(n_stages):
+                    acc += wd[s] * kx[s, m]
+                yi[m] = y[m] + h * acc
+            if td != t_marked:
+                n_touched = _marked(p, ws, touched, n_touched, td, oc, os_)
+                t_marked = td
+            fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * td),
+                           math.sin(oc * td), yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca,
+                           consistent)
+            _record(kd, yi, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
+                    k1, k2, k3, c1, c2, c3)
         finite = True
         for m in range(6):
             acc = 0.0
@@ -142,6 +186,21 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
         if not finite:
             return i + 1
     return -1
+
+
+@jit(inline=True)
+def _record(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
+            n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
+            k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
+    """Sample k: its state and F_b [N] (``full``), or x2 [m] and a2 [m/s^2] in the window."""
+    if full:
+        for m in range(6):
+            states[k, m] = y[m]
+        force[k] = fb
+    elif first <= k < first + n_win:
+        x2w[k - first] = y[1]
+        a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3, k0, k1, k2,
+                             k3, c1, c2, c3)[1]
 
 
 __all__ = ["grid_loop"]

@@ -49,8 +49,7 @@ def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, 
     if plan.boundaries is None or plan.kinds is None:
         states = rk4.integrate(f, np.zeros(6), plan.dt_s, plan.n_steps, progress=progress)
     else:
-        states = rk4.integrate_on(f, np.zeros(6), plan.boundaries, plan.kinds,
-                                  progress=progress)
+        states = rk4.integrate_on(f, np.zeros(6), plan, progress=progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     u = states[:, 1] - states[:, 2]
     force = np.empty_like(t)

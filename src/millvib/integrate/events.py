@@ -162,9 +162,9 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     (the sample is then marked as an event). ``steps`` gives the largest step [s] while a
     roller is over the outer pit ("outer pit passage") or the inner pit ("inner pit
     passage") and elsewhere ("coarse"); every piece between boundaries is cut into equal
-    steps no longer than its limit, each then into ``refine``. A step boundary within 1e-9 dt of a sample becomes that sample; the
-    other samples lie inside steps (dense output). With more than ``max_steps`` steps,
-    returns their number instead (nothing is built)."""
+    steps no longer than its limit, each then into ``refine``. A step boundary within 1e-9 dt
+    of a sample becomes that sample; the other samples lie inside steps (dense output). With
+    more than ``max_steps`` steps, returns their number instead (nothing is built)."""
     t_end = n_steps * dt
     knots = np.arange(0, n_steps + 1, knot_every, dtype=np.int64)
     if knots[-1] != n_steps:

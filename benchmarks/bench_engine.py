@@ -1,13 +1,15 @@
 """Engine benchmark: reference RK4, scipy solve_ivp, the compiled fast path (one run and a
 batch over all cores) on one fixed case; one 221-speed waterfall with the former fixed-step
-rule and with event-aligned steps; the accuracy of each rule against a 4x-refined run; the
-step-halving change of every reported quantity; what the hand-made LLVM intrinsics buy.
+rule and with event-aligned steps; the accuracy of each rule against one 4x-refined run on
+the same output grid, side by side with the roller evaluations; the step-halving change of
+every reported quantity; what the hand-made LLVM intrinsics buy.
 
     python benchmarks/bench_engine.py [--quick]
 
 Fixed case: severity de3, 1000 r/min, dt = 5e-6 s, 1 s simulated (200 000 RK4 steps). A
-roller evaluation is one roller's contribution to one bearing-force evaluation: an RK4 run
-makes steps * 4 stages * Z of them; solve_ivp makes nfev * Z. Slow engines run a shorter
+roller evaluation is one roller's contribution to one bearing-force evaluation: a fixed-step
+RK4 run makes steps * 4 stages * Z of them, an event-aligned run also Z at each sample inside
+a step; solve_ivp makes nfev * Z. Slow engines run a shorter
 interval and are scaled to 1 s (printed as such). All ratios are against a baseline measured
 in this process. Timings are wall clock of this process; the load average at the start is
 printed because other work on the machine slows every figure."""
@@ -31,10 +33,8 @@ STAGES = 4
 
 
 #: The resolution rule before event-aligned stepping: a fixed step of min(passage/20,
-#: highest natural period/40) everywhere.
-OLD_STEPS_PER_PERIOD = 40
-#: steps_per_period of the coarser event-aligned variant the benchmark also measures.
-COARSE_STEPS_PER_PERIOD = 20
+#: highest natural period/40) everywhere (the fixed step plan_run still takes by default).
+OLD_RULE = "fixed step min(passage/20, period/40)"
 QUANTITIES = ("x2 p2p", "a2 peak", "a2 rms", "crest", "kurtosis", "10 lines")
 
 
@@ -60,41 +60,71 @@ def _change(a: tuple[dict[str, float], Any], b: tuple[dict[str, float], Any]
     return out
 
 
-def _accuracy(quick: bool) -> None:
-    """Accuracy of the old rule and of the event-aligned steps against a 4x-refined run of
-    each (old: dt/4; new: every step split in 4 on the same output grid), on a subset of the
-    waterfall's speeds, and the step-halving change of the issue's three cases."""
+def _on_grid(p: Any, like: Any, steps: dict[str, float]) -> Any:
+    """A plan on the output grid of ``like`` whose steps follow ``steps`` (limits [s] off the
+    pits, "coarse", and over them; without pit limits: equal steps, no events), every sample
+    a step boundary."""
+    from millvib.integrate.events import event_boundaries
+    from millvib.simulate import RunPlan
+
+    g = event_boundaries(p, like.dt_s, like.n_steps, steps)
+    assert not isinstance(g, int)
+    return RunPlan(dt_s=like.dt_s, n_steps=like.n_steps, n_settle=like.n_settle,
+                   n_window=like.n_window, dt_rule_s=like.dt_rule_s, rule=like.rule,
+                   boundaries=g.boundaries, kinds=g.kinds, nudge=g.nudge,
+                   dense_samples=g.dense_samples, dense_steps=g.dense_steps)
+
+
+def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
+    """Accuracy of each rule against one 4x-refined run, all on the same output grid (the
+    default plan's: 40 samples a highest natural period, so the a2 peak and the lines are read
+    at the same instants): the former rule as equal steps of at most its fixed step between the
+    samples; the event-aligned default; the event-aligned steps with one step per sample (the
+    coarse step not decoupled from the output interval). The reference steps on every event
+    with steps of at most 1/4 of the former rule's step everywhere. On a subset of the
+    waterfall's speeds; then the step-halving change of the issue's three cases."""
+    from millvib.integrate.plan import event_times
     from millvib.mill import model
     from millvib.parameters import CompoundFault, Parameters, SolverSettings
-    from millvib.simulate import RunPlan, plan_run
+    from millvib.simulate import plan_run
 
     speeds = [100.0, 1000.0, 2300.0] if quick else [100.0, 300.0, 500.0, 800.0, 1000.0,
                                                     1300.0, 1600.0, 2000.0, 2300.0]
     settings = SolverSettings(duration_s=1.3, settle_s=0.3)
-    old_settings = SolverSettings(duration_s=1.3, settle_s=0.3,
-                                  steps_per_period=OLD_STEPS_PER_PERIOD)
-    coarse = SolverSettings(duration_s=1.3, settle_s=0.3,
-                            steps_per_period=COARSE_STEPS_PER_PERIOD)
-    rules = {"old": {k: 0.0 for k in QUANTITIES}, "new": {k: 0.0 for k in QUANTITIES},
-             f"new, {COARSE_STEPS_PER_PERIOD}/T": {k: 0.0 for k in QUANTITIES}}
+    names = ("former rule", "event-aligned", "1 step/sample")
+    worst = {name: {k: 0.0 for k in QUANTITIES} for name in names}
+    evals = {name: 0 for name in names}
     params = Parameters(fault=CompoundFault.preset(CASE_SEVERITY))
     for n in speeds:
         p = params.with_speed(n)
         c = model.prepare(p)
-        old = plan_run(p, old_settings, fixed_step=True)
-        old4 = RunPlan(dt_s=old.dt_s / 4, n_steps=4 * old.n_steps, n_settle=4 * old.n_settle,
-                       n_window=4 * old.n_window, dt_rule_s=old.dt_rule_s, rule=old.rule)
-        pairs = [(old, old4), (plan_run(p, settings), plan_run(p, settings, refine=4)),
-                 (plan_run(p, coarse), plan_run(p, coarse, refine=4))]
-        for worst, (a, b) in zip(rules.values(), pairs, strict=True):
-            for k, v in _change(_quantities(c, a), _quantities(c, b)).items():
-                worst[k] = max(worst[k], v)
+        new = plan_run(p, settings)
+        rule = plan_run(p, settings, fixed_step=True).dt_rule_s
+        pits = {k: v for k, v in event_times(p).items() if k != "highest natural period"}
+        ref = _on_grid(p, new, {**{k: rule / 4 for k in pits}, "coarse": rule / 4})
+        plans = {"former rule": _on_grid(p, new, {"coarse": rule}),
+                 "event-aligned": new,
+                 "1 step/sample": _on_grid(p, new, {**{k: v / settings.steps_per_event
+                                                       for k, v in pits.items()},
+                                                    "coarse": new.dt_s})}
+        r = _quantities(c, ref)
+        for name, plan in plans.items():
+            evals[name] += plan.force_evaluations * c.rollers
+            for k, v in _change(_quantities(c, plan), r).items():
+                worst[name][k] = max(worst[name][k], v)
     print()
-    print(f"  accuracy against a 4x-refined run (de3, 1.3 s runs, worst over {len(speeds)} "
-          f"speeds {speeds[0]:g}-{speeds[-1]:g} r/min, relative change):")
-    print("    " + f"{'rule':>12} " + " ".join(f"{k:>9}" for k in QUANTITIES))
-    for name, worst in rules.items():
-        print("    " + f"{name:>12} " + " ".join(f"{worst[k]:9.1e}" for k in QUANTITIES))
+    print(f"  accuracy against one 4x-refined run (de3, 1.3 s runs, the same output grid, worst "
+          f"over {len(speeds)} speeds {speeds[0]:g}-{speeds[-1]:g} r/min, relative change):")
+    print("    " + f"{'rule':>15} {'roller evals':>12} " + " ".join(f"{k:>9}" for k in QUANTITIES))
+    for name in names:
+        print("    " + f"{name:>15} {evals[name]:12.3e} "
+              + " ".join(f"{worst[name][k]:9.1e}" for k in QUANTITIES))
+    better = [k for k in QUANTITIES if worst["event-aligned"][k] <= worst["former rule"][k]]
+    print(f"    waterfall roller evaluations: former rule {old_evals:.3e}, event-aligned "
+          f"{new_evals:.3e}: {old_evals / new_evals:.2f}x fewer; equal or better on "
+          f"{len(better)} of {len(QUANTITIES)} quantities"
+          + ("" if len(better) == len(QUANTITIES) else
+             " (worse: " + ", ".join(k for k in QUANTITIES if k not in better) + ")"))
     print("  halving every step (refine=2), default record, relative change:")
     for severity, n in (("de1", 100.0), ("de3", 1000.0), ("de6", 2300.0)):
         p = Parameters(fault=CompoundFault.preset(severity)).with_speed(n)
@@ -318,51 +348,44 @@ def main(argv: list[str] | None = None) -> int:
           f"{cores} cores)")
     print(f"  solve_ivp RK45 vs reference:      {ref_ns / ivp_ns:8.2f}x per roller evaluation")
 
-    # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins; the old rule
-    # (fixed step) on the same speeds as the baseline
+    # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins; the former rule
+    # (fixed step) on the same speeds as the baseline. A roller evaluation here counts every
+    # bearing-force evaluation (RunPlan.force_evaluations: four a step, one at each sample
+    # inside a step) times Z.
     speeds = np.arange(100.0, 2301.0, 10.0)
     if args.quick:
         speeds = speeds[::10]
     points = [params.with_speed(float(n)) for n in speeds]
     settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast")
     plans = [plan_run(p, settings) for p in points]
-    old_settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast",
-                                  steps_per_period=OLD_STEPS_PER_PERIOD)
-    old_plans = [plan_run(p, old_settings, fixed_step=True) for p in points]
-    evals = sum(pl.integration_steps * STAGES * z for pl in plans)
-    old_evals = sum(pl.n_steps * STAGES * z for pl in old_plans)
+    old_plans = [plan_run(p, settings, fixed_step=True) for p in points]
+    evals = sum(pl.force_evaluations * z for pl in plans)
+    old_evals = sum(pl.force_evaluations * z for pl in old_plans)
     constants = [model.prepare(p) for p in points]
     t_old, _ = _timed(lambda: kernels.map_batch(
         constants, old_plans, lambda i, x2, a2: summarise_window(x2, a2, old_plans[i], 1000.0)))
     t_wf, cpu_wf, results = _timed_cpu(
         lambda: run_many(points, settings, max_frequency_hz=1000.0))
     assert len(results) == len(points)
-    coarse = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast",
-                            steps_per_period=COARSE_STEPS_PER_PERIOD)
-    coarse_evals = sum(plan_run(p, coarse).integration_steps * STAGES * z for p in points)
-    t_coarse, _ = _timed(lambda: run_many(points, coarse, max_frequency_hz=1000.0))
     print()
     print(f"  waterfall: {len(points)} speeds {speeds[0]:g}-{speeds[-1]:g} r/min, de3, "
           "1.3 s per run (0.3 s settle, 1 Hz bins), spectra to 1000 Hz")
-    print(f"    old rule, fixed step min(passage/20, period/{OLD_STEPS_PER_PERIOD}): "
-          f"{old_evals:.3e} roller evaluations, {t_old:.1f} s wall (kernels.map_batch)")
+    print(f"    former rule, {OLD_RULE}: {old_evals:.3e} roller evaluations, "
+          f"{t_old:.1f} s wall (kernels.map_batch)")
     print(f"    event-aligned steps (default keys): {evals:.3e} roller evaluations, "
           f"{t_wf:.1f} s wall on {cores} cores (run_many), {t_wf * cores / evals * 1e9:.2f} ns "
           f"per roller evaluation per core (CPU time {cpu_wf:.1f} s)")
-    print(f"    event-aligned, steps_per_period={COARSE_STEPS_PER_PERIOD}: "
-          f"{coarse_evals:.3e} roller evaluations, {t_coarse:.1f} s wall")
-    print(f"    old / new: {old_evals / evals:.2f}x fewer roller evaluations, "
-          f"{t_old / t_wf:.2f}x less wall time; with steps_per_period="
-          f"{COARSE_STEPS_PER_PERIOD}: {old_evals / coarse_evals:.2f}x, {t_old / t_coarse:.2f}x")
+    print(f"    former / event-aligned: {old_evals / evals:.2f}x fewer roller evaluations, "
+          f"{t_old / t_wf:.2f}x less wall time")
     if args.quick:
         all_speeds = np.arange(100.0, 2301.0, 10.0)
-        all_evals = sum(plan_run(params.with_speed(float(n)), settings).integration_steps
-                        * STAGES * z for n in all_speeds)
+        all_evals = sum(plan_run(params.with_speed(float(n)), settings).force_evaluations
+                        * z for n in all_speeds)
         print(f"    scaled to all {all_speeds.size} speeds: about {t_wf * all_evals / evals:.1f} s"
               " wall")
     print(f"    reference backend, estimated from its ns/roller eval: "
           f"{ref_ns * evals / 1e9 / 3600:.1f} h on one core")
-    _accuracy(args.quick)
+    _accuracy(args.quick, old_evals, evals)
     _intrinsics(args.quick)
     return 0
 

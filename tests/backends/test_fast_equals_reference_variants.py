@@ -98,3 +98,30 @@ def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
     assert np.all(np.abs(fast_states - ref_states) <= REL * scale)
     f_scale = float(np.max(np.abs(ref_force)))
     assert float(np.max(np.abs(fast_force - ref_force))) <= REL * f_scale
+
+
+def test_event_on_a_sample_twins() -> None:
+    """The inner pit centre enters the load zone on a sample (1600 r/min: at 0.0609375 s;
+    a 0.0375 s window of 26 periods of 40 samples puts sample 1690 there): both engines
+    evaluate the steps on either side of that sample on their own side of the jump, and its
+    force is F_b at the sample itself."""
+    from millvib.integrate import kernels
+    from millvib.integrate.plan import plan_run
+    from millvib.mill import model
+    from millvib.simulate import integrate_reference
+
+    p = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
+    plan = plan_run(p, SolverSettings(duration_s=0.0625, settle_s=0.025))
+    assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
+    [i] = np.flatnonzero(plan.kinds == 1690)
+    assert plan.nudge[i] and abs(1690 * plan.dt_s - 0.0609375) < 1e-15
+    c = model.prepare(p)
+    ref_states, ref_force = integrate_reference(c, plan)
+    fast_states, fast_force = kernels.integrate_one(c, plan)
+    scale = np.max(np.abs(ref_states), axis=0)
+    assert np.all(np.abs(fast_states - ref_states) <= REL * scale)
+    f_scale = float(np.max(np.abs(ref_force)))
+    assert float(np.max(np.abs(fast_force - ref_force))) <= REL * f_scale
+    t = np.arange(plan.n_steps + 1) * plan.dt_s
+    assert np.array_equal(fast_force, kernels.bearing_force(c, t, fast_states[:, 1]
+                                                            - fast_states[:, 2]))

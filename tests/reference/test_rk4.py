@@ -190,3 +190,53 @@ def test_healthy_preloaded_model_agrees_with_dop853_at_fourth_order():
     assert err_fine < estimate_fine
     # Halving the step divides a fourth-order error by 2^4 = 16; allow +/- 25 %.
     assert 12.0 < err_coarse / err_fine < 20.0
+
+
+# --- the continuous extension (samples inside a step) -----------------------------------
+
+def test_continuous_extension_ends_on_the_step_and_is_consistent():
+    """b_i(1) = b_i (the extension ends on the step's result) and sum_i b_i(theta) = theta
+    (it moves a constant derivative exactly), for the classical RK4."""
+    tab = rk4.RK4
+    for i in range(4):
+        assert rk4.dense_weight(tab.dense[i], 1.0) == pytest.approx(tab.b[i], abs=TOL_TABLEAU)
+    for theta in (0.0, 0.25, 0.5, 0.9):
+        total = sum(rk4.dense_weight(tab.dense[i], theta) for i in range(4))
+        assert total == pytest.approx(theta, abs=TOL_TABLEAU)
+
+
+def _dense_oscillator_error(n_steps: int) -> float:
+    """Largest error of the samples halfway inside the steps on the damped oscillator of
+    :func:`_damped_oscillator_error` (steps of two output intervals, odd samples read from
+    the continuous extension)."""
+    from millvib.integrate.plan import RunPlan
+
+    zeta, omega, T = 0.05, 2 * np.pi, 2.0
+    wd = omega * math.sqrt(1 - zeta**2)
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        return np.array([y[1], -2 * zeta * omega * y[1] - omega**2 * y[0]])
+
+    h = T / n_steps
+    dt = h / 2
+    n_out = 2 * n_steps
+    odd = np.arange(1, n_out, 2, dtype=np.int64)
+    plan = RunPlan(dt_s=dt, n_steps=n_out, n_settle=0, n_window=n_out, dt_rule_s=dt,
+                   rule="test", boundaries=np.arange(n_steps + 1) * h,
+                   kinds=np.arange(0, n_out + 1, 2, dtype=np.int64),
+                   nudge=np.zeros(n_steps + 1, dtype=bool), dense_samples=odd,
+                   dense_steps=(odd - 1) // 2)
+    out = rk4.integrate_on(f, np.array([1.0, 0.0]), plan)
+    t = odd * dt
+    exact = np.exp(-zeta * omega * t) * (np.cos(wd * t) + zeta * omega / wd * np.sin(wd * t))
+    return float(np.max(np.abs(out[odd, 0] - exact)))
+
+
+def test_samples_inside_steps_converge_at_fourth_order():
+    """The third-order continuous extension has a local error O(h^4), the order of RK4's
+    global error, so the samples inside the steps keep the fourth order."""
+    steps = np.array([60, 120, 240, 480])
+    errors = np.array([_dense_oscillator_error(int(n)) for n in steps])
+    assert np.all(np.diff(errors) < 0)
+    slope = np.polyfit(np.log(1.0 / steps), np.log(errors), 1)[0]
+    assert 3.7 <= slope <= 4.3, slope

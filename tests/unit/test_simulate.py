@@ -135,6 +135,44 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
                 assert np.max(steps[over]) > 0.5 * limit  # the limit is used, not undercut
 
 
+def test_an_event_on_a_sample_keeps_its_one_sided_stages():
+    """At 1600 r/min the default output interval is 1/27520 s and the inner pit centre enters
+    the load zone at (1.25 pi + 2 pi)/omega_s = 0.0609375 s = sample 1677 exactly (with the
+    default 0.3 s settling the window of 1.0 s holds 688 highest natural periods of 40
+    samples: dt = 1/(40*688) s); the sample is the step boundary there, marked as an event."""
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
+    plan = plan_run(params, SolverSettings(duration_s=1.3, settle_s=0.3))
+    assert plan.dt_s == pytest.approx(1.0 / (40 * 688), rel=1e-12)
+    t_entry = (1.25 * math.pi + 2 * math.pi) / (2 * math.pi * 1600.0 / 60.0)
+    k = round(t_entry / plan.dt_s)
+    assert k == 1677 and abs(k * plan.dt_s - t_entry) < 1e-15
+    assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
+    [i] = np.flatnonzero(plan.kinds == k)
+    assert plan.nudge[i]
+    assert plan.force_evaluations == (4 * plan.integration_steps + plan.dense_samples.size + 1
+                                      + int(np.count_nonzero(plan.nudge & (plan.kinds >= 0))))
+
+
+def test_steps_are_graded_next_to_the_inner_pit_edges():
+    """Where a roller enters the inner pit, K_j - K ~ sqrt(distance) (eq. 8), so the steps
+    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/20)."""
+    from millvib.integrate.events import singular_points
+
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
+    assert plan.boundaries is not None
+    entries, exits = singular_points(params, plan.duration_s)
+    assert entries.size > 3 and exits.size > 3
+    h = min(2 * plan.dt_s, event_times(params)["inner pit passage"] / 20)
+    tb = plan.boundaries
+    for t in entries[:3]:
+        for frac in (0.0, 0.125, 0.25, 0.5):
+            assert np.min(np.abs(tb - (t + frac * h))) < 1e-6 * plan.dt_s
+    for t in exits[:3]:
+        for frac in (0.0, 0.125, 0.25, 0.5):
+            assert np.min(np.abs(tb - (t - frac * h))) < 1e-6 * plan.dt_s
+
+
 def test_refine_splits_every_step_on_the_same_output_grid():
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
     settings = SolverSettings(duration_s=0.05, settle_s=0.01)

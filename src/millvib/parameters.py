@@ -364,7 +364,7 @@ class SolverSettings:
     ``dt_s`` None picks the step from the resolution rule (see
     :func:`millvib.simulate.plan_run`): each fault passage spans ``steps_per_event`` steps and
     the highest natural period ``steps_per_period`` steps and 2*``steps_per_period`` output
-    samples. ``duration_s`` is the total
+    samples (a fixed step: twice as many of each). ``duration_s`` is the total
     simulated time from rest, ``settle_s`` the initial part discarded before any spectrum or
     statistic. None picks ``settle_s`` from the operating point (see
     :func:`millvib.simulate.settling_time`: 0.3 s unless a static load must decay) and a steady
@@ -377,7 +377,7 @@ class SolverSettings:
     dt_s: Step | None = None
     duration_s: Duration | None = None
     settle_s: Settle | None = None
-    steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 20
+    steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 10
     steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 20
     min_window_s: Duration = 1.0
     min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False)] = 2.0

@@ -43,7 +43,7 @@ def test_event_times_by_hand_at_1000_rpm():
 def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     params = Parameters().with_speed(1000.0)
     settings = SolverSettings(duration_s=0.045, settle_s=0.025)
-    rule = event_times(params)["outer pit passage"] / 20  # 20 steps per passage
+    rule = event_times(params)["outer pit passage"] / 20  # fixed: 2*steps_per_event a passage
     fixed = plan_run(params, settings, fixed_step=True)
     assert fixed.rule == "outer pit passage" and fixed.boundaries is None
     assert fixed.dt_rule_s == pytest.approx(rule, rel=1e-12)
@@ -71,9 +71,9 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert np.all(plan.boundaries[plan.dense_steps] < t_dense)
     assert np.all(t_dense < plan.boundaries[plan.dense_steps + 1])
     steps = np.diff(plan.boundaries)
-    # coarse steps span two output intervals: at most the period / steps_per_period (20)
-    assert np.all(steps > 0) and np.max(steps) <= 2 * plan.dt_s * (1 + 1e-9)
-    assert 2 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
+    # two coarse steps span three output intervals: less than period / steps_per_period (20)
+    assert np.all(steps > 0) and np.max(steps) <= 1.5 * plan.dt_s * (1 + 1e-9)
+    assert 1.5 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -97,12 +97,12 @@ def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
         assert 0 < t < plan.duration_s
         assert np.min(np.abs(tb - t)) < 1e-12 * max(1.0, t) + 1e-6 * plan.dt_s
     # over the outer pit (between a leading edge and the passage after it) the steps are at
-    # most the rule's 1/20 of the passage
+    # most 1/steps_per_event (10) of the passage
     passage = 2 * half / omega_c
     for t in t_edge:
         inside = (tb[:-1] >= t) & (tb[1:] <= t + passage + 1e-12)  # (rounding of the times)
-        assert np.count_nonzero(inside) >= 20
-        assert np.max(np.diff(tb)[inside]) <= passage / 20 * (1 + 1e-9)
+        assert np.count_nonzero(inside) >= 10
+        assert np.max(np.diff(tb)[inside]) <= passage / 10 * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("speed_rpm", [100.0, 1000.0, 2300.0])
@@ -112,7 +112,7 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
     b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
     assert a.boundaries is not None and b.boundaries is not None
-    # the step limits halve: two output intervals (period / steps_per_period) off the pits,
+    # the step limits halve: 1.5 output intervals (< period / steps_per_period) off the pits,
     # and min(that, passage / steps_per_event) over each pit (events and the grading next to
     # the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
@@ -124,7 +124,7 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
         steps = np.diff(plan.boundaries)
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
-        coarse = 2 * plan.dt_s
+        coarse = 1.5 * plan.dt_s
         assert coarse <= events["highest natural period"] / per_event * (1 + 1e-9)
         assert np.max(steps) <= coarse * (1 + 1e-9)
         assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
@@ -155,7 +155,7 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
 
 def test_steps_are_graded_next_to_the_inner_pit_edges():
     """Where a roller enters the inner pit, K_j - K ~ sqrt(distance) (eq. 8), so the steps
-    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/20)."""
+    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10)."""
     from millvib.integrate.events import singular_points
 
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
@@ -163,7 +163,7 @@ def test_steps_are_graded_next_to_the_inner_pit_edges():
     assert plan.boundaries is not None
     entries, exits = singular_points(params, plan.duration_s)
     assert entries.size > 3 and exits.size > 3
-    h = min(2 * plan.dt_s, event_times(params)["inner pit passage"] / 20)
+    h = min(1.5 * plan.dt_s, event_times(params)["inner pit passage"] / 10)
     tb = plan.boundaries
     for t in entries[:3]:
         for frac in (0.0, 0.125, 0.25, 0.5):

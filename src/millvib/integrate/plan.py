@@ -40,9 +40,15 @@ EVENT, SUBSTEP = -1, -2
 #: A stage on an event boundary (:attr:`RunPlan.nudge`) is evaluated this fraction of its
 #: step inside the step, so that it sees the force of the step's own side of the jump [-].
 EVENT_NUDGE = 1e-7
-#: Output intervals per coarse step with event-aligned steps: the output grid has
-#: 2*steps_per_period samples per highest natural period, the coarse steps span two.
-SAMPLES_PER_STEP = 2
+#: Output samples per highest natural period, per unit of steps_per_period: the output grid
+#: has 2*steps_per_period samples a period; a fixed step is the output interval, and it
+#: also takes twice the event-aligned resolution over the pits (it straddles their events):
+#: at most (pit passage)/(2*steps_per_event).
+FIXED_FACTOR = 2
+#: Off the pits, event-aligned steps take COARSE_STEPS equal steps per COARSE_SAMPLES output
+#: intervals (2 per 3: 1.5 dt, so 4/3*steps_per_period steps a period; two steps a two-
+#: sample interval lose about 3e-4 of the a2 RMS to RK4's damping of the resonant modes).
+COARSE_SAMPLES, COARSE_STEPS = 3, 2
 #: Events closer than this fraction of the output interval to a sample or to each other are
 #: merged into it [-].
 EVENT_MERGE = 1e-6
@@ -171,15 +177,16 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
 
     Resolution rule: each fault passage spans at least ``steps_per_event`` steps, the highest
     natural period at least ``steps_per_period`` steps and 2*``steps_per_period`` output
-    samples.
+    samples; a fixed step, which straddles the events, at least twice as many of each.
 
     Without a user ``dt_s`` (and unless ``fixed_step``) the output interval dt_s divides the
     steady window into 2*``steps_per_period`` samples for each of the whole highest natural
     periods that cover it (so it is at most that period/(2*``steps_per_period``), and doubling
-    the key halves it exactly), and the steps follow the events: every second sample and every
+    the key halves it exactly), and the steps follow the events: every third sample and every
     closed-form time at which the force jumps or kinks
-    (:func:`millvib.integrate.events.event_boundaries`) is a step boundary, so the coarse steps
-    are at most period/``steps_per_period``; while a roller is over a pit the steps are at most
+    (:func:`millvib.integrate.events.event_boundaries`) is a step boundary, and the coarse steps
+    are two per three samples (1.5 dt, at most period/(4/3*``steps_per_period``)); while a
+    roller is over a pit the steps are at most
     (pit passage)/``steps_per_event``, graded down to 1/8 of that next to the singular points
     of the inner pit's stiffness. The samples between boundaries come from RK4's continuous
     extension. ``refine`` splits every step into that many equal steps on the same output grid
@@ -192,7 +199,7 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
 
     With a user ``dt_s`` (or ``fixed_step``: the largest fixed step the rule allows, as used
     at variable speed) every step is dt_s and every step ends on a sample, so the rule asks
-    for at most period/(2*``steps_per_period``) and (pit passage)/``steps_per_event``. A user
+    for at most period/(2*``steps_per_period``) and (pit passage)/(2*``steps_per_event``). A user
     step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
     stability limit of the stiffest mode is refused.
     """
@@ -202,10 +209,10 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
         raise ValueError(f"refine = {refine!r}: must be an integer >= 1")
     events = event_times(params)
     period = events["highest natural period"]
-    per_period = SAMPLES_PER_STEP * settings.steps_per_period  # output samples a period
-    rule_steps = {
+    per_period = FIXED_FACTOR * settings.steps_per_period  # output samples a period
+    rule_steps = {  # the largest fixed step
         name: (T / per_period if name == "highest natural period"
-               else T / settings.steps_per_event)
+               else T / (FIXED_FACTOR * settings.steps_per_event))
         for name, T in events.items()
     }
     rule = min(rule_steps, key=lambda k: rule_steps[k])
@@ -252,9 +259,10 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
                            dt_rule_s=dt_rule, rule=rule)
         fine = {"coarse": dt}
     else:
-        fine = {name: rule_steps[name] for name in rule_steps if name != "highest natural period"}
-        fine["coarse"] = SAMPLES_PER_STEP * dt
-        knot_every = SAMPLES_PER_STEP
+        fine = {name: T / settings.steps_per_event for name, T in events.items()
+                if name != "highest natural period"}
+        fine["coarse"] = COARSE_SAMPLES / COARSE_STEPS * dt
+        knot_every = COARSE_SAMPLES
     try:  # a run the limits refuse anyway gets no boundaries (they could not be held)
         limits.check_run(n_steps, dt, n_steps * dt, settings.max_steps, settings.max_memory_mb)
     except MillvibError:
@@ -272,7 +280,8 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
                    dense_steps=built.dense_steps)
 
 
-__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "SAMPLES_PER_STEP", "SUBSTEP", "RunPlan",
+__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "COARSE_SAMPLES", "COARSE_STEPS",
+           "FIXED_FACTOR", "SUBSTEP", "RunPlan",
            "event_times", "plan_run"]
 
 

@@ -280,9 +280,18 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
                    dense_steps=built.dense_steps)
 
 
-__all__ = ["EVENT", "EVENT_NUDGE", "RK4_STABILITY", "COARSE_SAMPLES", "COARSE_STEPS",
-           "FIXED_FACTOR", "SUBSTEP", "RunPlan",
-           "event_times", "plan_run"]
+__all__ = [
+    "COARSE_SAMPLES",
+    "COARSE_STEPS",
+    "EVENT",
+    "EVENT_NUDGE",
+    "FIXED_FACTOR",
+    "RK4_STABILITY",
+    "SUBSTEP",
+    "RunPlan",
+    "event_times",
+    "plan_run",
+]
 
 
 def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWarning], str]]:

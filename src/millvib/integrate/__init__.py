@@ -3,8 +3,8 @@
 - :mod:`.plan`: the run plan (output grid and integration steps) and the resolution rule.
 - :mod:`.events`: closed-form event times of the bearing force at constant speed and the
   event-aligned step boundaries built on them.
-- :mod:`.rk4`: the classical RK4 tableau and the readable integrators (the reference), with a
-  fixed step or on step boundaries.
+- :mod:`.rk4`: the classical RK4 tableau with its continuous extension and the readable
+  integrators (the reference), with a fixed step or on step boundaries with dense output.
 - :mod:`.kernels`: the compiled engine's Python entry points (one run, batches, the bearing
   force at given (t, u)) and its documented deviations from the reference.
 - :mod:`.packing`: the model constants as one float64 vector (the ``P_*`` layout), the speed

@@ -15,8 +15,9 @@ makes them step boundaries, uses fine steps while a roller is over a pit, and tw
 three output intervals elsewhere (the samples between boundaries come from dense output).
 Next to a point where the inner pit's stiffness has an unbounded slope (an edge of eq. 8:
 K_j - K ~ sqrt(distance); the zero of L_e - y: K_j ~ distance^(8/9)) the steps grow from
-1/8 of the pit step (:data:`GRADE`), so that RK4 does not lose its order there. The contact switch max(delta, 0) of eq. (24) depends on the
-state, not on the angles alone, and has no closed-form time.
+1/8 of the pit step (:data:`GRADE`), so that RK4 does not lose its order there. The
+contact switch max(delta, 0) of eq. (24) depends on the state, not on the angles alone, and
+has no closed-form time.
 """
 
 from __future__ import annotations

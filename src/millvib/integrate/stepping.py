@@ -98,6 +98,8 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     part = np.zeros(LANES)
     n_touched = 0
     t_marked = math.nan
+    t_trig = math.nan
+    ct = st = 0.0
     n_stages = tab_b.size
     n_dense = tab_d.shape[1]
     kx = np.zeros((n_stages, 6))
@@ -142,9 +144,11 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
             if ti != t_marked:
                 n_touched = _marked(p, ws, touched, n_touched, ti, oc, os_)
                 t_marked = ti
-            fb = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * ti),
-                           math.sin(oc * ti), yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca,
-                           consistent)
+            if ti != t_trig:  # (stages 2 and 3 share their time)
+                ct, st = math.cos(oc * ti), math.sin(oc * ti)
+                t_trig = ti
+            fb = force_sum(so, co, kj, qj, rj, terms, part, ct, st, yi[1] - yi[2], to_mm, y0_ca,
+                           ca, p_0, rows_ca, consistent)
             if s == 0 and wanted and not nudge[i]:  # ---- a sample: the first stage's F_b
                 _record(kind, y, fb, full, states, force, first, n_win, x2w, a2w, m1, m2,
                         m3, k0, k1, k2, k3, c1, c2, c3)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -18,6 +19,7 @@ from millvib.simulate import (
     event_times,
     plan_run,
     run_many,
+    run_warnings,
     simulate,
 )
 
@@ -201,6 +203,19 @@ def test_user_step_coarser_than_the_rule_warns():
         plan = plan_run(params, SolverSettings(dt_s=1e-5, duration_s=0.02, settle_s=0.01))
     assert plan.dt_s == 1e-5
     assert plan.n_window == 1000
+
+
+def test_only_a_fixed_step_is_noted_as_coarser_than_the_rule():
+    """At 1000 r/min the output interval (period/40) is longer than the fixed-step rule's
+    passage/20, but event-aligned steps meet the rule over the pits by construction."""
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    settings = SolverSettings(duration_s=0.1, settle_s=0.04)
+    plan = plan_run(params, settings)
+    assert plan.boundaries is not None and plan.dt_s > plan.dt_rule_s
+    assert not any("resolution rule" in text for _, text in run_warnings(params, plan))
+    with pytest.warns(ResolutionWarning):
+        fixed = plan_run(params, dataclasses.replace(settings, dt_s=plan.dt_s))
+    assert any(kind is ResolutionWarning for kind, _ in run_warnings(params, fixed))
 
 
 def test_user_step_beyond_rk4_stability_is_refused():

@@ -296,7 +296,8 @@ __all__ = [
 
 def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWarning], str]]:
     """What makes the result of a run of ``params`` on ``plan`` doubtful, known before it
-    starts: a steady window shorter than one period of the slowest fault line, no preload."""
+    starts: a steady window shorter than one period of the slowest fault line, no preload, a
+    fixed step coarser than the resolution rule."""
     out: list[tuple[type[MillvibWarning], str]] = []
     name, f = slowest_fault_line(params)
     period = 1.0 / f
@@ -312,7 +313,8 @@ def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWa
                     "preload_y0_mm = preload_z0_mm = 0: the bearing carries no load, so the mill "
                     "stays at rest and the indicators are undefined; give a preload (the "
                     "default is preload_z0_mm = 0.02)"))
-    if plan.dt_s > plan.dt_rule_s * (1 + 1e-9):
+    # (event-aligned steps meet the rule by construction; their output interval is no step)
+    if plan.boundaries is None and plan.dt_s > plan.dt_rule_s * (1 + 1e-9):
         out.append((ResolutionWarning,
                     f"dt_s = {plan.dt_s:g} is coarser than the resolution rule "
                     f"({plan.dt_rule_s:.3g} s for the {plan.rule})"))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -18,6 +19,7 @@ from millvib.simulate import (
     event_times,
     plan_run,
     run_many,
+    run_warnings,
     simulate,
 )
 
@@ -43,7 +45,7 @@ def test_event_times_by_hand_at_1000_rpm():
 def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     params = Parameters().with_speed(1000.0)
     settings = SolverSettings(duration_s=0.045, settle_s=0.025)
-    rule = event_times(params)["outer pit passage"] / 20  # 20 steps per passage
+    rule = event_times(params)["outer pit passage"] / 20  # fixed: 2*steps_per_event a passage
     fixed = plan_run(params, settings, fixed_step=True)
     assert fixed.rule == "outer pit passage" and fixed.boundaries is None
     assert fixed.dt_rule_s == pytest.approx(rule, rel=1e-12)
@@ -54,18 +56,26 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert fixed.n_settle == round(0.025 / fixed.dt_s)
     assert fixed.n_steps == fixed.n_settle + fixed.n_window
     # Event-aligned default: the output interval follows the highest natural period (40
-    # steps a period), the steps over a pit the rule.
+    # samples a period: 2 * steps_per_period), the steps over a pit the rule.
     plan = plan_run(params, settings)
     assert plan.n_window == 40 * math.ceil(0.02 * F3_HZ)
     assert plan.window_s == pytest.approx(0.02, rel=1e-12)
     assert plan.n_steps == plan.n_settle + plan.n_window
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
     assert plan.boundaries is not None and plan.kinds is not None
-    samples = plan.boundaries[plan.kinds >= 0]
-    assert np.array_equal(plan.kinds[plan.kinds >= 0], np.arange(plan.n_steps + 1))
-    assert np.allclose(samples, np.arange(plan.n_steps + 1) * plan.dt_s, rtol=0, atol=1e-15)
+    assert plan.dense_samples is not None and plan.dense_steps is not None
+    # every sample is once either a boundary or inside a step (dense output)
+    on = plan.kinds[plan.kinds >= 0]
+    assert np.array_equal(np.sort(np.concatenate((on, plan.dense_samples))),
+                          np.arange(plan.n_steps + 1))
+    assert np.allclose(plan.boundaries[plan.kinds >= 0], on * plan.dt_s, rtol=0, atol=1e-15)
+    t_dense = plan.dense_samples * plan.dt_s
+    assert np.all(plan.boundaries[plan.dense_steps] < t_dense)
+    assert np.all(t_dense < plan.boundaries[plan.dense_steps + 1])
     steps = np.diff(plan.boundaries)
-    assert np.all(steps > 0) and np.max(steps) <= plan.dt_s * (1 + 1e-9)
+    # two coarse steps span three output intervals: less than period / steps_per_period (20)
+    assert np.all(steps > 0) and np.max(steps) <= 1.5 * plan.dt_s * (1 + 1e-9)
+    assert 1.5 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -89,12 +99,12 @@ def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
         assert 0 < t < plan.duration_s
         assert np.min(np.abs(tb - t)) < 1e-12 * max(1.0, t) + 1e-6 * plan.dt_s
     # over the outer pit (between a leading edge and the passage after it) the steps are at
-    # most the rule's 1/20 of the passage
+    # most 1/steps_per_event (10) of the passage
     passage = 2 * half / omega_c
     for t in t_edge:
-        inside = (tb[:-1] >= t) & (tb[1:] <= t + passage)
-        assert np.count_nonzero(inside) >= 20
-        assert np.max(np.diff(tb)[inside]) <= passage / 20 * (1 + 1e-9)
+        inside = (tb[:-1] >= t) & (tb[1:] <= t + passage + 1e-12)  # (rounding of the times)
+        assert np.count_nonzero(inside) >= 10
+        assert np.max(np.diff(tb)[inside]) <= passage / 10 * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("speed_rpm", [100.0, 1000.0, 2300.0])
@@ -104,8 +114,9 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
     b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
     assert a.boundaries is not None and b.boundaries is not None
-    # the step limits halve: the output interval off the pits, and min(output interval,
-    # passage / steps_per_event) over each pit (events still cut steps shorter in both plans)
+    # the step limits halve: 1.5 output intervals (< period / steps_per_period) off the pits,
+    # and min(that, passage / steps_per_event) over each pit (events and the grading next to
+    # the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
     events = event_times(params)
     assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
@@ -115,13 +126,53 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
         steps = np.diff(plan.boundaries)
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
-        assert np.max(steps) <= plan.dt_s * (1 + 1e-9)
-        assert plan.max_step_s == pytest.approx(plan.dt_s, rel=1e-9)
+        coarse = 1.5 * plan.dt_s
+        assert coarse <= events["highest natural period"] / per_event * (1 + 1e-9)
+        assert np.max(steps) <= coarse * (1 + 1e-9)
+        assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
         for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):
-            limit = min(plan.dt_s, events[name] / per_event)
+            limit = min(coarse, events[name] / per_event)
             assert np.max(steps[over]) <= limit * (1 + 1e-9)
-            if limit < plan.dt_s:
+            if limit < coarse:
                 assert np.max(steps[over]) > 0.5 * limit  # the limit is used, not undercut
+
+
+def test_an_event_on_a_sample_keeps_its_one_sided_stages():
+    """At 1600 r/min the default output interval is 1/27520 s and the inner pit centre enters
+    the load zone at (1.25 pi + 2 pi)/omega_s = 0.0609375 s = sample 1677 exactly (with the
+    default 0.3 s settling the window of 1.0 s holds 688 highest natural periods of 40
+    samples: dt = 1/(40*688) s); the sample is the step boundary there, marked as an event."""
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
+    plan = plan_run(params, SolverSettings(duration_s=1.3, settle_s=0.3))
+    assert plan.dt_s == pytest.approx(1.0 / (40 * 688), rel=1e-12)
+    t_entry = (1.25 * math.pi + 2 * math.pi) / (2 * math.pi * 1600.0 / 60.0)
+    k = round(t_entry / plan.dt_s)
+    assert k == 1677 and abs(k * plan.dt_s - t_entry) < 1e-15
+    assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
+    [i] = np.flatnonzero(plan.kinds == k)
+    assert plan.nudge[i]
+    assert plan.force_evaluations == (4 * plan.integration_steps + plan.dense_samples.size + 1
+                                      + int(np.count_nonzero(plan.nudge & (plan.kinds >= 0))))
+
+
+def test_steps_are_graded_next_to_the_inner_pit_edges():
+    """Where a roller enters the inner pit, K_j - K ~ sqrt(distance) (eq. 8), so the steps
+    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10)."""
+    from millvib.integrate.events import singular_points
+
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
+    assert plan.boundaries is not None
+    entries, exits = singular_points(params, plan.duration_s)
+    assert entries.size > 3 and exits.size > 3
+    h = min(1.5 * plan.dt_s, event_times(params)["inner pit passage"] / 10)
+    tb = plan.boundaries
+    for t in entries[:3]:
+        for frac in (0.0, 0.125, 0.25, 0.5):
+            assert np.min(np.abs(tb - (t + frac * h))) < 1e-6 * plan.dt_s
+    for t in exits[:3]:
+        for frac in (0.0, 0.125, 0.25, 0.5):
+            assert np.min(np.abs(tb - (t - frac * h))) < 1e-6 * plan.dt_s
 
 
 def test_refine_splits_every_step_on_the_same_output_grid():
@@ -152,6 +203,19 @@ def test_user_step_coarser_than_the_rule_warns():
         plan = plan_run(params, SolverSettings(dt_s=1e-5, duration_s=0.02, settle_s=0.01))
     assert plan.dt_s == 1e-5
     assert plan.n_window == 1000
+
+
+def test_only_a_fixed_step_is_noted_as_coarser_than_the_rule():
+    """At 1000 r/min the output interval (period/40) is longer than the fixed-step rule's
+    passage/20, but event-aligned steps meet the rule over the pits by construction."""
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    settings = SolverSettings(duration_s=0.1, settle_s=0.04)
+    plan = plan_run(params, settings)
+    assert plan.boundaries is not None and plan.dt_s > plan.dt_rule_s
+    assert not any("resolution rule" in text for _, text in run_warnings(params, plan))
+    with pytest.warns(ResolutionWarning):
+        fixed = plan_run(params, dataclasses.replace(settings, dt_s=plan.dt_s))
+    assert any(kind is ResolutionWarning for kind, _ in run_warnings(params, fixed))
 
 
 def test_user_step_beyond_rk4_stability_is_refused():

@@ -13,7 +13,21 @@ from millvib.cli.app import app, emit_json, one_line_warnings, out, progress_dis
 from millvib.errors import MillvibError
 
 if TYPE_CHECKING:
+    from millvib.reproduce.calibrate import CalibrationResult
     from millvib.sweep import SweepProgress
+
+#: Bounds of --calibration-budget [candidates].
+MIN_BUDGET, MAX_BUDGET = 2, 10_000
+
+
+def calibration_summary(res: CalibrationResult) -> dict[str, object]:
+    """The calibration part of the JSON summary."""
+    best = res.best
+    return {"profile": res.profile.name, "candidates": len(res.stages),
+            "wall_s": res.wall_s, "misfit_default": float(res.misfit[0]),
+            "misfit_best": float(res.misfit[best]),
+            "best": {u.key: float(v) for u, v in zip(res.unknowns, res.values[best],
+                                                      strict=True)}}
 
 
 @app.command()
@@ -24,10 +38,21 @@ def reproduce(
     backend: Annotated[str, typer.Option("--backend", help="fast or reference.")] = "fast",
     json: Annotated[bool, typer.Option(
         "--json", help="Print a machine-readable summary (files, verdict counts).")] = False,
+    calibrate: Annotated[bool, typer.Option(
+        "--calibrate", help="Also fit z0, y0 and the pit aspect a/b to the printed amplitudes "
+        "(about 10 minutes; with --quick about 2) and add a Calibration section.")] = False,
+    budget: Annotated[int | None, typer.Option(
+        "--calibration-budget", help="Candidates the calibration evaluates in all (default: "
+        "the profile's: 105, with --quick 96).")] = None,
 ) -> None:
     """Regenerate the paper's Figs. 2, 5-21 and a report with one row per claim."""
     if backend not in ("fast", "reference"):
         raise MillvibError(f"--backend = {backend!r}: allowed fast or reference")
+    if budget is not None and not calibrate:
+        raise MillvibError(f"--calibration-budget = {budget}: only with --calibrate")
+    if budget is not None and not MIN_BUDGET <= budget <= MAX_BUDGET:
+        raise MillvibError(f"--calibration-budget = {budget}: allowed {MIN_BUDGET} to "
+                           f"{MAX_BUDGET} candidates")
     if out_dir.exists() and not out_dir.is_dir():
         raise MillvibError(f"--out = {str(out_dir)!r}: exists and is not a folder")
     parent = out_dir.resolve().parent
@@ -49,7 +74,8 @@ def reproduce(
 
         with one_line_warnings():
             rep, md, page = run_reproduction(out_dir, quick=quick, backend=backend,
-                                             notify=display.note, progress=progress)
+                                             notify=display.note, progress=progress,
+                                             calibrate=calibrate, calibration_budget=budget)
     if json:
         summary: dict[str, object] = {
             "report_md": str(md), "report_html": str(page), "figures": len(rep.figures),
@@ -58,6 +84,8 @@ def reproduce(
             "verdicts": {v: sum(c.verdict == v for c in rep.claims)
                          for v in ("agree", "partly", "differ")},
         }
+        if rep.calibration is not None:
+            summary["calibration"] = calibration_summary(rep.calibration)
         emit_json(summary)
         return
     out.print(f"wrote {md} and {page} ({len(rep.figures)} figures) in "

@@ -36,7 +36,7 @@ from millvib.reproduce.verdicts import (
 from millvib.simulate import natural_frequencies
 
 
-def _amplitude(row: PaperValue, ctx: Context) -> tuple[float | None, dict[str, Any]]:
+def measured_amplitude(row: PaperValue, ctx: Context) -> tuple[float | None, dict[str, Any]]:
     """The amplitude [m] a "ratio" or "either" row measures, and what its statement needs."""
     if row.measure == "design_p2p":
         p2p = m.design_p2p(ctx.rep.sweeps["design"])
@@ -59,7 +59,7 @@ def _amplitude(row: PaperValue, ctx: Context) -> tuple[float | None, dict[str, A
 
 
 def _ratio(row: PaperValue, ctx: Context) -> list[Claim]:
-    ours, fill = _amplitude(row, ctx)
+    ours, fill = measured_amplitude(row, ctx)
     if fill.pop("skip", False):
         return []
     paper = row.value[0]
@@ -69,7 +69,7 @@ def _ratio(row: PaperValue, ctx: Context) -> list[Claim]:
 
 
 def _either(row: PaperValue, ctx: Context) -> list[Claim]:
-    ours, _ = _amplitude(row, ctx)
+    ours, _ = measured_amplitude(row, ctx)
     x = float("nan") if ours is None else ours
     texts = row.paper.split(" or ")
     which = texts[int(np.argmin([abs(np.log(x / v)) for v in row.value]))]

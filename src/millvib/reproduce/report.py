@@ -36,6 +36,27 @@ class Claim:
 
 
 @dataclass(frozen=True)
+class Table:
+    """A table of a report section: a header row and rows of cells (Markdown text)."""
+
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+@dataclass(frozen=True)
+class Section:
+    """A report section after the claims: a title (its anchor in lower case) and its blocks,
+    each a paragraph or a :class:`Table`."""
+
+    title: str
+    blocks: tuple[str | Table, ...]
+
+    @property
+    def anchor(self) -> str:
+        return re.sub(r"[^a-z0-9_-]", "-", self.title.lower())
+
+
+@dataclass(frozen=True)
 class FigureEntry:
     """A figure file of the report with its caption."""
 
@@ -115,13 +136,15 @@ def _md_cell(text: str) -> str:
 
 def render_markdown(title: str, intro: str, claims: Sequence[Claim],
                     figures: Sequence[FigureEntry], version: str = "",
-                    parameters: Mapping[str, Any] | None = None) -> str:
+                    parameters: Mapping[str, Any] | None = None,
+                    sections: Sequence[Section] = ()) -> str:
     """The report as Markdown."""
     parameters = parameters or {}
     lines = [f"# {title}", ""]
     if version:
         lines += [f"millvib {version}.", ""]
     lines += [intro, "", summary_line(claims), "", "Contents: [claims](#claims)"
+              + "".join(f", [{x.title.lower()}](#{x.anchor})" for x in sections)
               + (", [parameters](#parameters)" if parameters else "") + ", [figures](#figures)",
               "", "## Claims", "",
               "| # | where | claim | paper | millvib | verdict | reason |",
@@ -129,6 +152,15 @@ def render_markdown(title: str, intro: str, claims: Sequence[Claim],
     for i, c in enumerate(claims, start=1):
         lines.append("| " + " | ".join(_md_cell(x) for x in (
             str(i), c.figure, c.statement, c.paper, c.ours, c.verdict, c.reason)) + " |")
+    for x in sections:
+        lines += ["", f"## {x.title}"]
+        for block in x.blocks:
+            if isinstance(block, Table):
+                lines += ["", "| " + " | ".join(map(_md_cell, block.header)) + " |",
+                          "|" + "---|" * len(block.header)]
+                lines += ["| " + " | ".join(map(_md_cell, r)) + " |" for r in block.rows]
+            else:
+                lines += ["", block]
     if parameters:
         lines += ["", "## Parameters", "", "| key | value |", "|---|---|"]
         lines += [f"| `{k}` | {_md_cell(_value(v))} |" for k, v in parameters.items()]
@@ -166,7 +198,8 @@ _COLOURS = {"agree": "#d8f0d8", "partly": "#f6edc8", "differ": "#f4d3d3"}
 
 def render_html(title: str, intro: str, claims: Sequence[Claim],
                 figures: Sequence[FigureEntry], version: str = "",
-                parameters: Mapping[str, Any] | None = None) -> str:
+                parameters: Mapping[str, Any] | None = None,
+                sections: Sequence[Section] = ()) -> str:
     """The report as one HTML page (figures linked, not embedded)."""
     e, t = html.escape, inline_html
     parameters = parameters or {}
@@ -180,6 +213,7 @@ def render_html(title: str, intro: str, claims: Sequence[Claim],
             f"<td>{where}</td><td>{t(c.statement)}</td><td>{t(c.paper)}</td>"
             f"<td>{t(c.ours)}</td><td>{e(c.verdict)}</td><td>{t(c.reason)}</td></tr>")
     toc = ['<li><a href="#claims">Claims</a></li>']
+    toc += [f'<li><a href="#{e(x.anchor)}">{e(x.title)}</a></li>' for x in sections]
     if parameters:
         toc.append('<li><a href="#parameters">Parameters</a></li>')
     toc.append('<li><a href="#figures">Figures</a><ul>' + "".join(
@@ -195,6 +229,7 @@ def render_html(title: str, intro: str, claims: Sequence[Claim],
     params_section = ('<h2 id="parameters">Parameters</h2><table><tr><th>key</th>'
                       f"<th>value</th></tr>\n{params}\n</table>" if parameters else "")
     rows_html = "\n".join(rows)
+    extra = "\n".join(_section_html(x) for x in sections)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{e(title)}</title>
 <style>body{{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em}}
@@ -208,6 +243,7 @@ font-size:90%}}figure{{margin:2em 0}}code{{background:#f2f2f2;padding:0 2px}}</s
 <th>millvib</th><th>verdict</th><th>reason</th></tr>
 {rows_html}
 </table>
+{extra}
 {params_section}
 <h2 id="figures">Figures</h2>
 {figs}
@@ -215,12 +251,27 @@ font-size:90%}}figure{{margin:2em 0}}code{{background:#f2f2f2;padding:0 2px}}</s
 """
 
 
+def _section_html(x: Section) -> str:
+    t = inline_html
+    parts = [f'<h2 id="{html.escape(x.anchor)}">{html.escape(x.title)}</h2>']
+    for block in x.blocks:
+        if isinstance(block, Table):
+            head = "".join(f"<th>{t(h)}</th>" for h in block.header)
+            body = "".join("<tr>" + "".join(f"<td>{t(c)}</td>" for c in r) + "</tr>\n"
+                           for r in block.rows)
+            parts.append(f"<table><tr>{head}</tr>\n{body}</table>")
+        else:
+            parts.append(f"<p>{t(block)}</p>")
+    return "\n".join(parts)
+
+
 def write_report(out_dir: Path, title: str, intro: str, claims: Sequence[Claim],
                  figures: Sequence[FigureEntry], version: str = "",
-                 parameters: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
+                 parameters: Mapping[str, Any] | None = None,
+                 sections: Sequence[Section] = ()) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir`` (each atomically)."""
     md = write_text(out_dir / "report.md", render_markdown(title, intro, claims, figures,
-                                                           version, parameters))
+                                                           version, parameters, sections))
     page = write_text(out_dir / "report.html", render_html(title, intro, claims, figures,
-                                                           version, parameters))
+                                                           version, parameters, sections))
     return md, page

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -61,3 +62,6 @@ class Reproduction:
     figures: list[tuple[str, str]] = field(default_factory=list)  #: (relative path, caption)
     timings: dict[str, float] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)  #: the report's rows
+    #: the calibration's result (:class:`millvib.reproduce.calibrate.CalibrationResult`),
+    #: None unless it ran
+    calibration: Any = None

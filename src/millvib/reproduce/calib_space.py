@@ -1,0 +1,147 @@
+"""What the calibration fits and how finely: the unknowns (the values the paper does not give),
+their search box, and the calibration profiles.
+
+The unknowns are the axial and horizontal initial contact deformations z0 and y0 of eq. (20),
+the axis ratio a/b of the elliptical inner pit (each preset keeps its Table 3 area S), and,
+optionally, the number of roller rows acting in parallel. The search works in the unit cube:
+z0 and a/b are mapped logarithmically (a factor matters, not a difference), y0 linearly
+(its range contains 0, the default), the rows logarithmically and rounded.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from millvib.errors import MillvibError
+from millvib.parameters import CompoundFault, Parameters, preset_sizes
+
+Array = NDArray[np.float64]
+
+#: The keys of the unknowns, with their units for the report.
+UNITS = {"preload_z0_mm": "mm", "preload_y0_mm": "mm", "inner_aspect": "", "rows": ""}
+#: The largest inner pit of the presets (de6, in6): its area S = pi*a*b [mm^2].
+LARGEST_PIT_MM2 = math.pi * math.prod(preset_sizes("de6")[1:])  # type: ignore[index]
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """One unknown: its key, its search bounds [its unit] and how the unit interval maps
+    onto them."""
+
+    key: str
+    lo: float
+    hi: float
+    log: bool = False
+    integer: bool = False
+
+    def value(self, u: float) -> float:
+        """The value at ``u`` in [0, 1]."""
+        u = min(max(float(u), 0.0), 1.0)
+        v = (math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
+             if self.log else self.lo + u * (self.hi - self.lo))
+        return float(round(v)) if self.integer else v
+
+    def unit(self, v: float) -> float:
+        """The unit-interval coordinate of the value ``v``."""
+        if self.log:
+            return (math.log(v) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
+        return (v - self.lo) / (self.hi - self.lo)
+
+
+def largest_aspect(params: Parameters) -> float:
+    """The largest a/b for which the largest preset pit still fits the roller (2a <= Le)."""
+    half = params.bearing.roller_length_mm / 2.0
+    return math.pi * half * half / LARGEST_PIT_MM2
+
+
+def default_unknowns(params: Parameters, rows: bool = False) -> tuple[Unknown, ...]:
+    """The search box: z0 from 0.002 to 0.2 mm (a decade either side of the default 0.02
+    mm), y0 from -0.05 to 0.05 mm, a/b from 0.25 to the largest that fits the roller and,
+    with ``rows``, 2 to 16 rows."""
+    box = [Unknown("preload_z0_mm", 0.002, 0.2, log=True),
+           Unknown("preload_y0_mm", -0.05, 0.05),
+           Unknown("inner_aspect", 0.25, largest_aspect(params) * (1 - 1e-9), log=True)]
+    if rows:
+        box.append(Unknown("rows", 2, 16, log=True, integer=True))
+    return tuple(box)
+
+
+def default_values(params: Parameters, keys: Sequence[str]) -> list[float]:
+    """The values of the unknowns in ``params`` (a/b of the presets: 2.5/3.5)."""
+    f = CompoundFault.preset("de1")
+    found = {"preload_z0_mm": params.operation.preload_z0_mm,
+             "preload_y0_mm": params.operation.preload_y0_mm,
+             "inner_aspect": f.inner_axial_mm / f.inner_circumferential_mm,
+             "rows": float(params.bearing.rows)}
+    return [float(found[k]) for k in keys]
+
+
+def with_unknowns(params: Parameters, keys: Sequence[str], values: Sequence[float] | Array
+                  ) -> tuple[Parameters, float]:
+    """``params`` with the preloads and rows set, and the pit aspect a/b to apply to the
+    presets (see :func:`fault`)."""
+    op, bearing = params.operation, params.bearing
+    aspect = default_values(params, ["inner_aspect"])[0]
+    for key, v in zip(keys, values, strict=True):
+        if key == "preload_z0_mm":
+            op = dataclasses.replace(op, preload_z0_mm=float(v))
+        elif key == "preload_y0_mm":
+            op = dataclasses.replace(op, preload_y0_mm=float(v))
+        elif key == "rows":
+            bearing = dataclasses.replace(bearing, rows=round(v))
+        elif key == "inner_aspect":
+            aspect = float(v)
+        else:
+            raise MillvibError(f"calibration unknown {key!r}: allowed {', '.join(UNITS)}")
+    return dataclasses.replace(params, operation=op, bearing=bearing), aspect
+
+
+def fault(preset: str, aspect: float) -> CompoundFault:
+    """A preset with its inner pit of the same area S reshaped to the axis ratio a/b."""
+    f = CompoundFault.preset(preset)
+    if math.isclose(aspect, f.inner_axial_mm / f.inner_circumferential_mm, rel_tol=1e-12):
+        return f
+    return CompoundFault.from_area(f.outer_width_mm, f.inner_area_mm2, aspect)
+
+
+@dataclass(frozen=True)
+class CalibrationProfile:
+    """How much the calibration spends: the Sobol design's size, the evaluations of the
+    local polish, the steady window and settling time of the runs at the resonances, and the
+    relative speed offsets around each crossing at which the resonance is sampled."""
+
+    name: str
+    sobol_points: int  #: a power of 2
+    polish_evals: int
+    window_s: float
+    settle_s: float
+    offsets: tuple[float, ...]
+    seed: int = 0
+
+    @property
+    def budget(self) -> int:
+        """Candidates in all: the defaults, the design and the polish."""
+        return 1 + self.sobol_points + self.polish_evals
+
+    def with_budget(self, budget: int) -> CalibrationProfile:
+        """The profile cut (or extended) to ``budget`` candidates in all: six tenths of the
+        rest after the defaults (rounded down to a power of 2) for the design, the rest for
+        the polish."""
+        if budget < 2:
+            raise MillvibError(f"calibration budget = {budget}: allowed >= 2 candidates")
+        rest = budget - 1
+        design = 2 ** max(0, math.floor(math.log2(max(1.0, 0.6 * rest))))
+        return dataclasses.replace(self, sobol_points=min(design, rest),
+                                   polish_evals=rest - min(design, rest))
+
+
+QUICK_CALIBRATION = CalibrationProfile("quick", sobol_points=64, polish_evals=31,
+                                       window_s=0.5, settle_s=0.2, offsets=(0.0,))
+FULL_CALIBRATION = CalibrationProfile("full", sobol_points=64, polish_evals=40,
+                                      window_s=1.0, settle_s=0.3, offsets=(-0.01, 0.0, 0.01))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -74,3 +75,26 @@ def test_rerun_reuses_finished_sweeps(report: Path, capsys: pytest.CaptureFixtur
     capsys.readouterr()
     assert main(["reproduce", "--quick", "--out", str(report)]) == 0
     assert "waterfall_de6: reusing" in capsys.readouterr().err
+
+
+def test_calibrate_adds_its_section(report: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # The smallest budget: the defaults and one design point (plus the z0 line).
+    capsys.readouterr()
+    assert main(["reproduce", "--quick", "--out", str(report), "--calibrate",
+                 "--calibration-budget", "3", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    cal = summary["calibration"]
+    assert cal["profile"] == "quick" and cal["candidates"] >= 3
+    assert set(cal["best"]) == {"preload_z0_mm", "preload_y0_mm", "inner_aspect"}
+    assert cal["misfit_best"] <= cal["misfit_default"]
+    md = (report / "report.md").read_text()
+    section = md.split("\n## Calibration\n")[1].split("\n## ")[0]
+    for words in ("| z0 (axial initial deformation) | 0.02 mm |", "Misfit at the defaults",
+                  "The defaults are kept unchanged", "| fig11-f1: S = 315 pi",
+                  "Claims that no setting in the searched box reproduces",
+                  "| fig11-f2 / fig11-f1 | 0.772 |", "Natural frequency ratio f2/f1"):
+        assert words in section, words
+    assert 'id="calibration"' in (report / "report.html").read_text()
+    assert (report / "data" / "calibration_quick.nc").exists()
+    # The claims table is the same as without the calibration.
+    assert len(claim_rows(md)) == len(PAPER_CLAIMS)

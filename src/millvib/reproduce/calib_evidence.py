@@ -83,6 +83,8 @@ class RatioEvidence:
     best: float
     lo: float
     hi: float
+    line_lo: float  #: range along the z0 line (NaN without one)
+    line_hi: float
 
     @property
     def reachable(self) -> bool:
@@ -103,8 +105,13 @@ def ratio_evidence(res: CalibrationResult) -> list[RatioEvidence]:
         if ok.size == 0:
             continue
         paper = res.targets[index[num]][0] / res.targets[index[den]][0]
+        on_line = np.array([s == "z0-line" for s in res.stages])
+        line = q[on_line & np.isfinite(q) & (q > 0)]
+        nan = float("nan")
         out.append(RatioEvidence(num, den, paper, float(q[0]), float(q[res.best]),
-                                 float(ok.min()), float(ok.max())))
+                                 float(ok.min()), float(ok.max()),
+                                 float(line.min()) if line.size else nan,
+                                 float(line.max()) if line.size else nan))
     return out
 
 

@@ -54,7 +54,7 @@ def _factor(misfit: float) -> str:
 def calibration_section(res: CalibrationResult) -> Section:
     """The section, with the defaults kept (the report says why)."""
     b, p = res.best, res.profile
-    stages = {s: res.stages.count(s) for s in ("sobol", "polish")}
+    stages = {s: res.stages.count(s) for s in ("sobol", "polish", "z0-line")}
     intro = (
         f"The calibration ({p.name} profile) fits the unknowns to the {len(res.keys)} printed "
         "amplitudes of Figs. 11-19 and 21. The misfit of a candidate is the root mean square"
@@ -66,7 +66,8 @@ def calibration_section(res: CalibrationResult) -> Section:
         f"{p.window_s:g} s steady window, and the de1 design at Z = 35, 37, 46 and "
         f"{cr.DESIGN_ANGLE_DEG:g} deg; the claims are measured on them by the report's own "
         f"code. Candidates: {len(res.stages)} (the defaults, {stages['sobol']} of a Sobol "
-        f"design, {stages['polish']} of a least-squares polish); wall time "
+        f"design, {stages['z0-line']} on a line of z0 alone, {stages['polish']} of a "
+        "least-squares polish from the best of these); wall time "
         f"{res.wall_s:.0f} s" + (f", {res.reused} taken from an earlier run" if res.reused
                                 else "") + ".")
     ranges = res.ranges()
@@ -119,15 +120,25 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
              _num(r.best), f"{_num(r.lo)} to {_num(r.hi)}",
              "yes" if r.agrees_somewhere else "no") for r in ranges))]
     ev = ratio_evidence(res)
-    out += ["Ratios of printed amplitudes: the unknowns scale both amplitudes of a ratio "
-            "alike, so a ratio moves little; where the paper's ratio lies outside the range "
-            "over all candidates (by more than 25 %), no setting of the unknowns gives the "
-            "paper's shape and the two claims cannot both agree:",
-            Table(("ratio", "paper", "default", "best fit", "over all candidates",
-                   "reachable"), tuple(
-                (f"{e.numerator} / {e.denominator}", _num(e.paper), _num(e.default),
-                 _num(e.best), f"{_num(e.lo)} to {_num(e.hi)}",
-                 "yes" if e.reachable else "no") for e in ev))]
+    line = [i for i, s in enumerate(res.stages) if s == "z0-line"]
+    names = [u.key for u in res.unknowns]
+    z0 = ([float(res.values[i][names.index("preload_z0_mm")]) for i in line]
+          if "preload_z0_mm" in names else [])
+    out += [
+        "Ratios of printed amplitudes. A preload that scales every amplitude alike leaves "
+        "their ratios where they are: the z0 line"
+        + (f" (z0 from {_num(min(z0))} to {_num(max(z0))} mm, the other unknowns at their "
+           "defaults)" if z0 else " (not run)")
+        + " shows how little z0 alone moves each ratio, the range over all candidates how "
+        "far the unknowns together move it. A paper ratio outside the latter (by more than "
+        "25 %) is a shape no setting of the unknowns gives; the two claims cannot both "
+        "agree:",
+        Table(("ratio", "paper", "default", "best fit", "along the z0 line",
+               "over all candidates", "reachable"), tuple(
+            (f"{e.numerator} / {e.denominator}", _num(e.paper), _num(e.default),
+             _num(e.best), f"{_num(e.line_lo)} to {_num(e.line_hi)}",
+             f"{_num(e.lo)} to {_num(e.hi)}", "yes" if e.reachable else "no")
+            for e in ev))]
     fr = frequency_ratio(res)
     q = res.natural_hz[:, 1] / res.natural_hz[:, 0]
     out.append(

@@ -107,14 +107,16 @@ def fault(preset: str, aspect: float) -> CompoundFault:
     f = CompoundFault.preset(preset)
     if math.isclose(aspect, f.inner_axial_mm / f.inner_circumferential_mm, rel_tol=1e-12):
         return f
-    return CompoundFault.from_area(f.outer_width_mm, f.inner_area_mm2, aspect)
+    return CompoundFault.from_area(f.outer_width_mm, f.inner_area_mm2, aspect,
+                                   label=f"{preset}, a/b {aspect:.3g}")
 
 
 @dataclass(frozen=True)
 class CalibrationProfile:
     """How much the calibration spends: the Sobol design's size, the evaluations of the
-    local polish, the steady window and settling time of the runs at the resonances, and the
-    relative speed offsets around each crossing at which the resonance is sampled."""
+    local polish, the steady window and settling time of the runs at the resonances, the
+    relative speed offsets around each crossing at which the resonance is sampled, and the
+    points of the z0 line."""
 
     name: str
     sobol_points: int  #: a power of 2
@@ -123,6 +125,9 @@ class CalibrationProfile:
     settle_s: float
     offsets: tuple[float, ...]
     seed: int = 0
+    #: z0 values (log-spaced over its interval, the other unknowns at their defaults) run
+    #: besides the budget: how z0 alone scales the amplitudes
+    z0_line: int = 5
 
     @property
     def budget(self) -> int:

@@ -28,7 +28,7 @@ import scipy.optimize
 import xarray as xr
 from scipy.stats import qmc
 
-from millvib.io import read_dataset, write_dataset
+from millvib.io import provenance_attrs, read_dataset, write_dataset
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calib_space import (
@@ -140,7 +140,8 @@ class Calibrator:
             values = [np.array([x.value(v) for x, v in zip(self.unknowns, u, strict=True)])
                       for u in units]
         new = [i for i, u in enumerate(units) if self._key(u) not in self._cache]
-        if len(self.stages) + len(new) > self.profile.budget:
+        spent = sum(s != "z0-line" for s in self.stages)
+        if stage != "z0-line" and spent + len(new) > self.profile.budget:
             raise _BudgetSpentError
         for start in range(0, len(new), BATCH):
             part = new[start:start + BATCH]
@@ -161,7 +162,8 @@ class Calibrator:
                 self.stages.append(stage)
             if todo:
                 self._save()
-                self.notify(f"calibration ({self.profile.name}): {len(self.stages)}/"
+                done = sum(s != "z0-line" for s in self.stages)
+                self.notify(f"calibration ({self.profile.name}): {done}/"
                             f"{self.profile.budget} candidates, best rms log-ratio "
                             f"{min(self.misfits()):.3f}")
         return [self.residuals(self._cache[self._key(u)]) for u in units]
@@ -206,8 +208,9 @@ class Calibrator:
              "misfit": (("candidate",), np.array(self.misfits()))},
             coords={"unknown": list(self.keys), "claim": [r.key for r in cr.CALIBRATED],
                     "mode": ["f1", "f2"]},
-            attrs={"calibration_digest": self.digest(), "profile": self.profile.name,
-                   "stages": ",".join(self.stages)})
+            attrs={**provenance_attrs(self.base, self.settings),
+                   "millvib_kind": "calibration", "calibration_digest": self.digest(),
+                   "profile": self.profile.name, "stages": ",".join(self.stages)})
         write_dataset(ds, self.store)
 
     # -- search -------------------------------------------------------------------------
@@ -221,10 +224,18 @@ class Calibrator:
         m = max(0, math.floor(math.log2(max(1, self.profile.sobol_points))))
         design = qmc.Sobol(d, scramble=True, seed=self.profile.seed).random_base2(m)
         self.run(list(design[: self.profile.sobol_points]), "sobol")
+        if "preload_z0_mm" in self.keys and self.profile.z0_line > 1:
+            j = self.keys.index("preload_z0_mm")
+            line = [unit0.copy() for _ in range(self.profile.z0_line)]
+            for k, u in enumerate(line):
+                u[j] = k / (self.profile.z0_line - 1)
+            self.run(line, "z0-line",
+                     [np.where(np.arange(d) == j, self.unknowns[j].value(u[j]), default)
+                      for u in line])
         free = [j for j, u in enumerate(self.unknowns) if not u.integer]
         if not free or self.profile.polish_evals < len(free) + 1:
             return
-        start = self.units[int(np.nanargmin(self.misfits()))]
+        start = self.units[int(np.nanargmin(self.misfits()))].copy()
 
         def full(x: np.ndarray) -> np.ndarray:
             u = start.copy()

@@ -1,0 +1,93 @@
+"""The calibration stage: it recovers known unknowns from amplitudes the model gave at them,
+keeps its candidates for a rerun, and its bad inputs end as one line."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from millvib.cli import main
+from millvib.parameters import Parameters, SolverSettings
+from millvib.reproduce import calib_runs as cr
+from millvib.reproduce.calib_space import (
+    QUICK_CALIBRATION,
+    CalibrationProfile,
+    Unknown,
+    with_unknowns,
+)
+from millvib.reproduce.calibrate import calibrate
+
+#: A small profile: short windows, one speed per crossing, 8 design points and a polish.
+TINY = CalibrationProfile("tiny", sobol_points=8, polish_evals=15, window_s=0.3, settle_s=0.2,
+                          offsets=(0.0,))
+#: The values the synthetic "paper" amplitudes are made at (defaults: z0 0.02 mm, a/b
+#: 2.5/3.5); y0 stays at its default 0 (with a horizontal preload the amplitudes change by
+#: factors within a few per cent of y0, too sharp a valley for a test-sized budget).
+TRUTH = {"preload_z0_mm": 0.008, "inner_aspect": 0.5}
+BOX = (Unknown("preload_z0_mm", 0.002, 0.05, log=True),
+       Unknown("inner_aspect", 0.3, 0.82, log=True))
+
+
+def _synthetic_targets(keys: tuple[str, ...], values: list[float]) -> dict[str, tuple[float]]:
+    base, aspect = with_unknowns(Parameters(), keys, values)
+    ctx = cr.evaluate([cr.Candidate(base, aspect)], SolverSettings(), TINY)[0]
+    assert ctx is not None
+    amplitudes = cr.model_values(ctx)
+    assert np.all(np.isfinite(amplitudes))
+    return {r.key: (float(a),) for r, a in zip(cr.CALIBRATED, amplitudes, strict=True)}
+
+
+def test_recovers_a_known_preload_and_pit_aspect(tmp_path: Path) -> None:
+    keys = tuple(TRUTH)
+    targets = _synthetic_targets(keys, list(TRUTH.values()))
+    store = tmp_path / "calibration_tiny.nc"
+    res = calibrate(Parameters(), SolverSettings(), TINY, store=store, unknowns=BOX,
+                    targets=targets, judge=False)
+    best = dict(zip(keys, res.values[res.best], strict=True))
+    # Within 5 % each (the box spans a factor 25 in z0 and 2.7 in a/b).
+    for key, truth in TRUTH.items():
+        assert math.isclose(best[key], truth, rel_tol=0.05), best
+    assert res.misfit[res.best] < 0.05 < res.misfit[0]
+    assert res.stages[0] == "default" and "polish" in res.stages
+    # A rerun asks for the same candidates and takes them all from the store.
+    again = calibrate(Parameters(), SolverSettings(), TINY, store=store, unknowns=BOX,
+                      targets=targets, judge=False)
+    assert again.reused == len(again.stages) == len(res.stages)
+    np.testing.assert_array_equal(again.values, res.values)
+
+
+def test_budget_splits_between_design_and_polish() -> None:
+    p = QUICK_CALIBRATION.with_budget(20)
+    assert (p.sobol_points, p.polish_evals, p.budget) == (8, 11, 20)
+    assert QUICK_CALIBRATION.with_budget(2).budget == 2
+
+
+def test_the_search_box_keeps_every_pit_on_the_roller() -> None:
+    from millvib.parameters import CompoundFault
+    from millvib.reproduce.calib_space import default_unknowns, fault
+
+    aspect = next(u for u in default_unknowns(Parameters()) if u.key == "inner_aspect")
+    # de6: a*b = 875 mm^2, 2a <= 53.64 mm: a/b <= 26.82^2/875 = 0.822
+    assert aspect.hi == pytest.approx(26.82 ** 2 / 875, rel=1e-6)
+    wide = fault("de6", aspect.hi)
+    assert 2 * wide.inner_axial_mm <= Parameters().bearing.roller_length_mm
+    assert wide.inner_area_mm2 == pytest.approx(CompoundFault.preset("de6").inner_area_mm2)
+
+
+@pytest.mark.parametrize(("args", "named"), [
+    (["--calibration-budget", "5"], "only with --calibrate"),
+    (["--calibrate", "--calibration-budget", "1"], "allowed 2 to"),
+    (["--calibrate", "--calibration-budget", "-3"], "allowed 2 to"),
+])
+def test_bad_calibration_flags_exit_2_with_one_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], named: str
+) -> None:
+    code = main(["reproduce", "--quick", "--out", str(tmp_path / "r"), *args])
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "--calibration-budget" in lines[0] and named in lines[0], err
+    assert not (tmp_path / "r").exists()

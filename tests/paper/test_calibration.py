@@ -91,3 +91,16 @@ def test_bad_calibration_flags_exit_2_with_one_line(
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "--calibration-budget" in lines[0] and named in lines[0], err
     assert not (tmp_path / "r").exists()
+
+
+def test_rows_are_an_optional_integer_unknown() -> None:
+    from millvib.reproduce.calib_space import default_unknowns
+
+    box = default_unknowns(Parameters(), rows=True)
+    rows = box[-1]
+    assert rows.key == "rows" and rows.integer
+    assert (rows.value(0.0), rows.value(1.0)) == (2.0, 16.0)
+    assert rows.value(0.5) == 6.0  # log midpoint sqrt(2*16) = 5.66, rounded
+    base, aspect = with_unknowns(Parameters(), ["rows", "inner_aspect"], [4.0, 0.5])
+    assert base.bearing.rows == 4 and aspect == 0.5
+    assert "rows" not in [u.key for u in default_unknowns(Parameters())]

@@ -43,7 +43,7 @@ def reproduce(
         "(about 10 minutes; with --quick about 2) and add a Calibration section.")] = False,
     budget: Annotated[int | None, typer.Option(
         "--calibration-budget", help="Candidates the calibration evaluates in all (default: "
-        "the profile's: 105, with --quick 96).")] = None,
+        "the profile's: 176, with --quick 96).")] = None,
 ) -> None:
     """Regenerate the paper's Figs. 2, 5-21 and a report with one row per claim."""
     if backend not in ("fast", "reference"):

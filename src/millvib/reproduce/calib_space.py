@@ -148,5 +148,5 @@ class CalibrationProfile:
 
 QUICK_CALIBRATION = CalibrationProfile("quick", sobol_points=64, polish_evals=31,
                                        window_s=0.5, settle_s=0.2, offsets=(0.0,))
-FULL_CALIBRATION = CalibrationProfile("full", sobol_points=64, polish_evals=40,
+FULL_CALIBRATION = CalibrationProfile("full", sobol_points=128, polish_evals=47,
                                       window_s=1.0, settle_s=0.3, offsets=(-0.01, 0.0, 0.01))

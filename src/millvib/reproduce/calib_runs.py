@@ -154,6 +154,7 @@ def context(c: Candidate, settings: SolverSettings, sweeps: dict[str, xr.Dataset
     from millvib.reproduce.results import QUICK
 
     f1, f2, _ = natural_frequencies(c.base)
+    # the rules read the base parameters and the sweeps; the profile is only a placeholder
     rep = Reproduction(out_dir=Path("."), profile=QUICK, base=c.base, settings=settings,
                        sweeps=sweeps)
     return Context(rep, modes={"f1": float(f1), "f2": float(f2)})

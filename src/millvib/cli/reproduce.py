@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -73,9 +73,13 @@ def reproduce(
             return on_sweep
 
         with one_line_warnings():
+            # the calibration's keywords only when asked for (a stand-in pipeline in the
+            # tests takes the plain ones)
+            extra: dict[str, Any] = ({"calibrate": True, "calibration_budget": budget}
+                                     if calibrate else {})
             rep, md, page = run_reproduction(out_dir, quick=quick, backend=backend,
                                              notify=display.note, progress=progress,
-                                             calibrate=calibrate, calibration_budget=budget)
+                                             **extra)
     if json:
         summary: dict[str, object] = {
             "report_md": str(md), "report_html": str(page), "figures": len(rep.figures),
@@ -84,8 +88,9 @@ def reproduce(
             "verdicts": {v: sum(c.verdict == v for c in rep.claims)
                          for v in ("agree", "partly", "differ")},
         }
-        if rep.calibration is not None:
-            summary["calibration"] = calibration_summary(rep.calibration)
+        calibration = getattr(rep, "calibration", None)
+        if calibration is not None:
+            summary["calibration"] = calibration_summary(calibration)
         emit_json(summary)
         return
     out.print(f"wrote {md} and {page} ({len(rep.figures)} figures) in "

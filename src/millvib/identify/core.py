@@ -33,7 +33,7 @@ from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
 from millvib.identify.space import apply, make_space
-from millvib.identify.uncertainty import assess, feature_noise
+from millvib.identify.uncertainty import POOR_FIT_PFA, assess, feature_noise, poor_fit_limit
 from millvib.parameters import Parameters, SolverSettings
 
 DEFAULT_BUDGET = 300
@@ -42,8 +42,6 @@ MAX_BUDGET = 100_000
 #: Fit window: this many times the shortest window the analysis accepts.
 WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
-#: A best misfit per feature this many times the noise means the model misses the recording.
-POOR_FIT = 10.0
 #: Highest frequency of the fit's demodulation band, as a fraction of the sampling rate.
 BAND_TOP = 0.4
 #: Step of the discretisation check, relative to the fit's step.
@@ -150,7 +148,7 @@ def identify(
     names_f = ft.feature_names(window_results[0])
     levels = np.median([ft.detection_levels(r) for r in window_results], axis=0)
     wf = np.array([ft.feature_vector(r, levels, names_f) for r in window_results])
-    target, sigma, measured = feature_noise(wf)
+    target, sigma, measured, expected = feature_noise(wf)
     if not measured:
         notes.append(f"the recording holds only one fit window ({n / rec.fs_hz:.3g} s): the "
                      f"noise of its features could not be measured, a level of "
@@ -173,7 +171,9 @@ def identify(
                              min(reserve + ev.left, PHASES + 1) - 1)
     if phases is not None and len(phases) >= 2 and np.all(np.isfinite(phases)):
         # the candidate is one realisation (window phase, noise): its own scatter adds in
-        new = np.sqrt(ev.sigma ** 2 + phases.var(axis=0, ddof=1))
+        own = phases.var(axis=0, ddof=1)
+        new = np.sqrt(ev.sigma ** 2 + own)
+        expected = expected + own
         if jac is not None:
             jac = jac * (ev.sigma / new)[:, None]
         ev.sigma = new
@@ -182,12 +182,15 @@ def identify(
     best_theta = ev.thetas[unc.best]
     estimate = {k: {"value": float(best_theta[i]), "low": float(unc.low[i]),
                     "high": float(unc.high[i])} for i, k in enumerate(space.keys)}
-    per = unc.misfit / max(unc.dof, 1)
-    if per > POOR_FIT:
-        notes.append(f"the best fit misses the recording: misfit {per:.3g} times the noise "
-                     f"per feature; the model with these free parameters and bounds does not "
-                     f"explain it (wrong {nm['speed']}, another bearing or mill, or a fault "
-                     f"outside {nm['bounds']})")
+    limit = poor_fit_limit(expected, ev.sigma, unc.dof)
+    if unc.misfit > limit:
+        notes.append(f"the best fit misses the recording: misfit {unc.misfit:.3g}, above the "
+                     f"{limit:.3g} that the recording's noise reaches with probability "
+                     f"{POOR_FIT_PFA:g} ({unc.dof} degrees of freedom); the model with these "
+                     f"free parameters and bounds does not explain it (a narrow basin of the "
+                     f"misfit missed: raise {nm['budget']}; or a wrong {nm['speed']}, another "
+                     f"bearing or mill, or a fault outside {nm['bounds']}), and the ranges "
+                     f"do not hold")
     for i, k in enumerate(space.keys):
         if best_theta[i] >= space.hi[i] - 1e-3 * (space.hi[i] - space.lo[i]):
             notes.append(f"{k} = {best_theta[i]:.4g} is at the upper bound: widen "
@@ -199,6 +202,7 @@ def identify(
         keys=space.keys, bounds=tuple(zip(space.lo, space.hi, strict=True)),
         estimate=estimate, identifiable=dict(zip(space.keys, unc.identifiable, strict=True)),
         statements=unc.statements, misfit=unc.misfit, threshold=unc.threshold,
+        misfit_limit=limit,
         evaluations=ev.count, budget=budget, feature_names=names_f, target=target,
         sigma=sigma, best_features=ev.feats[unc.best], candidates=np.array(ev.thetas),
         misfits=ev.costs(), stages=tuple(ev.stages), accepted=unc.accepted,

@@ -62,6 +62,9 @@ class IdentifyResult:
     best_fit: AnalysisResult | None = None
     base_parameters: dict[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    #: the misfit the recording's noise alone exceeds with probability 0.001; above it the
+    #: fit misses the recording (a warning says so)
+    misfit_limit: float = float("inf")
 
     @property
     def misfit_per_feature(self) -> float:
@@ -86,6 +89,7 @@ class IdentifyResult:
             "misfit": self.misfit,
             "misfit_per_feature": self.misfit_per_feature,
             "misfit_threshold": self.threshold,
+            "misfit_limit": self.misfit_limit,
             "evaluations": self.evaluations,
             "budget": self.budget,
             "accepted": int(np.sum(self.accepted)),

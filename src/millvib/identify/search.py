@@ -8,8 +8,9 @@
   in the worker thread that ran it), or with the reference engine one by one.
 * :class:`Evaluator` counts simulations against the budget, keeps every candidate, and sends
   batches to the local pool or to a dask cluster (chunks submitted to the client).
-* :func:`global_search`: a scrambled Sobol design (:class:`scipy.stats.qmc.Sobol`) over the
-  unit cube of the free parameters; :func:`polish`: :func:`scipy.optimize.least_squares` on
+* :func:`global_search`: a coarse scrambled Sobol design (:class:`scipy.stats.qmc.Sobol`)
+  over the unit cube of the free parameters, then finer Sobol designs in boxes around its best
+  points; :func:`polish`: :func:`scipy.optimize.least_squares` on
   the noise-weighted feature residuals from the best design points, its forward-difference
   Jacobian evaluated as one batch.
 """
@@ -38,6 +39,15 @@ Array = NDArray[np.float64]
 
 #: Share of the budget spent on the global design (the rest polishes).
 GLOBAL_SHARE = 0.6
+#: Share of the global design spent on its coarse stage; the rest refines boxes around its
+#: best points (:func:`global_search`).
+COARSE_SHARE = 0.4
+#: Boxes the refined stage spreads over, and the fewest points a box gets.
+REFINE_BOXES = 4
+MIN_BOX = 8
+#: The coarse stage has at least 2^this points where the global design allows (below, the
+#: coarse points are too few to mark the basins).
+MIN_COARSE_LOG2 = 5
 #: Forward-difference step of the polish in unit-cube coordinates.
 JAC_STEP = 0.02
 #: Polish starts: the best candidates at least this far apart (max-norm, unit cube), so that
@@ -208,13 +218,65 @@ class Evaluator:
         return np.array([self.cost(f) for f in self.feats])
 
 
+def _sobol(d: int, n: int, seed: int) -> Array:
+    """The first ``n`` points of a scrambled Sobol sequence in d dimensions (drawn as the
+    next power of two, so the sequence keeps its balance)."""
+    m = max(0, math.ceil(math.log2(max(n, 1))))
+    return np.asarray(qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)[:n])
+
+
+def separated(ev: Evaluator, count: int, gap: float, among: list[int] | None = None
+              ) -> list[int]:
+    """Indices of the best candidates (of ``among``, default all) at least ``gap`` apart in
+    the unit cube (max-norm), best first, at most ``count``; invalid ones left out."""
+    costs = ev.costs()
+    idx = np.array(range(ev.count) if among is None else among, dtype=int)
+    chosen: list[int] = []
+    for i in idx[np.argsort(costs[idx], kind="stable")]:
+        if len(chosen) >= count or not math.isfinite(costs[i]):
+            break
+        if all(np.max(np.abs(ev.units[i] - ev.units[c])) >= gap for c in chosen):
+            chosen.append(int(i))
+    return chosen
+
+
 def global_search(ev: Evaluator, n: int, seed: int) -> None:
-    """Scrambled Sobol design of 2^m points, the largest power of two < n (at least 2),
-    plus the lower corner of the bounds (for the default sizes: no pit at all, so a healthy
-    recording finds its answer exactly), evaluated as one batch."""
-    m = max(1, math.floor(math.log2(max(n - 1, 2))))
-    design = qmc.Sobol(d=ev.space.dim, scramble=True, seed=seed).random_base2(m)
-    ev.run(np.vstack([np.zeros((1, ev.space.dim)), design]), "sobol")
+    """About ``n`` simulations in two stages, each one batch.
+
+    1. Coarse: a scrambled Sobol design of 2^m points, the largest power of two below
+       :data:`COARSE_SHARE` * n (at least 2^:data:`MIN_COARSE_LOG2` where n allows), plus
+       the lower corner of the bounds (for the default sizes: no pit at all, so a healthy
+       recording finds its answer exactly).
+    2. Refined: the rest, split over boxes (at most :data:`REFINE_BOXES`, each of at least
+       :data:`MIN_BOX` points) around the best coarse points at least one coarse spacing
+       h = 2^(-m/d) apart; each box spans +/- h (shifted to stay inside the cube) and gets
+       its own scrambled Sobol design.
+
+    The misfit has narrow basins (a smaller and a larger inner pit can each explain part of
+    the spectrum, and the true one holds only a few per cent of the area's range), which the
+    coarse design straddles; its best points mark the neighbourhoods, and a box of k points
+    resolves its neighbourhood sqrt(k)/2 times finer in each coordinate (for d = 2). What the
+    stages leave of ``n`` goes to the polish."""
+    d = ev.space.dim
+    start = ev.count
+    top = max(1, math.floor(math.log2(max(n - 1, 2))))
+    m = max(min(MIN_COARSE_LOG2, top),
+            math.floor(math.log2(max(COARSE_SHARE * n - 1, 2))))
+    design = qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
+    ev.run(np.vstack([np.zeros((1, d)), design]), "sobol")
+    left = n - (ev.count - start)
+    h = 2.0 ** (-m / d)
+    centres = separated(ev, min(REFINE_BOXES, left // MIN_BOX), h,
+                        list(range(start, ev.count)))
+    if not centres:
+        return  # what is left goes to the polish
+    side = min(1.0, 2.0 * h)
+    boxes = []
+    for k, c in enumerate(centres):
+        share = left // len(centres) + (1 if k < left % len(centres) else 0)
+        lo = np.clip(ev.units[c] - 0.5 * side, 0.0, 1.0 - side)
+        boxes.append(lo + side * _sobol(d, share, seed + 1 + k))
+    ev.run(np.vstack(boxes), "refine")
 
 
 def polish(ev: Evaluator, starts: int = 6) -> Array | None:

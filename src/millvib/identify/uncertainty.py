@@ -5,7 +5,10 @@ several (overlapping) sub-windows of the same length scatter by the noise, and t
 (the 95 % upper confidence limit of the standard deviation, since a few windows give an
 uncertain one; with a floor :data:`SIGMA_FLOOR`) is what a candidate's residual is weighed by
 (:func:`feature_noise`). The misfit of a candidate is
-S = sum_i ((f_i - f_rec,i) / sigma_i)^2.
+S = sum_i ((f_i - f_rec,i) / sigma_i)^2. The best fit misses the recording when its S exceeds
+what the noise alone reaches with probability :data:`POOR_FIT_PFA`, a chi-square level on the
+features less the free parameters, scaled for sigma being an upper limit of the noise
+(:func:`poor_fit_limit`).
 
 A parameter's range is the extent of the candidates whose misfit lies within the noise of the
 best one, S <= S_min + c * chi2_p(0.95) (p free parameters; c = max(1, S_min / (n - p)),
@@ -38,24 +41,50 @@ TRADE_OFF_CORRELATION = 0.9
 UNIDENTIFIED_SHARE = 0.5
 #: Factor on the largest estimate shift among the window phases tried.
 PHASE_COVERAGE = 1.5
+#: Probability that the recording's noise alone lifts the best misfit above
+#: :func:`poor_fit_limit` (a fit above it is reported as missing the recording).
+POOR_FIT_PFA = 1e-3
 
 
-def feature_noise(window_features: Array) -> tuple[Array, Array, bool]:
-    """(mean, sigma, measured) of the features of the sub-windows (rows). With one
-    sub-window the noise cannot be measured: sigma is 3 * :data:`SIGMA_FLOOR` and
-    ``measured`` False."""
+def feature_noise(window_features: Array) -> tuple[Array, Array, bool, Array]:
+    """(mean, sigma, measured, expected) of the features of the sub-windows (rows).
+    ``expected`` is the variance of a residual at the true parameters by the point estimate
+    of the scatter (sample variance, not its upper confidence limit; with the same floor):
+    what :func:`poor_fit_limit` calibrates on. With one sub-window the noise cannot be
+    measured: sigma is 3 * :data:`SIGMA_FLOOR`, expected sigma^2 and ``measured`` False."""
     f = np.atleast_2d(window_features)
     mean = f.mean(axis=0)
     if f.shape[0] < 2:
-        return mean, np.full(f.shape[1], 3.0 * SIGMA_FLOOR), False
+        sigma = np.full(f.shape[1], 3.0 * SIGMA_FLOOR)
+        return mean, sigma, False, sigma * sigma
     k = f.shape[0] - 1
+    var = f.var(axis=0, ddof=1)
     # the 95 % upper confidence limit of the scatter: from a few (overlapping) windows the
     # sample standard deviation itself is uncertain (chi distribution with k dof), and an
     # underestimated noise would give a false precision
-    sd = f.std(axis=0, ddof=1) * np.sqrt(k / chi2.ppf(1.0 - LEVEL, k))
+    ucl = var * (k / chi2.ppf(1.0 - LEVEL, k))
     # the candidate is one window with its own noise, compared with the mean of the windows
-    sigma = np.sqrt(sd * sd * (1.0 + 1.0 / f.shape[0]) + SIGMA_FLOOR ** 2)
-    return mean, sigma, True
+    grow = 1.0 + 1.0 / f.shape[0]
+    sigma = np.sqrt(ucl * grow + SIGMA_FLOOR ** 2)
+    return mean, sigma, True, var * grow + SIGMA_FLOOR ** 2
+
+
+def poor_fit_limit(expected: Array, sigma: Array, dof: int, pfa: float = POOR_FIT_PFA
+                   ) -> float:
+    """The best misfit S that the noise alone exceeds with probability ``pfa``.
+
+    At the true parameters the residuals, weighed by ``sigma``, have variances
+    lam_i = expected_i / sigma_i^2 (``sigma`` is an upper limit of the noise, so lam_i < 1 as
+    a rule), and S is a sum of lam_i z_i^2 over the n features, of which ``dof`` remain after
+    the fit. That sum is taken as g chi2_nu with the same mean and variance
+    (Satterthwaite): g = sum lam^2 / sum lam, nu = (sum lam)^2 / sum lam^2 * dof / n; with
+    every lam_i = 1 the limit is the chi-square quantile on ``dof``."""
+    lam = np.asarray(expected, dtype=np.float64) / np.asarray(sigma, dtype=np.float64) ** 2
+    s1, s2 = float(np.sum(lam)), float(np.sum(lam * lam))
+    if not (s1 > 0 and math.isfinite(s1) and math.isfinite(s2)):
+        return math.inf
+    nu = max(s1 * s1 / s2 * max(dof, 1) / lam.size, 1e-3)
+    return float(s2 / s1 * chi2.isf(pfa, nu))
 
 
 @dataclass(frozen=True)

@@ -5,26 +5,34 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 from identify_recordings import DAQ_HZ, recording
 from matplotlib.figure import Figure
+from scipy.stats import chi2, qmc
 
 import millvib
 from millvib.errors import MillvibError
 from millvib.identify import FitWarning, IdentifyResult
 from millvib.identify.features import noise_std
+from millvib.identify.search import global_search
 from millvib.identify.space import Space, make_space
+from millvib.identify.uncertainty import poor_fit_limit
 from millvib.parameters import Parameters
 
 OUTER, AREA, RPM = 3.0, 300.0, 300.0
 
 
 @pytest.fixture(scope="module")
-def fit() -> IdentifyResult:
-    x = recording(OUTER, AREA, RPM, duration_s=2.4)
-    return millvib.identify(x, DAQ_HZ, RPM, budget=64)
+def rec() -> np.ndarray:
+    return recording(OUTER, AREA, RPM, duration_s=2.4)
+
+
+@pytest.fixture(scope="module")
+def fit(rec: np.ndarray) -> IdentifyResult:
+    return millvib.identify(rec, DAQ_HZ, RPM, budget=64)
 
 
 def test_sizes_within_tolerance_and_truth_in_range(fit: IdentifyResult) -> None:
@@ -50,6 +58,90 @@ def test_views(fit: IdentifyResult) -> None:
     assert isinstance(fit.plot(), Figure)
 
 
+def test_fit_that_cannot_reach_the_truth_is_flagged(rec: np.ndarray) -> None:
+    # bounds that leave out the true 300 mm^2: the best fit sits in another basin of the
+    # misfit, and must say that it misses the recording
+    with pytest.warns(FitWarning, match="the best fit misses the recording"):
+        res = millvib.identify(rec, DAQ_HZ, RPM, budget=24,
+                               bounds={"inner_area_mm2": (1000.0, 2700.0)})
+    assert res.misfit > res.misfit_limit
+    assert res.to_dict()["misfit_limit"] == res.misfit_limit
+
+
+@pytest.mark.slow
+def test_benchmark_case_finds_the_narrow_basin() -> None:
+    # benchmarks/bench_identify.py's recording: the true inner area sits in a basin of the
+    # misfit a few per cent of the range wide, beside wider ones at about 450 and 2600 mm^2
+    x = recording(OUTER, AREA, RPM, duration_s=3.0)
+    res = millvib.identify(x, DAQ_HZ, RPM)
+    e = res.estimate
+    assert abs(e["outer_width_mm"]["value"] / OUTER - 1) < 0.15, res
+    assert 1 / 1.5 < e["inner_area_mm2"]["value"] / AREA < 1.5, res
+    assert e["outer_width_mm"]["low"] <= OUTER <= e["outer_width_mm"]["high"], res
+    assert e["inner_area_mm2"]["low"] <= AREA <= e["inner_area_mm2"]["high"], res
+    assert res.warnings == (), res.warnings
+
+
+class _Cube:
+    dim = 2
+
+
+class _AnalyticEvaluator:
+    """What :func:`global_search` uses of an Evaluator, on an analytic misfit."""
+
+    def __init__(self, misfit: Callable[[np.ndarray], float], budget: int) -> None:
+        self.misfit, self.budget, self.space = misfit, budget, _Cube()
+        self.units: list[np.ndarray] = []
+
+    @property
+    def count(self) -> int:
+        return len(self.units)
+
+    def costs(self) -> np.ndarray:
+        return np.array([self.misfit(u) for u in self.units])
+
+    def run(self, units: np.ndarray, stage: str) -> None:
+        self.units.extend(np.atleast_2d(units)[: self.budget - self.count])
+
+
+def _narrow_basin(u: np.ndarray) -> float:
+    """A sharp valley in u0 at 0.375; in u1 a wide bowl about 0.42 (misfit 30) and, beside
+    it, a narrow well at 0.333 (half-width 0.025) down to 0.5."""
+    return float(((u[0] - 0.375) / 0.05) ** 2 + 30.0 + 20.0 * ((u[1] - 0.42) / 0.1) ** 2
+                 - 44.6 * math.exp(-(((u[1] - 0.333) / 0.025) ** 2)))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_refined_stage_finds_a_narrow_basin(seed: int) -> None:
+    ev = _AnalyticEvaluator(_narrow_basin, 180)
+    global_search(ev, 180, seed)  # type: ignore[arg-type]
+    assert ev.count == 180
+    assert float(np.min(ev.costs())) < 3.0
+
+
+def test_one_sobol_design_straddles_that_basin() -> None:
+    # the premise of the test above: a single design, of more points, mostly misses the well
+    hits = [min(_narrow_basin(u) for u in qmc.Sobol(d=2, scramble=True, seed=seed)
+                .random_base2(8)) < 3.0 for seed in range(8)]
+    assert sum(hits) <= 2
+
+
+def test_poor_fit_limit_is_the_chi_square_quantile_at_unit_noise() -> None:
+    assert poor_fit_limit(np.full(40, 0.25), np.full(40, 0.5), 37, 1e-3) == pytest.approx(
+        chi2.isf(1e-3, 37))
+
+
+def test_poor_fit_limit_is_exceeded_by_noise_at_its_rate() -> None:
+    # residual variances from 0.02 to 1 of sigma^2: the misfit of pure noise exceeds the
+    # limit about as often as asked (the scaled chi-square matches mean and variance, not the
+    # tail exactly)
+    lam = np.linspace(0.02, 1.0, 40)
+    limit = poor_fit_limit(lam, np.ones(40), 40, 0.01)
+    z = np.random.default_rng(3).standard_normal((400_000, 40))
+    rate = float(np.mean(np.sum(lam * z * z, axis=1) > limit))
+    assert 0.7 * 0.01 < rate < 1.5 * 0.01
+
+
 def test_healthy_recording_gives_the_lower_bound() -> None:
     x = recording(0.0, 0.0, RPM, duration_s=2.4)
     with pytest.warns(FitWarning, match="not found where expected"):
@@ -62,11 +154,10 @@ def test_healthy_recording_gives_the_lower_bound() -> None:
     assert res.estimate["inner_area_mm2"]["high"] < 8.75 * math.pi
 
 
-def test_wrong_speed_warns_that_lines_are_missing() -> None:
-    x = recording(OUTER, AREA, RPM, duration_s=2.4)
-    with pytest.warns(FitWarning) as rec:
-        millvib.identify(x, DAQ_HZ, 0.8 * RPM, budget=12)
-    texts = [str(w.message) for w in rec]
+def test_wrong_speed_warns_that_lines_are_missing(rec: np.ndarray) -> None:
+    with pytest.warns(FitWarning) as caught:
+        millvib.identify(rec, DAQ_HZ, 0.8 * RPM, budget=12)
+    texts = [str(w.message) for w in caught]
     found = [re.search(r"line up best at ([0-9.]+) r/min", t) for t in texts
              if "fault lines were not found where expected at 240 r/min" in t]
     speeds = [float(m.group(1)) for m in found if m]

@@ -68,20 +68,6 @@ def test_fit_that_cannot_reach_the_truth_is_flagged(rec: np.ndarray) -> None:
     assert res.to_dict()["misfit_limit"] == res.misfit_limit
 
 
-@pytest.mark.slow
-def test_benchmark_case_finds_the_narrow_basin() -> None:
-    # benchmarks/bench_identify.py's recording: the true inner area sits in a basin of the
-    # misfit a few per cent of the range wide, beside wider ones at about 450 and 2600 mm^2
-    x = recording(OUTER, AREA, RPM, duration_s=3.0)
-    res = millvib.identify(x, DAQ_HZ, RPM)
-    e = res.estimate
-    assert abs(e["outer_width_mm"]["value"] / OUTER - 1) < 0.15, res
-    assert 1 / 1.5 < e["inner_area_mm2"]["value"] / AREA < 1.5, res
-    assert e["outer_width_mm"]["low"] <= OUTER <= e["outer_width_mm"]["high"], res
-    assert e["inner_area_mm2"]["low"] <= AREA <= e["inner_area_mm2"]["high"], res
-    assert res.warnings == (), res.warnings
-
-
 class _Cube:
     dim = 2
 

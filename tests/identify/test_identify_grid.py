@@ -6,8 +6,6 @@ of the misfit."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import pytest
 from identify_recordings import DAQ_HZ, recording
 
@@ -23,12 +21,11 @@ CASES = [
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("outer", "area", "rpm"), CASES)
-def test_grid(outer: float, area: float, rpm: float,
-              record_property: Callable[[str, object], None]) -> None:
+def test_grid(outer: float, area: float, rpm: float) -> None:
     duration = 2.5 * 1.2 * 5 * 60.0 / rpm  # 2.5 fit windows of 6 revolutions
     x = recording(outer, area, rpm, duration_s=duration, seed=int(rpm + 10 * outer))
     res = millvib.identify(x, DAQ_HZ, rpm)
-    record_property("result", repr(res))  # in --junitxml: the estimates of every case
+    print(res)  # pytest -rP shows the estimates of every case
     e = res.estimate
     ow, s = e["outer_width_mm"], e["inner_area_mm2"]
     assert abs(ow["value"] / outer - 1) < 0.15, res
@@ -38,13 +35,12 @@ def test_grid(outer: float, area: float, rpm: float,
 
 
 @pytest.mark.slow
-def test_benchmark_case_finds_the_narrow_basin(
-        record_property: Callable[[str, object], None]) -> None:
+def test_benchmark_case_finds_the_narrow_basin() -> None:
     # benchmarks/bench_identify.py's recording: the true inner area sits in a basin of the
     # misfit a few per cent of the range wide, beside wider ones at about 450 and 2600 mm^2
     x = recording(3.0, 300.0, 300.0, duration_s=3.0)
     res = millvib.identify(x, DAQ_HZ, 300.0)
-    record_property("result", repr(res))
+    print(res)
     e = res.estimate
     assert abs(e["outer_width_mm"]["value"] / 3.0 - 1) < 0.15, res
     assert 1 / 1.5 < e["inner_area_mm2"]["value"] / 300.0 < 1.5, res

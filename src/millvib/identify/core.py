@@ -10,8 +10,10 @@
 3. Candidates are simulated from rest with the fast engine, their steady window exactly one
    fit window long, resampled to the recording's rate, given the recording's noise level,
    analysed like the recording (:mod:`millvib.identify.features`).
-4. Global Sobol design, least-squares polish, ranges (:mod:`millvib.identify.search`,
-   :mod:`millvib.identify.uncertainty`).
+4. Coarse Sobol design, finer Sobol designs in boxes around its best points, least-squares
+   polish, ranges (:mod:`millvib.identify.search`, :mod:`millvib.identify.uncertainty`); a
+   best misfit above what the recording's noise alone reaches with probability
+   :data:`~millvib.identify.uncertainty.POOR_FIT_PFA` is reported as a poor fit.
 """
 
 from __future__ import annotations

@@ -30,8 +30,10 @@ class IdentifyResult:
     ``estimate[KEY]`` = {"value", "low", "high"} in the key's units; ``misfit`` is the best
     candidate's S (sum of squared noise-weighted feature residuals) and ``misfit_per_feature``
     S/n; ``candidates`` (n_eval, p) the values of every simulation, ``misfits`` their S,
-    ``stages`` which step made each (sobol, polish, jacobian), ``accepted`` those within the
-    noise. ``recording`` is the analysis of the whole recording; ``best_fit`` that of the
+    ``stages`` which step made each (sobol, refine, polish, jacobian, phase, fine step),
+    ``accepted`` those within the noise; ``misfit_limit`` the misfit the recording's noise alone
+    exceeds with probability 0.001 (above it the fit misses the recording). ``recording`` is
+    the analysis of the whole recording; ``best_fit`` that of the
     best candidate's simulated window, with ``recording_window`` the analysis of the
     recording's first window of the same length.
     """
@@ -62,8 +64,6 @@ class IdentifyResult:
     best_fit: AnalysisResult | None = None
     base_parameters: dict[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
-    #: the misfit the recording's noise alone exceeds with probability 0.001; above it the
-    #: fit misses the recording (a warning says so)
     misfit_limit: float = float("inf")
 
     @property

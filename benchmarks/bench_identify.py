@@ -50,7 +50,9 @@ def main() -> None:
         millvib.analyze(x[:n], DAQ_HZ, 300.0, components=comps)
     ana = (time.perf_counter() - t0) / 5
     t0 = time.perf_counter()
-    res = millvib.identify(x, DAQ_HZ, 300.0, budget=args.budget)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # counted in res.warnings
+        res = millvib.identify(x, DAQ_HZ, 300.0, budget=args.budget)
     fit = time.perf_counter() - t0
     print(f"one simulation of a {window:g} s window: {sim * 1e3:.1f} ms")
     print(f"one analysis of a {window:g} s window:   {ana * 1e3:.1f} ms")
@@ -60,6 +62,8 @@ def main() -> None:
     e = res.estimate
     print("estimate: " + ", ".join(f"{k} {v['value']:.4g} [{v['low']:.4g}, {v['high']:.4g}]"
                                    for k, v in e.items()) + " (truth 3 mm, 300 mm^2)")
+    print(f"misfit {res.misfit:.3g} (poor-fit limit {res.misfit_limit:.3g}), "
+          f"{len(res.warnings)} warning(s)")
     print(f"target < 60 s: {'met' if fit < 60 else 'NOT met'}")
 
 

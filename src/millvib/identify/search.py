@@ -281,9 +281,9 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
 
 def polish(ev: Evaluator, starts: int = 6) -> Array | None:
     """Least-squares polish from the ``starts`` best candidates so far (at least
-    :data:`START_SEPARATION` apart; fewer when the budget left is short), until
-    the budget is spent; returns the Jacobian (residuals per unit-cube coordinate) at the best
-    point found, or None when the budget left no room for one."""
+    :data:`START_SEPARATION` apart; fewer when the budget left is short), then on from the
+    best point found, until the budget is spent; returns the Jacobian (residuals per unit-cube
+    coordinate) at the best point found, or None when the budget left no room for one."""
     d = ev.space.dim
     best_jac: dict[str, Any] = {}
 
@@ -321,8 +321,15 @@ def polish(ev: Evaluator, starts: int = 6) -> Array | None:
         gap = NEAR_SEPARATION if len(chosen) < 3 else START_SEPARATION
         if all(np.max(np.abs(u - c)) > gap for c in chosen):
             chosen.append(u)
-    for k, u0 in enumerate(chosen):
-        share = ev.left if k == len(chosen) - 1 else ev.left // (len(chosen) - k)
+    # where the budget allows, a last part polishes on from the best point found (which a
+    # start's share may have left short of its minimum); else the last start takes the rest
+    parts = len(chosen) + (1 if ev.left >= (len(chosen) + 1) * EVALS_PER_START else 0)
+    for k in range(parts):
+        if k < len(chosen):
+            u0 = chosen[k]
+        else:
+            u0 = ev.units[int(np.argmin(ev.costs()))]
+        share = ev.left if k == parts - 1 else ev.left // (parts - k)
         if share < d + 2:
             break
         nfev = max(1, share // (d + 2))

@@ -20,9 +20,10 @@ noise bins, 0.1-0.25 above ln L in the test recordings, where a candidate withou
 sits at ln L, so the fit leans towards lines just below the detection level. On the test
 recordings this moves the sizes by about 2 % or less between 0.5 % and 15 % noise (1.5 mm and
 100 mm^2 at 200 r/min: outer width 1.2 %, 1.7 %, -0.6 % high, inner area 2.7 %, 2.4 %, 4.4 %),
-inside the ranges. The outer width's excess of 0-4 % on the verification grid is there at
-0.5 % noise too, so it does not come from the noise (those recordings run on a finer step,
-with another settling time and inner-pit phase, than the candidates).
+inside the ranges. The outer width's excess of 0-4 % on the verification grid is, where
+checked (that case, and 3 mm / 300 mm^2 at 300 r/min: 0.5 % high), there at 0.5 % noise too,
+so it does not come from the noise (those recordings run on a finer step, with another
+settling time and inner-pit phase, than the candidates).
 
 The misfit (:meth:`millvib.identify.search.Evaluator.residuals`) fits the envelope lines'
 pattern but not their common level, which depends on the unknown gain of sensor and DAQ in

@@ -30,8 +30,10 @@ class IdentifyResult:
     ``estimate[KEY]`` = {"value", "low", "high"} in the key's units; ``misfit`` is the best
     candidate's S (sum of squared noise-weighted feature residuals) and ``misfit_per_feature``
     S/n; ``candidates`` (n_eval, p) the values of every simulation, ``misfits`` their S,
-    ``stages`` which step made each (sobol, polish, jacobian), ``accepted`` those within the
-    noise. ``recording`` is the analysis of the whole recording; ``best_fit`` that of the
+    ``stages`` which step made each (sobol, refine, polish, jacobian, phase, fine step),
+    ``accepted`` those within the noise; ``misfit_limit`` the misfit the recording's noise alone
+    exceeds with probability 0.001 (above it the fit misses the recording). ``recording`` is
+    the analysis of the whole recording; ``best_fit`` that of the
     best candidate's simulated window, with ``recording_window`` the analysis of the
     recording's first window of the same length.
     """
@@ -62,6 +64,7 @@ class IdentifyResult:
     best_fit: AnalysisResult | None = None
     base_parameters: dict[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    misfit_limit: float = float("inf")
 
     @property
     def misfit_per_feature(self) -> float:
@@ -86,6 +89,7 @@ class IdentifyResult:
             "misfit": self.misfit,
             "misfit_per_feature": self.misfit_per_feature,
             "misfit_threshold": self.threshold,
+            "misfit_limit": self.misfit_limit,
             "evaluations": self.evaluations,
             "budget": self.budget,
             "accepted": int(np.sum(self.accepted)),

@@ -26,7 +26,7 @@ def recording(outer_mm: float, area_mm2: float, rpm: float, duration_s: float,
                                                     inner_fault_start_deg=phase_deg))
     # a finer step than the fit's and a longer settling: not the fit's own grid
     s = SolverSettings(min_window_s=duration_s, min_window_revolutions=0.0, settle_s=0.47,
-                       steps_per_period=60)
+                       steps_per_period=30)  # 60 samples a period (the fit: 40)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # run warnings (short window) are not the point here
         run = simulate(p, s)

@@ -177,7 +177,7 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
         ev, spans, (after, before) = _pit_events(params, t_end)
         pos = ev / dt
         near = np.abs(pos - np.round(pos)) < MERGE  # on a sample: the sample serves
-        at_sample = np.unique(np.round(pos[near]).astype(np.int64))
+        at_sample = np.round(pos[near]).astype(np.int64)
         ev = ev[~near]
         if ev.size > 1:
             ev = ev[np.concatenate(([True], np.diff(ev) > MERGE * dt))]
@@ -206,11 +206,15 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
                 drop |= over
         drop[0] = drop[-1] = False
         knots = knots[~drop]
-    samples = np.union1d(knots, at_sample)
+    is_event = np.zeros(n_steps + 1, dtype=bool)  # masks over the samples: O(n), no sort
+    is_event[at_sample] = True
+    is_knot = is_event.copy()
+    is_knot[knots] = True
+    samples = np.flatnonzero(is_knot).astype(np.int64)
     times = np.concatenate((samples * dt, ev, grade))
     kind = np.concatenate((samples, np.full(ev.size, -1, dtype=np.int64),
                            np.full(grade.size, -2, dtype=np.int64)))
-    flag = np.concatenate((np.isin(samples, at_sample), np.ones(ev.size, dtype=bool),
+    flag = np.concatenate((is_event[samples], np.ones(ev.size, dtype=bool),
                            np.zeros(grade.size, dtype=bool)))
     order = np.argsort(times, kind="stable")
     times, kind, flag = times[order], kind[order], flag[order]

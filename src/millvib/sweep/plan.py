@@ -23,7 +23,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.fft
 from numpy.typing import NDArray
 
 from millvib.errors import MillvibError
@@ -163,7 +162,7 @@ def plan_sweep(spec: SweepSpec, *, max_points: int = MAX_POINTS,
     if estimate.memory_bytes > max_memory_bytes:
         raise _too_big(f"{_size(estimate.memory_bytes)}", estimate,
                        _size(max_memory_bytes), "max_memory_bytes")
-    freq = scipy.fft.rfftfreq(first.n_window, first.dt_s)
+    freq = np.fft.rfftfreq(first.n_window, first.dt_s)
     return SweepPlan(spec=spec, points=tuple(points), plans=plans,
                      frequency_hz=np.asarray(freq[:n_bins], dtype=float),
                      request_max_hz=(n_bins - 0.5) * df, estimate=estimate)

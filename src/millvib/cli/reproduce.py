@@ -34,7 +34,7 @@ def calibration_summary(res: CalibrationResult) -> dict[str, object]:
 def reproduce(
     out_dir: Annotated[Path, typer.Option("--out", help="Folder for figures, data and report.")],
     quick: Annotated[bool, typer.Option(
-        "--quick", help="Coarse grids (about a minute) instead of the paper's.")] = False,
+        "--quick", help="Coarse grids (about 30 s) instead of the paper's.")] = False,
     backend: Annotated[str, typer.Option("--backend", help="fast or reference.")] = "fast",
     json: Annotated[bool, typer.Option(
         "--json", help="Print a machine-readable summary (files, verdict counts).")] = False,

@@ -75,8 +75,10 @@ KEY_DOCS: dict[str, dict[str, str]] = {
         "duration_s": "total simulated time from rest [s]; leave out for settle + window",
         "settle_s": "initial time discarded before analysis [s]; leave out for the "
                     "operating-point rule (0.3 s without a static load)",
-        "steps_per_event": "resolution rule: steps per fault passage",
-        "steps_per_period": "resolution rule: steps per highest natural period",
+        "steps_per_event": "resolution rule: at least N steps per fault passage (a fixed "
+                           "step: 2N)",
+        "steps_per_period": "resolution rule: at least N steps and 2N output samples per "
+                            "highest natural period (a fixed step: 2N steps)",
         "min_window_s": "shortest steady window when duration_s is not given [s]",
         "min_window_revolutions": "... and at least this many roll revolutions",
         "max_steps": "refuse a run of more RK4 steps than this (work limit)",

@@ -104,3 +104,18 @@ def test_rows_are_an_optional_integer_unknown() -> None:
     base, aspect = with_unknowns(Parameters(), ["rows", "inner_aspect"], [4.0, 0.5])
     assert base.bearing.rows == 4 and aspect == 0.5
     assert "rows" not in [u.key for u in default_unknowns(Parameters())]
+
+
+def test_claims_table_shows_a_diverged_judging_run() -> None:
+    """When the rerun at the best fit diverges (no claims), the section still builds, with
+    the defaults' values beside "run diverged" rather than failing."""
+    from millvib.reproduce.calib_report import _claim_rows
+    from millvib.reproduce.report import Claim
+
+    d = [Claim("k1", "Fig. 1", "first", "1e-8 m", "2e-8 m", "partly"),
+         Claim("k2", "Fig. 2", "second", "3e-8 m", "3e-8 m", "agree")]
+    rows = _claim_rows(d, [])
+    assert rows == (("k1: first", "1e-8 m", "2e-8 m", "partly", "run diverged", "n/a"),
+                    ("k2: second", "3e-8 m", "3e-8 m", "agree", "run diverged", "n/a"))
+    assert _claim_rows([], d)[1] == ("k2: second", "3e-8 m", "run diverged", "n/a",
+                                     "3e-8 m", "agree")

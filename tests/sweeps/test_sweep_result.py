@@ -156,6 +156,20 @@ def test_digest_follows_everything_that_changes_results() -> None:
     assert digest(base=Parameters().with_fault(CompoundFault.preset("de2"))) != first
 
 
+def test_digest_follows_the_numerics_revision(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Parts and result files of an earlier stepping rule are not reused: the same spec
+    under another numerics revision has another digest."""
+    from millvib.sweep import spec as spec_module
+
+    def digest() -> str:
+        return make_spec(Parameters(), TINY, {"speed_rpm": [100, 200]}, 500.0,
+                         duration_s=0.2, settle_s=0.1).digest
+
+    first = digest()
+    monkeypatch.setattr(spec_module, "NUMERICS_REVISION", spec_module.NUMERICS_REVISION + 1)
+    assert digest() != first
+
+
 def test_invalid_point_names_the_parameter() -> None:
     # The library names the parameter; the command line maps it to its flag (test_sweep_cli).
     spec = SweepSpec(base=Parameters(), settings=dataclasses.replace(TINY, duration_s=0.2),

@@ -84,6 +84,30 @@ def test_interrupt_keeps_runs_and_resume_is_identical(tmp_path: Path,
     assert_bit_identical(read_dataset(path).load(), whole)
 
 
+def test_fast_backend_interrupt_keeps_runs_and_resume_is_identical(tmp_path: Path) -> None:
+    """The fast backend runs a local sweep as one streamed batch: Ctrl-C after the 3rd stored
+    run keeps exactly the stored runs, no run starts after the interrupt returns, and the
+    resumed sweep equals an uninterrupted one bit for bit."""
+    fast = SolverSettings(backend="fast", steps_per_period=8, steps_per_event=4)
+    spec = make_spec(Parameters(), fast, {"speed_rpm": [100, 125, 150, 175, 200, 225, 250]},
+                     300.0, duration_s=0.2, settle_s=0.1)
+    whole = run_sweep(spec)
+    parts = tmp_path / "f.nc.parts"
+    with pytest.raises(SweepInterrupted) as info:
+        run_sweep(spec, parts=parts, progress=StopAfter(3))
+    stored = sorted(p.name for p in parts.glob("*.npz") if not p.name.startswith("."))
+    assert info.value.kept == len(stored) == 3
+    # the batch has ended with the interrupt: no sweep thread or run thread is left
+    import threading
+
+    assert not [t.name for t in threading.enumerate()
+                if t.name == "millvib-sweep" or t.name.startswith("millvib-run")]
+    progress = StopAfter(10**6)
+    ds = run_sweep(spec, parts=parts, progress=progress)
+    assert progress.first is not None and progress.first.resumed == 3
+    assert_bit_identical(ds, whole)
+
+
 def test_changed_spec_does_not_reuse_parts(tmp_path: Path, tiny: SolverSettings) -> None:
     parts = tmp_path / "c.nc.parts"
     with pytest.raises(SweepInterrupted):

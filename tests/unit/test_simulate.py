@@ -151,8 +151,6 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
     assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
     [i] = np.flatnonzero(plan.kinds == k)
     assert plan.nudge[i]
-    assert plan.force_evaluations == (4 * plan.integration_steps + plan.dense_samples.size + 1
-                                      + int(np.count_nonzero(plan.nudge & (plan.kinds >= 0))))
 
 
 def test_steps_are_graded_next_to_the_inner_pit_edges():
@@ -292,3 +290,31 @@ def test_consistent_result_reports_the_modes_with_the_bearing_spring():
     assert expected == pytest.approx([147, 462, 1050], rel=5e-3)  # docs/theory.md
     # The hand stiffness matches the code's to ~1e-7 (test_contact).
     assert result.natural_frequencies_hz == pytest.approx(expected, rel=1e-6)
+
+
+def test_force_evaluations_count_what_the_reference_engine_calls(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The count the benchmark compares (RunPlan.force_evaluations) against calls observed
+    in the readable engine: four right-hand sides a step (counted on model.rhs), plus one
+    force at every sample that is not a step boundary (counted from the boundaries' kinds),
+    the last sample, and each sample on an event."""
+    from millvib.simulate import integrate_reference
+
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
+    plan = plan_run(params, SolverSettings(duration_s=0.07, settle_s=0.01))
+    calls = [0]
+    real = model.rhs
+
+    def counting(t, y, c):  # type: ignore[no-untyped-def]
+        calls[0] += 1
+        return real(t, y, c)
+
+    monkeypatch.setattr(model, "rhs", counting)
+    integrate_reference(model.prepare(params), plan)
+    assert plan.kinds is not None and plan.nudge is not None
+    on_boundary = np.unique(plan.kinds[plan.kinds >= 0]).size
+    inside = plan.n_steps + 1 - on_boundary
+    assert inside > 0  # the coarse steps span samples
+    on_event = int(np.count_nonzero(plan.nudge & (plan.kinds >= 0)))
+    assert plan.force_evaluations == calls[0] + inside + 1 + on_event
+    assert calls[0] == 4 * plan.integration_steps

@@ -58,8 +58,9 @@ WorkersOption = Annotated[int | None, typer.Option(
     "--workers", help="Local worker processes for the reference backend (default: all "
     "cores).")]
 ChunkOption = Annotated[int | None, typer.Option(
-    "--chunk-size", help="Runs per task handed to run_many (default: 1 for the reference "
-    "backend, a batch for the fast one).")]
+    "--chunk-size", help="Runs per task for the reference backend's worker processes and "
+    "for dask (default: 1 for the reference backend, 8 on dask); a local fast sweep runs "
+    "all its points as one batch.")]
 JsonOption = Annotated[bool, typer.Option(
     "--json", help="Print a JSON summary of what was written (path, dims, sizes, and each "
     "point's results) instead of the tables.")]

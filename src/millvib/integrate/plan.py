@@ -32,6 +32,10 @@ from millvib.parameters import require_params as _require_params
 
 Array = NDArray[np.float64]
 
+#: Revision of the stepping rule and the integrator's arithmetic, raised whenever the same
+#: parameters and settings give different numbers; part of the digests of stored sweeps and
+#: calibrations, so that results of an earlier revision are computed again, not reused.
+NUMERICS_REVISION = 2
 #: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
 #: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
@@ -286,6 +290,7 @@ __all__ = [
     "EVENT",
     "EVENT_NUDGE",
     "FIXED_FACTOR",
+    "NUMERICS_REVISION",
     "RK4_STABILITY",
     "SUBSTEP",
     "RunPlan",

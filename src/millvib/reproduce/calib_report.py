@@ -5,6 +5,7 @@ of the unknowns reproduces (:mod:`millvib.reproduce.calib_evidence`)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from millvib.reproduce.calib_evidence import claim_ranges, frequency_ratio, rati
 from millvib.reproduce.calib_space import UNITS
 from millvib.reproduce.calibrate import RANGE_MISFIT, CalibrationResult
 from millvib.reproduce.paper_values import BY_KEY
-from millvib.reproduce.report import Section, Table
+from millvib.reproduce.report import Claim, Section, Table
 
 #: How close to an end of the searched interval (in unit-cube terms) a value is "at a bound".
 AT_BOUND = 0.02
@@ -89,19 +90,36 @@ def calibration_section(res: CalibrationResult) -> Section:
     if lost:
         reasons.append("at the best fit these claims no longer agree: " + ", ".join(lost))
     if not reasons:
-        reasons.append("the calibration changes no claim's verdict to agree that a "
-                       "physical argument would back; the defaults remain the documented "
-                       "choices")
+        reasons.append("a default changes only by a decision recorded in the theory "
+                       "document (calibration), not by the fit alone")
     keep += ": " + "; ".join(reasons) + "."
-    claims = Table(("claim", "paper", "default", "verdict", "best fit", "verdict"), tuple(
-        (f"{d.key}: {d.statement}", d.paper, d.ours, d.verdict, f.ours, f.verdict)
-        for d, f in zip(res.default_claims, res.best_claims, strict=True)))
+    claims = Table(("claim", "paper", "default", "verdict", "best fit", "verdict"),
+                   _claim_rows(res.default_claims, res.best_claims))
     blocks: list[str | Table] = [intro, values, keep,
                                  "Calibrated claims at the defaults and at the best fit "
                                  "(same measurements as the claims table; Figs. 13, 14, 19 "
                                  "and 20 qualitative claims judged on the same runs):", claims]
     blocks += _evidence(res)
     return Section("Calibration", tuple(blocks))
+
+
+def _claim_rows(default: Sequence[Claim], best: Sequence[Claim]
+                ) -> tuple[tuple[str, ...], ...]:
+    """Rows of the claims at the defaults beside the best fit; a side whose judging run
+    diverged (no claims) shows that instead of values."""
+    n = max(len(default), len(best))
+    rows = []
+    for i in range(n):
+        d = default[i] if i < len(default) else None
+        f = best[i] if i < len(best) else None
+        ref = d if d is not None else f
+        assert ref is not None
+        rows.append((f"{ref.key}: {ref.statement}", ref.paper,
+                     d.ours if d is not None else "run diverged",
+                     d.verdict if d is not None else "n/a",
+                     f.ours if f is not None else "run diverged",
+                     f.verdict if f is not None else "n/a"))
+    return tuple(rows)
 
 
 def _evidence(res: CalibrationResult) -> list[str | Table]:

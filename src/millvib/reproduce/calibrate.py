@@ -28,6 +28,7 @@ import scipy.optimize
 import xarray as xr
 from scipy.stats import qmc
 
+from millvib.integrate.plan import NUMERICS_REVISION
 from millvib.io import provenance_attrs, read_dataset, write_dataset
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
@@ -119,7 +120,7 @@ class Calibrator:
         a smaller design are the first of a larger one)."""
         runs = {k: v for k, v in asdict(self.profile).items()
                 if k in ("window_s", "settle_s", "offsets")}
-        text = json.dumps([_FORMAT, [asdict(u) for u in self.unknowns],
+        text = json.dumps([_FORMAT, NUMERICS_REVISION, [asdict(u) for u in self.unknowns],
                            runs, repr(self.base), repr(self.settings),
                            [r.key for r in cr.CALIBRATED]], sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()

@@ -129,8 +129,8 @@ def stream_local(todo: Sequence[int], points: Sequence[Parameters],
     """The fast backend in this process: every pending run in one batch on all cores (no
     chunk boundaries to idle at), each yielded as ``([index], [result])`` the moment it
     finishes. ``plans`` are the sweep's plans (not computed again). When the consumer stops
-    (Ctrl-C, an error), runs not yet started are skipped and the batch ends after the runs
-    in progress."""
+    (Ctrl-C, an error), runs not yet started are skipped, and this returns once the runs in
+    progress have ended."""
     if not todo:
         return
     done: queue.Queue[tuple[int, PointResult] | BaseException | None] = queue.Queue()
@@ -138,11 +138,9 @@ def stream_local(todo: Sequence[int], points: Sequence[Parameters],
     subset = [points[i] for i in todo]
 
     def batch() -> None:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ResolutionWarning)  # reported by plan_sweep
-                run_many(subset, settings, max_hz, plans=[plans[i] for i in todo],
-                         on_result=lambda k, r: done.put((k, r)), cancel=cancel)
+        try:  # with the plans given, run_many plans nothing and so warns of nothing
+            run_many(subset, settings, max_hz, plans=[plans[i] for i in todo],
+                     on_result=lambda k, r: done.put((k, r)), cancel=cancel)
         except BaseException as exc:  # handed to the consumer's thread
             done.put(exc)
         else:
@@ -169,6 +167,7 @@ def stream_local(todo: Sequence[int], points: Sequence[Parameters],
             yield [todo[k]], [result]
     finally:
         cancel.set()
+        worker.join()  # the runs in progress finish; none starts after this
 
 
 def run_local(chunks: Chunks, points: Sequence[Parameters], settings: SolverSettings,
@@ -310,8 +309,9 @@ def run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSetti
 
 
 def default_chunk_size(backend: str, where: Literal["local", "dask"]) -> int:
-    """Points per chunk: 1 for the reference backend (the pool spreads points), a batch of
-    several per core for the fast backend (it parallelises inside a batch)."""
+    """Points per chunk: 1 for the reference backend (the pool spreads points), 8 on dask
+    for the fast backend (it parallelises inside a batch). A local fast sweep does not
+    chunk (see :func:`stream_local`)."""
     if backend == "reference":
         return 1
     return max(1, 2 * (os.cpu_count() or 1)) if where == "local" else 8

@@ -21,6 +21,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from millvib.errors import MillvibError, format_validation_error
+from millvib.integrate.plan import NUMERICS_REVISION
 from millvib.parameters import (
     INNER_SERIES,
     PRESETS,
@@ -283,6 +284,7 @@ class SweepSpec:
         """Everything that determines the results (not ``kind``), as JSON-ready data."""
         return {
             "parts_version": PARTS_VERSION,
+            "numerics_revision": NUMERICS_REVISION,
             "millvib_version": __version__,
             "base": dataclasses.asdict(self.base),
             "settings": dataclasses.asdict(self.settings),

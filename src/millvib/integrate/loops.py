@@ -242,6 +242,22 @@ def is_constant(sched: Array) -> bool:
     return sched.shape[0] == 1 and sched[0, S_AS] == 0.0 and sched[0, S_AC] == 0.0
 
 
+@jit(inline=True)
+def record_sample(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
+            n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
+            k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
+    """Sample k: its state and F_b [N] (``full``), or x2 [m] and a2 [m/s^2] in the window."""
+    if full:
+        for m in range(6):
+            states[k, m] = y[m]
+        force[k] = fb
+    elif first <= k < first + n_win:
+        x2w[k - first] = y[1]
+        a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3, k0, k1, k2,
+                             k3, c1, c2, c3)[1]
+
+
+
 @jit()
 def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Array,
                    dt: float, k_start: int, n_steps: int, y: Array, states: Array,
@@ -340,14 +356,8 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
             fb = force_sum(so, co, kj, qj, rj, terms, part, ct, st, yi[1] - yi[2], to_mm,
                            y0_ca, ca, p_0, rows_ca, consistent)
             if i == 0:  # ---- samples
-                if full:
-                    for m in range(6):
-                        states[k, m] = y[m]
-                    force[k] = fb
-                elif first <= k < first + n_win:
-                    x2w[k - first] = y[1]
-                    a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3,
-                                         k0, k1, k2, k3, c1, c2, c3)[1]
+                record_sample(k, y, fb, full, states, force, first, n_win, x2w, a2w, m1, m2,
+                              m3, k0, k1, k2, k3, c1, c2, c3)
                 if k == n_steps:
                     done = True
                     break
@@ -424,5 +434,6 @@ __all__ = [
     "integrate_loop",
     "mark_pits",
     "piece_index",
+    "record_sample",
     "workspace",
 ]

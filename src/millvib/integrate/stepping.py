@@ -19,7 +19,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from millvib.integrate.loops import eom, force_sum, mark_pits, pits_near, workspace
+from millvib.integrate.loops import (
+    eom,
+    force_sum,
+    mark_pits,
+    pits_near,
+    record_sample,
+    workspace,
+)
 from millvib.integrate.packing import (
     LANES,
     P_C1,
@@ -126,8 +133,8 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
                 t_marked = t
             fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * t), math.sin(oc * t),
                            y[1] - y[2], to_mm, y0_ca, ca, p_0, rows_ca, consistent)
-            _record(kind, y, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
-                    k1, k2, k3, c1, c2, c3)
+            record_sample(kind, y, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
+                          k1, k2, k3, c1, c2, c3)
         if last:
             break
         for s in range(n_stages):
@@ -150,8 +157,8 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
             fb = force_sum(so, co, kj, qj, rj, terms, part, ct, st, yi[1] - yi[2], to_mm, y0_ca,
                            ca, p_0, rows_ca, consistent)
             if s == 0 and wanted and not nudge[i]:  # ---- a sample: the first stage's F_b
-                _record(kind, y, fb, full, states, force, first, n_win, x2w, a2w, m1, m2,
-                        m3, k0, k1, k2, k3, c1, c2, c3)
+                record_sample(kind, y, fb, full, states, force, first, n_win, x2w, a2w, m1, m2, m3,
+                              k0, k1, k2, k3, c1, c2, c3)
             kx[s, 0], kx[s, 1], kx[s, 2] = yi[3], yi[4], yi[5]  # ---- eq. (25)
             kx[s, 3], kx[s, 4], kx[s, 5] = eom(yi[0], yi[1], yi[2], yi[3], yi[4], yi[5], fb,
                                                m1, m2, m3, k0, k1, k2, k3, c1, c2, c3)
@@ -178,8 +185,8 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
             fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * td),
                            math.sin(oc * td), yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca,
                            consistent)
-            _record(kd, yi, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
-                    k1, k2, k3, c1, c2, c3)
+            record_sample(kd, yi, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
+                          k1, k2, k3, c1, c2, c3)
         finite = True
         for m in range(6):
             acc = 0.0
@@ -190,21 +197,6 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
         if not finite:
             return i + 1
     return -1
-
-
-@jit(inline=True)
-def _record(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
-            n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
-            k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
-    """Sample k: its state and F_b [N] (``full``), or x2 [m] and a2 [m/s^2] in the window."""
-    if full:
-        for m in range(6):
-            states[k, m] = y[m]
-        force[k] = fb
-    elif first <= k < first + n_win:
-        x2w[k - first] = y[1]
-        a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3, k0, k1, k2,
-                             k3, c1, c2, c3)[1]
 
 
 __all__ = ["grid_loop"]

@@ -361,7 +361,7 @@ def plan_runs(points: Sequence[Parameters], settings: SolverSettings) -> list[Ru
 def run_many(
     points: list[Parameters],
     settings: SolverSettings,
-    max_frequency_hz: float = SPECTRUM_MAX_HZ,
+    max_frequency_hz: float | Sequence[float] = SPECTRUM_MAX_HZ,
     threads: int | None = None,
     *,
     plans: Sequence[RunPlan] | None = None,
@@ -373,8 +373,10 @@ def run_many(
     threads (default: all cores), each window reduced in the thread that produced it, so only
     the runs in progress are held in memory.
 
+    ``max_frequency_hz`` is one upper end of the stored spectra [Hz] or one per point.
     ``plans`` are the runs' plans when the caller has them already (``plan_run(p,
-    settings)`` for each point); ``on_result(i, result)`` is called as each run finishes (in
+    settings)`` for each point, or plans of other settings: then ``settings`` only chooses
+    the backend); ``on_result(i, result)`` is called as each run finishes (in
     the thread that ran it); once ``cancel`` is set, runs not yet started are skipped (fast
     backend; their entries are None)."""
     for i, p in enumerate(points):
@@ -386,9 +388,15 @@ def run_many(
     else:
         plans = plan_runs(points, settings)
     chosen: list[RunPlan] = plans
+    if isinstance(max_frequency_hz, (int, float)):
+        top = [float(max_frequency_hz)] * len(points)
+    else:
+        top = [float(f) for f in max_frequency_hz]
+        if len(top) != len(points):
+            raise MillvibError(f"run_many: {len(top)} frequencies for {len(points)} points")
 
     def reduce(i: int, x2: Array, a2: Array) -> PointResult:
-        result = summarise_window(x2, a2, chosen[i], max_frequency_hz)
+        result = summarise_window(x2, a2, chosen[i], top[i])
         if on_result is not None:
             on_result(i, result)
         return result

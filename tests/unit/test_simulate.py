@@ -277,6 +277,25 @@ def test_run_many_reduces_like_simulate(short_run):
     assert point.n_steps == short_run.plan.n_steps
 
 
+def test_run_many_takes_given_plans_and_one_top_frequency_per_point(short_run):
+    """With the plans handed in and a frequency per point, each run keeps its own band, and
+    the numbers equal a plain run_many (bins k/window up to each top)."""
+    params, settings = short_run.params, short_run.settings
+    plan = plan_run(params, settings)
+    seen: list[int] = []
+    a, b = run_many([params, params], settings, [300.0, 600.0], plans=[plan, plan],
+                    on_result=lambda i, r: seen.append(i))
+    (plain,) = run_many([params], settings, 600.0)
+    df = 1.0 / plan.window_s
+    assert a.frequency_hz[-1] <= 300.0 < a.frequency_hz[-1] + df
+    assert b.frequency_hz[-1] <= 600.0 < b.frequency_hz[-1] + df
+    np.testing.assert_array_equal(b.amplitude, plain.amplitude)
+    np.testing.assert_array_equal(a.amplitude, plain.amplitude[:a.amplitude.size])
+    assert sorted(seen) == [0, 1]
+    with pytest.raises(MillvibError, match="frequencies for 2 points"):
+        run_many([params, params], settings, [300.0])
+
+
 def test_consistent_result_reports_the_modes_with_the_bearing_spring():
     params = Parameters(formulation="consistent")
     plan = plan_run(params, SolverSettings(duration_s=0.01, settle_s=0.005))

@@ -12,7 +12,6 @@ The runs of a batch of candidates go to the fast engine as one batch on every co
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -32,7 +31,8 @@ from millvib.reproduce.report import Claim
 from millvib.reproduce.results import FULL, Reproduction
 from millvib.reproduce.verdicts import Context
 from millvib.simulate import PointResult, natural_frequencies, run_many, settling_time
-from millvib.sweep import SweepPlan, SweepSpec, assemble, make_spec, plan_sweep
+from millvib.sweep import SweepSpec, assemble, make_spec, plan_sweep
+from millvib.sweep.run import conform
 
 #: The claims the calibration fits: every printed amplitude (Figs. 11-19 and 21).
 CALIBRATED: tuple[PaperValue, ...] = tuple(r for r in PAPER_CLAIMS if r.rule in ("ratio",
@@ -118,34 +118,25 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
     return specs
 
 
-def _conform(r: PointResult, plan: SweepPlan) -> PointResult:
-    return dataclasses.replace(r, frequency_hz=plan.frequency_hz,
-                               amplitude=np.asarray(r.amplitude[:plan.n_bins], dtype=float))
-
-
 def run_specs(specs: Sequence[SweepSpec], threads: int | None = None) -> list[xr.Dataset]:
     """Run the points of all ``specs`` (the fast engine: as one batch) and assemble each."""
-    from millvib.integrate import kernels
-    from millvib.mill import model
-    from millvib.simulate import summarise_window
-
+    if not specs:
+        return []
     with warnings.catch_warnings():
         # a pit below the resolved size at a high speed: its response is small either way
         warnings.simplefilter("ignore", ResolutionWarning)
         plans = [plan_sweep(s) for s in specs]
     flat = [(k, i) for k, p in enumerate(plans) for i in range(p.spec.size)]
     if all(s.settings.backend == "fast" for s in specs):
-        runs = [plans[k].plans[i] for k, i in flat]
-        hz = [plans[k].request_max_hz for k, _ in flat]
-        out = kernels.map_batch(
-            [model.prepare(plans[k].points[i]) for k, i in flat], runs,
-            lambda j, x2, a2: summarise_window(x2, a2, runs[j], hz[j]), threads=threads)
+        out = run_many([plans[k].points[i] for k, i in flat], specs[0].settings,
+                       [plans[k].request_max_hz for k, _ in flat], threads,
+                       plans=[plans[k].plans[i] for k, i in flat])
     else:
         out = [r for p in plans for r in run_many(list(p.points), p.spec.settings,
                                                    p.request_max_hz)]
     done: list[list[PointResult]] = [[] for _ in plans]
-    for (k, _), r in zip(flat, out, strict=True):
-        done[k].append(_conform(r, plans[k]))
+    for (k, i), r in zip(flat, out, strict=True):
+        done[k].append(conform(r, plans[k], i))
     return [assemble(p, rs) for p, rs in zip(plans, done, strict=True)]
 
 

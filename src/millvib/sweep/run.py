@@ -41,8 +41,9 @@ if TYPE_CHECKING:
     import xarray as xr
 
 
-def _conform(result: PointResult, plan: SweepPlan, index: int) -> PointResult:
-    """Check a run's spectrum against the shared grid and keep its first ``n_bins`` bins."""
+def conform(result: PointResult, plan: SweepPlan, index: int) -> PointResult:
+    """Check run ``index``'s spectrum against the sweep's shared grid and keep its first
+    ``n_bins`` bins."""
     n = plan.n_bins
     f = np.asarray(result.frequency_hz)
     if f.size < n or not np.allclose(f[:n], plan.frequency_hz, rtol=1e-9, atol=0.0):
@@ -110,7 +111,7 @@ def run_sweep(
         try:
             for chunk, chunk_results in runner:
                 for index, raw in zip(chunk, chunk_results, strict=True):
-                    result = _conform(raw, plan, index)
+                    result = conform(raw, plan, index)
                     if store is not None:
                         _store(store, index, result, results, notify)
                     results[index] = result

@@ -336,7 +336,7 @@ class PointResult:
     n_steps: int
 
 
-def summarise_window(x2: Array, a2: Array, plan: RunPlan, max_frequency_hz: float
+def summarise_window(x2: Array, a2: Array, plan: RunPlan, max_frequency_hz: float | None
                      ) -> PointResult:
     """Reduce the steady-window x2 and a2 of a run to a :class:`PointResult`."""
     f, amp = amplitude_spectrum(x2, plan.dt_s, max_frequency_hz)
@@ -361,7 +361,7 @@ def plan_runs(points: Sequence[Parameters], settings: SolverSettings) -> list[Ru
 def run_many(
     points: list[Parameters],
     settings: SolverSettings,
-    max_frequency_hz: float | Sequence[float] = SPECTRUM_MAX_HZ,
+    max_frequency_hz: float | Sequence[float] | None = SPECTRUM_MAX_HZ,
     threads: int | None = None,
     *,
     plans: Sequence[RunPlan] | None = None,
@@ -373,7 +373,8 @@ def run_many(
     threads (default: all cores), each window reduced in the thread that produced it, so only
     the runs in progress are held in memory.
 
-    ``max_frequency_hz`` is one upper end of the stored spectra [Hz] or one per point.
+    ``max_frequency_hz`` is one upper end of the stored spectra [Hz], one per point, or
+    None (the whole spectrum).
     ``plans`` are the runs' plans when the caller has them already (``plan_run(p,
     settings)`` for each point, or plans of other settings: then ``settings`` only chooses
     the backend); ``on_result(i, result)`` is called as each run finishes (in
@@ -388,8 +389,9 @@ def run_many(
     else:
         plans = plan_runs(points, settings)
     chosen: list[RunPlan] = plans
-    if isinstance(max_frequency_hz, (int, float)):
-        top = [float(max_frequency_hz)] * len(points)
+    top: list[float | None]
+    if max_frequency_hz is None or isinstance(max_frequency_hz, (int, float)):
+        top = [max_frequency_hz] * len(points)  # None: the whole spectrum
     else:
         top = [float(f) for f in max_frequency_hz]
         if len(top) != len(points):

@@ -108,6 +108,8 @@ def test_calibrate_adds_its_section(report: Path, capsys: pytest.CaptureFixture[
     summary = json.loads(capsys.readouterr().out)
     cal = summary["calibration"]
     assert cal["profile"] == "quick" and cal["candidates"] >= 3
+    assert sum(cal["candidates_by_stage"].values()) == cal["candidates"]
+    assert cal["candidates_by_stage"]["default"] == 1
     assert set(cal["best"]) == {"preload_z0_mm", "preload_y0_mm", "inner_aspect"}
     assert cal["misfit_best"] <= cal["misfit_default"]
     md = (report / "report.md").read_text()

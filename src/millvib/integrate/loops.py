@@ -243,6 +243,31 @@ def is_constant(sched: Array) -> bool:
 
 
 @jit(inline=True)
+def structure_constants(p: Array) -> tuple[float, float, float, float, float, float, float,
+                                            float, float, float]:
+    """m1, m2, m3 [kg], k0..k3 [N/m], c1..c3 [N s/m] of eq. (25), as :func:`eom` takes them."""
+    return (p[P_M1], p[P_M2], p[P_M3], p[P_K0], p[P_K1], p[P_K2], p[P_K3], p[P_C1], p[P_C2],
+            p[P_C3])
+
+
+@jit(inline=True)
+def contact_constants(p: Array) -> tuple[float, float, float, float, float, bool]:
+    """What :func:`force_sum` takes of the contact law: to_mm [mm/m], y0*cos(alpha) [mm],
+    cos(alpha), z0*sin(alpha) [mm] (eq. 20), N_rows*cos(alpha) (eq. 21), the formulation."""
+    ca = p[P_COS_A]
+    return (p[P_M_TO_MM], p[P_Y0] * ca, ca, p[P_Z0] * p[P_SIN_A], p[P_ROWS] * ca,
+            p[P_CONSISTENT] != 0.0)
+
+
+@jit(inline=True)
+def pit_constants(p: Array) -> tuple[int, bool, float, float, bool, float, float, float]:
+    """What :func:`pits_near` takes of the pits: Z, the outer pit (present, centre, half
+    width [rad]), the inner pit (present, half width [rad]), the load zone's ends [rad]."""
+    return (int(p[P_Z]), p[P_OUTER] != 0.0, p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_INNER] != 0.0,
+            p[P_IN_HALF], p[P_ZONE_LO], p[P_ZONE_HI])
+
+
+@jit(inline=True)
 def record_sample(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
             n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
             k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
@@ -272,21 +297,12 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
     -1, or the index of the first sample that is not finite.
     """
     full = states.shape[0] > 0
-    m1, m2, m3 = p[P_M1], p[P_M2], p[P_M3]
-    k0, k1, k2, k3 = p[P_K0], p[P_K1], p[P_K2], p[P_K3]
-    c1, c2, c3 = p[P_C1], p[P_C2], p[P_C3]
-    ca = p[P_COS_A]
-    consistent = p[P_CONSISTENT] != 0.0
-    rows_ca = p[P_ROWS] * ca  # eq. (21): N_rows * cos(alpha) * sum
-    p_0 = p[P_Z0] * p[P_SIN_A]  # z0*sin(alpha), eq. (20)
-    y0_ca = p[P_Y0] * ca
-    start, to_mm = p[P_IN_START], p[P_M_TO_MM]
+    m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)
+    to_mm, y0_ca, ca, p_0, rows_ca, consistent = contact_constants(p)
+    z, has_outer, out_centre, out_half, has_inner, in_half, zone_lo, zone_hi = pit_constants(p)
+    start = p[P_IN_START]
     constant = is_constant(sched)
     oc, os_ = sched[0, S_WC], sched[0, S_WS]
-    z = int(p[P_Z])
-    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
-    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
-    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[W_SO], ws[W_CO], ws[W_K], ws[W_Q], ws[W_R], ws[W_TERM]
     part = np.zeros(LANES)
@@ -383,18 +399,11 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
 def forces_loop(p: Array, sched: Array, t_query: Array, u_query: Array, out: Array) -> None:
     """F_b(u_query[i], t_query[i]) of eq. (21) [N] to ``out``, with the arithmetic of
     :func:`integrate_loop`. Twin of :func:`millvib.mill.model.bearing_force_at`."""
-    ca = p[P_COS_A]
-    consistent = p[P_CONSISTENT] != 0.0
-    rows_ca = p[P_ROWS] * ca
-    p_0 = p[P_Z0] * p[P_SIN_A]
-    y0_ca = p[P_Y0] * ca
-    start, to_mm = p[P_IN_START], p[P_M_TO_MM]
+    to_mm, y0_ca, ca, p_0, rows_ca, consistent = contact_constants(p)
+    z, has_outer, out_centre, out_half, has_inner, in_half, zone_lo, zone_hi = pit_constants(p)
+    start = p[P_IN_START]
     constant = is_constant(sched)
     oc, os_ = sched[0, S_WC], sched[0, S_WS]
-    z = int(p[P_Z])
-    has_outer, has_inner = p[P_OUTER] != 0.0, p[P_INNER] != 0.0
-    out_centre, out_half, in_half = p[P_OUT_CENTRE], p[P_OUT_HALF], p[P_IN_HALF]
-    zone_lo, zone_hi = p[P_ZONE_LO], p[P_ZONE_HI]
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[W_SO], ws[W_CO], ws[W_K], ws[W_Q], ws[W_R], ws[W_TERM]
     part = np.zeros(LANES)
@@ -428,12 +437,15 @@ def forces_loop(p: Array, sched: Array, t_query: Array, u_query: Array, out: Arr
 
 __all__ = [
     "_fma",
+    "contact_constants",
     "eom",
     "force_sum",
     "forces_loop",
     "integrate_loop",
     "mark_pits",
     "piece_index",
+    "pit_constants",
     "record_sample",
+    "structure_constants",
     "workspace",
 ]

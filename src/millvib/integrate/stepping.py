@@ -20,41 +20,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.integrate.loops import (
+    contact_constants,
     eom,
     force_sum,
     mark_pits,
+    pit_constants,
     pits_near,
     record_sample,
+    structure_constants,
     workspace,
 )
 from millvib.integrate.packing import (
     LANES,
-    P_C1,
-    P_C2,
-    P_C3,
-    P_CONSISTENT,
-    P_COS_A,
-    P_IN_HALF,
     P_IN_START,
-    P_INNER,
-    P_K0,
-    P_K1,
-    P_K2,
-    P_K3,
-    P_M1,
-    P_M2,
-    P_M3,
-    P_M_TO_MM,
-    P_OUT_CENTRE,
-    P_OUT_HALF,
-    P_OUTER,
-    P_ROWS,
-    P_SIN_A,
-    P_Y0,
-    P_Z,
-    P_Z0,
-    P_ZONE_HI,
-    P_ZONE_LO,
     Array,
 )
 from millvib.integrate.plan import EVENT_NUDGE
@@ -65,12 +43,11 @@ from millvib.integrate.scalars import jit
 def _marked(p: Array, ws: Array, touched: NDArray[np.int64], n_touched: int, ti: float,
             oc: float, os_: float) -> int:
     """The pit marks of time ``ti`` (see :func:`.loops.mark_pits`): the new count."""
-    z = int(p[P_Z])
+    z, has_outer, out_centre, out_half, has_inner, in_half, zone_lo, zone_hi = pit_constants(p)
     theta = oc * ti
     phase = p[P_IN_START] + os_ * ti
-    if n_touched > 0 or pits_near(theta, phase, z, p[P_OUTER] != 0.0, p[P_OUT_CENTRE],
-                                  p[P_OUT_HALF], p[P_INNER] != 0.0, p[P_IN_HALF],
-                                  p[P_ZONE_LO], p[P_ZONE_HI]):
+    if n_touched > 0 or pits_near(theta, phase, z, has_outer, out_centre, out_half, has_inner,
+                                  in_half, zone_lo, zone_hi):
         n_touched = mark_pits(p, ws, touched, n_touched, theta, phase)
     return n_touched
 
@@ -91,15 +68,8 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the boundary at which
     the state is first not finite."""
     full = states.shape[0] > 0
-    m1, m2, m3 = p[P_M1], p[P_M2], p[P_M3]
-    k0, k1, k2, k3 = p[P_K0], p[P_K1], p[P_K2], p[P_K3]
-    c1, c2, c3 = p[P_C1], p[P_C2], p[P_C3]
-    ca = p[P_COS_A]
-    consistent = p[P_CONSISTENT] != 0.0
-    rows_ca = p[P_ROWS] * ca
-    p_0 = p[P_Z0] * p[P_SIN_A]
-    y0_ca = p[P_Y0] * ca
-    to_mm = p[P_M_TO_MM]
+    m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)
+    to_mm, y0_ca, ca, p_0, rows_ca, consistent = contact_constants(p)
     ws, touched = workspace(p)
     so, co, kj, qj, rj, terms = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     part = np.zeros(LANES)

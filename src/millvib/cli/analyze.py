@@ -17,29 +17,40 @@ FLAG_NAMES = {"fs": "--fs", "speed": "--speed", "band": "--band", "quantity": "-
               "harmonics": "--harmonics", "slip": "--slip", "components": "--components"}
 
 
+#: The recording options that ``analyze`` and ``identify`` share.
+SignalArgument = Annotated[Path, typer.Argument(
+    help="Recording: .csv/.tsv (header; time column or --fs), .wav, .nc/.zarr from "
+         "'millvib simulate', .npy (with --fs).")]
+SpeedOption = Annotated[float | None, typer.Option(
+    "--speed", help="Roll speed [r/min] (a simulate file carries its own).")]
+ColumnOption = Annotated[str | None, typer.Option(
+    "--column", help="Column name (CSV/TSV), variable (nc/zarr: a2, x2, ...) or number "
+                     "from 0 (WAV channel, .npy column).")]
+FsOption = Annotated[float | None, typer.Option(
+    "--fs", help="Sampling rate [Hz] where the file has no time base.")]
+ScaleOption = Annotated[float, typer.Option(
+    "--scale", help="Factor from file values (e.g. WAV counts) to SI units.")]
+QuantityOption = Annotated[str | None, typer.Option(
+    "--quantity", help="acceleration (m/s^2, default), velocity (m/s) or displacement "
+                       "(m).")]
+BandOption = Annotated[tuple[float, float] | None, typer.Option(
+    "--band", help="Demodulation band LO HI [Hz] (default: chosen by the kurtogram).")]
+PlotOption = Annotated[Path | None, typer.Option(
+    "--plot", help="Write the figure (.png, .pdf, .svg).")]
+
+
 @app.command()
 def analyze(
-    signal: Annotated[Path, typer.Argument(
-        help="Recording: .csv/.tsv (header; time column or --fs), .wav, .nc/.zarr from "
-             "'millvib simulate', .npy (with --fs).")],
-    speed: Annotated[float | None, typer.Option(
-        "--speed", help="Roll speed [r/min] (a simulate file carries its own).")] = None,
-    column: Annotated[str | None, typer.Option(
-        "--column", help="Column name (CSV/TSV), variable (nc/zarr: a2, x2, ...) or number "
-                         "from 0 (WAV channel, .npy column).")] = None,
-    fs: Annotated[float | None, typer.Option(
-        "--fs", help="Sampling rate [Hz] where the file has no time base.")] = None,
-    scale: Annotated[float, typer.Option(
-        "--scale", help="Factor from file values (e.g. WAV counts) to SI units.")] = 1.0,
-    quantity: Annotated[str | None, typer.Option(
-        "--quantity", help="acceleration (m/s^2, default), velocity (m/s) or displacement "
-                           "(m).")] = None,
+    signal: SignalArgument,
+    speed: SpeedOption = None,
+    column: ColumnOption = None,
+    fs: FsOption = None,
+    scale: ScaleOption = 1.0,
+    quantity: QuantityOption = None,
     config: Annotated[Path | None, typer.Option(
         "--config", "-c", help="TOML config: the bearing and mill (default: the paper's).")
     ] = None,
-    band: Annotated[tuple[float, float] | None, typer.Option(
-        "--band", help="Demodulation band LO HI [Hz] (default: chosen by the kurtogram).")
-    ] = None,
+    band: BandOption = None,
     harmonics: Annotated[int, typer.Option(
         "--harmonics", help="Harmonics of each line searched.")] = 5,
     slip: Annotated[float, typer.Option(
@@ -48,8 +59,7 @@ def analyze(
         "--components", help="Comma-separated subset of: outer,inner,roller,cage.")] = None,
     out_file: Annotated[Path | None, typer.Option(
         "--out", help="Write spectra, lines and parameters to NetCDF (.nc) or zarr.")] = None,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
+    plot: PlotOption = None,
     json: JsonOption = False,
     speed_column: Annotated[str | None, typer.Option(
         "--speed-column", help="Run-up: CSV/TSV column with the roll speed [r/min] at each "

@@ -9,7 +9,17 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from millvib.cli.analyze import FLAG_NAMES
+from millvib.cli.analyze import (
+    FLAG_NAMES,
+    BandOption,
+    ColumnOption,
+    FsOption,
+    PlotOption,
+    QuantityOption,
+    ScaleOption,
+    SignalArgument,
+    SpeedOption,
+)
 from millvib.cli.app import app, check_writable, deliver, one_line_warnings, out
 from millvib.cli.commands import JsonOption, load
 from millvib.errors import MillvibError
@@ -36,23 +46,15 @@ def parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
 
 @app.command()
 def identify(
-    signal: Annotated[Path, typer.Argument(
-        help="Recording: .csv/.tsv (header; time column or --fs), .wav, .nc/.zarr from "
-             "'millvib simulate', .npy (with --fs).")],
-    speed: Annotated[float | None, typer.Option(
-        "--speed", help="Roll speed [r/min] (a simulate file carries its own).")] = None,
-    column: Annotated[str | None, typer.Option(
-        "--column", help="Column name (CSV/TSV), variable (nc/zarr) or number from 0.")] = None,
-    fs: Annotated[float | None, typer.Option(
-        "--fs", help="Sampling rate [Hz] where the file has no time base.")] = None,
-    scale: Annotated[float, typer.Option(
-        "--scale", help="Factor from file values (e.g. WAV counts) to SI units.")] = 1.0,
-    quantity: Annotated[str | None, typer.Option(
-        "--quantity", help="acceleration (default), velocity or displacement.")] = None,
+    signal: SignalArgument,
+    speed: SpeedOption = None,
+    column: ColumnOption = None,
+    fs: FsOption = None,
+    scale: ScaleOption = 1.0,
+    quantity: QuantityOption = None,
     config: Annotated[Path | None, typer.Option(
         "--config", "-c", help="TOML config: mill, bearing, preload, pit aspect.")] = None,
-    band: Annotated[tuple[float, float] | None, typer.Option(
-        "--band", help="Demodulation band LO HI [Hz] (default: the kurtogram's).")] = None,
+    band: BandOption = None,
     free: Annotated[str | None, typer.Option(
         "--free", help="Free parameters, comma-separated (default outer_width_mm,"
                        "inner_area_mm2; also preload_z0_mm, preload_y0_mm, inner_aspect, "
@@ -65,8 +67,7 @@ def identify(
         "--scheduler", help="Address of a dask scheduler to evaluate on.")] = None,
     out_file: Annotated[Path | None, typer.Option(
         "--out", help="Write every candidate and its misfit to NetCDF (.nc) or zarr.")] = None,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", help="Write the figure (.png, .pdf, .svg).")] = None,
+    plot: PlotOption = None,
     json: JsonOption = False,
 ) -> None:
     """Estimate the outer pit width and inner pit area (or other parameters) of a recording."""

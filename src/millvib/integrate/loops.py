@@ -268,6 +268,19 @@ def pit_constants(p: Array) -> tuple[int, bool, float, float, bool, float, float
 
 
 @jit(inline=True)
+def advance(y: Array, kx: Array, tab_b: Array, h: float) -> bool:
+    """The step's end state y + h*sum_i b_i*k_i, in place; whether it is finite."""
+    finite = True
+    for m in range(6):
+        acc = 0.0
+        for i in range(tab_b.size):
+            acc += tab_b[i] * kx[i, m]
+        y[m] = y[m] + h * acc
+        finite = finite and math.isfinite(y[m])
+    return finite
+
+
+@jit(inline=True)
 def record_sample(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
             n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
             k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
@@ -382,14 +395,7 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
                                                m1, m2, m3, k0, k1, k2, k3, c1, c2, c3)
         if done:
             break
-        finite = True  # ---- y + dt*sum_i b_i*k_i
-        for m in range(6):
-            acc = 0.0
-            for i in range(n_stages):
-                acc += tab_b[i] * kx[i, m]
-            y[m] = y[m] + dt * acc
-            finite = finite and math.isfinite(y[m])
-        if not finite:
+        if not advance(y, kx, tab_b, dt):  # ---- y + dt*sum_i b_i*k_i
             status = k + 1
             break
     return status
@@ -437,6 +443,7 @@ def forces_loop(p: Array, sched: Array, t_query: Array, u_query: Array, out: Arr
 
 __all__ = [
     "_fma",
+    "advance",
     "contact_constants",
     "eom",
     "force_sum",

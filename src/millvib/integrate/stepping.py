@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.integrate.loops import (
+    advance,
     contact_constants,
     eom,
     force_sum,
@@ -157,14 +158,7 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
                            consistent)
             record_sample(kd, yi, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
                           k1, k2, k3, c1, c2, c3)
-        finite = True
-        for m in range(6):
-            acc = 0.0
-            for s in range(n_stages):
-                acc += tab_b[s] * kx[s, m]
-            y[m] = y[m] + h * acc
-            finite = finite and math.isfinite(y[m])
-        if not finite:
+        if not advance(y, kx, tab_b, h):
             return i + 1
     return -1
 

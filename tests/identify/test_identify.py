@@ -180,3 +180,30 @@ def test_bad_free_or_bounds(free: str | None, bounds: dict[str, tuple[float, flo
 def test_bad_budget() -> None:
     with pytest.raises(MillvibError, match=r"budget = 3: allowed an integer 8\.\.100000"):
         millvib.identify(np.zeros(1000), DAQ_HZ, RPM, budget=3)
+
+
+def test_a_point_evaluated_before_costs_no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A polish that starts at a design point gets its features from the candidates kept:
+    no second simulation and no budget unit; new points still stop at the budget."""
+    from millvib.identify import search
+
+    simulated: list[np.ndarray] = []
+
+    def fake(problem, thetas, threads):  # type: ignore[no-untyped-def]
+        simulated.extend(thetas)
+        return [np.array([float(t[0])]) for t in thetas]
+
+    monkeypatch.setattr(search, "evaluate_points", fake)
+    sp = Space(("outer_width_mm", "inner_area_mm2"), (1.0, 0.0), (5.0, 400.0))
+    ev = search.Evaluator(problem=None, space=sp, target=np.zeros(1),  # type: ignore[arg-type]
+                          sigma=np.ones(1), budget=3)
+    a, b, c = np.array([0.5, 0.5]), np.array([0.25, 0.75]), np.array([1.0, 0.0])
+    assert [f[0] for f in ev.run(np.array([a, b]), "sobol")] == [3.0, 2.0]
+    assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0]  # known: taken, not run
+    assert len(simulated) == 2 and ev.count == 2 and ev.left == 1
+    # two new points with one unit left: the rows up to the budget are answered
+    out = ev.run(np.array([b, c, np.array([0.0, 1.0])]), "jacobian")
+    assert [f[0] for f in out] == [2.0, 5.0] and ev.left == 0 and len(simulated) == 3
+    assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0]  # still free at budget 0
+    with pytest.raises(search.BudgetSpentError):
+        ev.run(np.array([[0.1, 0.1]]), "polish")

@@ -193,26 +193,41 @@ class Evaluator:
         return float(np.sum(r * r)) if np.all(np.isfinite(r)) else math.inf
 
     def run(self, units: Array, stage: str) -> list[Array]:
-        """Evaluate the unit-cube points (as many as the budget allows); their features."""
-        units = np.atleast_2d(units)[: max(self.left, 0)]
-        if units.shape[0] == 0:
+        """Evaluate the unit-cube points (in order, as many as the budget allows); their
+        features. A point evaluated before (a polish starting at a design point) is taken
+        from the candidates kept, without a simulation or a budget unit."""
+        units = np.atleast_2d(np.asarray(units, dtype=np.float64))
+        known = {u.tobytes(): k for k, u in enumerate(self.units)}
+        fresh: dict[bytes, Array] = {}
+        take = 0  # rows answered: known ones, and new ones while the budget lasts
+        for u in units:
+            key = u.tobytes()
+            if key not in known and key not in fresh:
+                if len(fresh) >= self.left:
+                    break
+                fresh[key] = u
+            take += 1
+        if take == 0:
             raise BudgetSpentError
-        thetas = [t for t in self.space.from_unit(units)]
-        if self.client is None:
-            feats = evaluate_points(self.problem, thetas, self.threads)
-        else:
-            futures = [self.client.submit(_evaluate_chunk, self.problem,
-                                          thetas[k:k + DASK_CHUNK], pure=False)
-                       for k in range(0, len(thetas), DASK_CHUNK)]
-            feats = [f for fut in futures for f in fut.result()]
-        for u, t, f in zip(units, thetas, feats, strict=True):
-            self.units.append(np.asarray(u, dtype=np.float64))
-            self.thetas.append(t)
-            self.feats.append(f)
-            self.stages.append(stage)
-        if self.progress is not None:
-            self.progress(self.count, self.budget)
-        return feats
+        if fresh:
+            new = np.array(list(fresh.values()))
+            thetas = [t for t in self.space.from_unit(new)]
+            if self.client is None:
+                feats = evaluate_points(self.problem, thetas, self.threads)
+            else:
+                futures = [self.client.submit(_evaluate_chunk, self.problem,
+                                              thetas[k:k + DASK_CHUNK], pure=False)
+                           for k in range(0, len(thetas), DASK_CHUNK)]
+                feats = [f for fut in futures for f in fut.result()]
+            for u, t, f in zip(new, thetas, feats, strict=True):
+                known[u.tobytes()] = len(self.units)
+                self.units.append(u)
+                self.thetas.append(t)
+                self.feats.append(f)
+                self.stages.append(stage)
+            if self.progress is not None:
+                self.progress(self.count, self.budget)
+        return [self.feats[known[u.tobytes()]] for u in units[:take]]
 
     def costs(self) -> Array:
         return np.array([self.cost(f) for f in self.feats])

@@ -3,8 +3,11 @@
 Prints, for each command, the best of ``--repeat`` runs as a subprocess (the way a user
 types it), and for the 221-speed de3 waterfall the ratio of ``millvib waterfall`` to the same
 sweep run in this process through :func:`millvib.sweep.run_to_file` (alternated, so both see
-the same machine load). Optionally times ``millvib reproduce --quick`` and the full
-``millvib reproduce``.
+the same machine load), the same command ended by ``os._exit`` after its work (the
+interpreter's teardown), and the fixed cost of a fresh process part by part (each the
+difference of two subprocesses): the interpreter, the command-line modules, numba with the
+first compiled run, and xarray's first NetCDF write. Optionally times ``millvib reproduce
+--quick`` and the full ``millvib reproduce``.
 
     python benchmarks/bench_cli.py [--repeat 3] [--reproduce-quick] [--reproduce]
 
@@ -38,6 +41,33 @@ def _wall(argv: list[str], cwd: Path) -> float:
 
 def _best(argv: list[str], cwd: Path, repeat: int) -> float:
     return min(_wall(argv, cwd) for _ in range(repeat))
+
+
+#: Python run as subprocesses, in pairs: what the second imports or does beyond the first is
+#: one part of the fixed cost a fresh ``millvib waterfall`` process pays before and after
+#: the work it shares with the in-process sweep.
+_PARTS = (
+    ("interpreter start", "", "pass"),
+    ("typer, rich, pydantic, numpy, millvib's CLI and sweep modules", "pass",
+     "import millvib.cli.sweeps, millvib.cli.sweep_steps, millvib.sweep"),
+    ("numba, and loading the cached engine for the first run",
+     "from millvib.simulate import run_many",
+     "from millvib.simulate import run_many; from millvib.parameters import *; "
+     "run_many([Parameters()], SolverSettings(duration_s=0.02, settle_s=0.01))"),
+    ("xarray, pandas, dask and distributed, for the first NetCDF write",
+     "import numpy as np",
+     "import numpy as np, xarray as xr; "
+     "xr.Dataset({'a': ('x', np.zeros(3))}).to_netcdf('part.nc', engine='h5netcdf')"),
+)
+
+
+def _parts(work: Path, repeat: int) -> list[tuple[str, float]]:
+    out = []
+    for label, before, after in _PARTS:
+        base = _best([sys.executable, "-c", before], work, repeat) if before else 0.0
+        out.append((label, _best([sys.executable, "-c", after], work, repeat) - base))
+        (work / "part.nc").unlink(missing_ok=True)
+    return out
 
 
 def _load() -> str:
@@ -74,7 +104,12 @@ def main(argv: list[str] | None = None) -> int:
         spec = make_spec(base, SolverSettings(), [Axis("speed_rpm", speeds)], 1000.0,
                          kind="waterfall")
         cli = [MILLVIB, "waterfall", "--severity", "de3", "-q", "--out", "cli.nc"]
-        batch, lib, cmd = [], [], []
+        # The same command ended by os._exit once its work is done and its output flushed:
+        # the difference is the interpreter's teardown of the process.
+        quick_exit = [sys.executable, "-c", "import os, sys; from millvib.cli import main; "
+                      f"code = main({cli[1:]!r}); sys.stdout.flush(); sys.stderr.flush(); "
+                      "os._exit(code)"]
+        batch, lib, cmd, bare = [], [], [], []
         for _ in range(2):  # alternated: all three see the same load
             for name in ("lib.nc", "cli.nc"):
                 (work / name).unlink(missing_ok=True)
@@ -85,12 +120,25 @@ def main(argv: list[str] | None = None) -> int:
             run_to_file(spec, work / "lib.nc")
             lib.append(time.perf_counter() - t0)
             cmd.append(_wall(cli, work))
+            (work / "cli.nc").unlink(missing_ok=True)
+            bare.append(_wall(quick_exit, work))
         print("  221-speed de3 waterfall (best of 2, alternated):")
         print(f"    in process, one batch (run_many):           {min(batch):6.2f} s")
         print(f"    in process, with parts and file (run_to_file): {min(lib):6.2f} s")
         print(f"    millvib waterfall --severity de3 --out F:   {min(cmd):6.2f} s")
         print(f"    command / run_many: {min(cmd) / min(batch):.2f}x, command / run_to_file: "
               f"{min(cmd) / min(lib):.2f}x")
+        print(f"    command - run_many: {min(cmd) - min(batch):5.2f} s; 20 % of run_many: "
+              f"{0.2 * min(batch):5.2f} s")
+        print(f"    the command ended by os._exit after its work: {min(bare):6.2f} s "
+              f"(interpreter teardown {min(cmd) - min(bare):.2f} s)")
+        print(f"    part store and assembly (run_to_file - run_many): "
+              f"{min(lib) - min(batch):5.2f} s")
+        print("  fixed cost of a fresh process (best of each, differences of subprocesses):")
+        parts = _parts(work, args.repeat)
+        for label, t in parts:
+            print(f"    {label:<66s} {t:5.2f} s")
+        print(f"    {'sum':<66s} {sum(t for _, t in parts):5.2f} s")
         if args.reproduce_quick:
             t = _wall([MILLVIB, "reproduce", "--out", "rq", "--quick"], work)
             print(f"  millvib reproduce --quick: {t:6.1f} s")

@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"code = main({cli[1:]!r}); sys.stdout.flush(); sys.stderr.flush(); "
                       "os._exit(code)"]
         batch, lib, cmd, bare = [], [], [], []
-        for _ in range(2):  # alternated: all three see the same load
+        for _ in range(2):  # alternated: all four see the same load
             for name in ("lib.nc", "cli.nc"):
                 (work / name).unlink(missing_ok=True)
             t0 = time.perf_counter()

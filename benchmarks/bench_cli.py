@@ -45,9 +45,9 @@ def _best(argv: list[str], cwd: Path, repeat: int) -> float:
 
 #: Python run as subprocesses, in pairs: what the second imports or does beyond the first is
 #: one part of the fixed cost a fresh ``millvib waterfall`` process pays before and after
-#: the work it shares with the in-process sweep.
+#: the work it shares with the in-process sweep ("pass": the interpreter's start, measured
+#: once).
 _PARTS = (
-    ("interpreter start", "", "pass"),
     ("typer, rich, pydantic, numpy, millvib's CLI and sweep modules", "pass",
      "import millvib.cli.sweeps, millvib.cli.sweep_steps, millvib.sweep"),
     ("numba, and loading the cached engine for the first run",
@@ -61,10 +61,12 @@ _PARTS = (
 )
 
 
-def _parts(work: Path, repeat: int) -> list[tuple[str, float]]:
-    out = []
+def _parts(work: Path, repeat: int, interpreter: float) -> list[tuple[str, float]]:
+    """Each part of :data:`_PARTS` [s], after the interpreter's start ``interpreter`` [s]."""
+    out = [("interpreter start", interpreter)]
     for label, before, after in _PARTS:
-        base = _best([sys.executable, "-c", before], work, repeat) if before else 0.0
+        base = (interpreter if before == "pass"
+                else _best([sys.executable, "-c", before], work, repeat))
         out.append((label, _best([sys.executable, "-c", after], work, repeat) - base))
         (work / "part.nc").unlink(missing_ok=True)
     return out
@@ -135,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"    part store and assembly (run_to_file - run_many): "
               f"{min(lib) - min(batch):5.2f} s")
         print("  fixed cost of a fresh process (best of each, differences of subprocesses):")
-        parts = _parts(work, args.repeat)
+        parts = _parts(work, args.repeat, python)
         for label, t in parts:
             print(f"    {label:<66s} {t:5.2f} s")
         print(f"    {'sum':<66s} {sum(t for _, t in parts):5.2f} s")

@@ -4,6 +4,7 @@ load as a step at t = 0 (eq. 20), so a fixed 0.3 s would leave its transient in 
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -56,6 +57,29 @@ def test_the_indicators_command_settles_a_preloaded_config(tmp_path, capsys) -> 
                  "--out", str(tmp_path / "i.nc"), "--json"])
     assert code == 0, capsys.readouterr().err
     data = json.loads(capsys.readouterr().out)
-    settle = data.get("settle_s", data.get("settings", {}).get("settle_s"))
-    assert settle == pytest.approx(_decay_settle(
+    assert data["settle_s"] == pytest.approx(_decay_settle(
         Parameters(operation=Operation(preload_y0_mm=0.01, speed_rpm=1000.0))), rel=1e-4)
+
+
+def test_a_duration_shorter_than_the_grid_settling_names_where_it_comes_from(
+        tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """--settle was not typed: the message says the settling time is the grid's, not a flag's,
+    and writes nothing."""
+    from millvib.cli import main
+
+    config = tmp_path / "y0.toml"
+    config.write_text("[run]\npreload_y0_mm = 0.01\n", encoding="utf-8")
+    out = tmp_path / "i.nc"
+    code = main(["indicators", "--config", str(config), "--speed", "1000",
+                 "--severities", "de1", "--duration", "0.5", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    settle = _decay_settle(Parameters(operation=Operation(preload_y0_mm=0.01)))
+    found = re.match(r"error: the settling time ([0-9.]+) s ", lines[0])
+    assert found, err
+    assert float(found.group(1)) == pytest.approx(settle, rel=1e-4)
+    assert "longest over the grid" in lines[0] and "--duration = 0.5" in lines[0]
+    assert "--settle =" not in lines[0] and "settle_s" not in lines[0]
+    assert not out.exists()

@@ -7,6 +7,7 @@ The commands themselves (:mod:`millvib.cli.sweeps`) parse their grid, build a sp
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -53,7 +54,8 @@ DurationOption = Annotated[float | None, typer.Option(
     "--duration", help="Total simulated time of every run from rest [s] (default: settle "
     "+ 1.0 s, which gives 1 Hz bins).")]
 SettleOption = Annotated[float | None, typer.Option(
-    "--settle", help="Settling time discarded before analysis [s] (default 0.3).")]
+    "--settle", help="Settling time discarded before analysis [s] (default: 0.3, or the "
+    "longest settling time over the grid where a horizontal preload y0 loads the mill).")]
 WorkersOption = Annotated[int | None, typer.Option(
     "--workers", help="Local worker processes for the reference backend (default: all "
     "cores).")]
@@ -95,12 +97,16 @@ class Limits:
 
 
 def sweep_solver_settings(settings: SolverSettings, backend: str | None, duration: float | None,
-              settle: float | None) -> SolverSettings:
-    """Settings with the backend and one fixed duration/settle for every point (the
-    library's :func:`millvib.sweep.sweep_settings` decides the defaults)."""
+              settle: float | None, grid_settle: float | None = None) -> SolverSettings:
+    """Settings with the backend and one fixed duration/settle for every point: the flags,
+    else the config's, else ``grid_settle`` (the grid's longest settling time) and the
+    library's defaults (:func:`millvib.sweep.sweep_settings`)."""
     from millvib.sweep import sweep_settings
 
     settings = replace(settings, {"backend": "--backend"}, backend=backend)
+    grid = settle is None and settings.settle_s is None and grid_settle is not None
+    if grid:
+        settings = dataclasses.replace(settings, settle_s=grid_settle)
     for flag, value in (("--duration", duration), ("--settle", settle)):
         if value is not None and not (math.isfinite(value) and value >= 0):
             raise MillvibError(f"{flag} = {value:g}: must be a finite time >= 0 in seconds")
@@ -111,14 +117,14 @@ def sweep_solver_settings(settings: SolverSettings, backend: str | None, duratio
         fixed = sweep_settings(settings, duration, settle)
     except MillvibError as exc:
         message = str(exc)
+        if grid:  # a settling time nobody typed: say where it comes from
+            message = message.replace(
+                f"settle_s = {grid_settle:g}",
+                f"the settling time {grid_settle:g} s (the longest over the grid, where a "
+                "horizontal preload loads the mill; --settle sets another)")
         for key, flag in typed.items():
             message = message.replace(key, flag)
         raise MillvibError(message) from None
-    assert fixed.duration_s is not None and fixed.settle_s is not None
-    if fixed.duration_s <= fixed.settle_s:
-        raise MillvibError(f"--duration = {fixed.duration_s:g}: must exceed the settling time "
-                           f"--settle = {fixed.settle_s:g} (duration is the total simulated "
-                           "time, in seconds)")
     settings = fixed
     if settings.backend == "fast":
         try:
@@ -167,9 +173,9 @@ def build_spec(base: Parameters, settings: SolverSettings, axes: list[Axis], max
     --settle or a configured settle_s, the longest settling time over the grid)."""
     from millvib.sweep import SweepSpec, grid_settling_time
 
-    if settle is None and settings.settle_s is None:
-        settle = grid_settling_time(base, axes)
-    settings = sweep_solver_settings(settings, backend, duration, settle)
+    grid = (grid_settling_time(base, axes) if settle is None and settings.settle_s is None
+            else None)
+    settings = sweep_solver_settings(settings, backend, duration, settle, grid)
     return SweepSpec(base=base, settings=settings, axes=tuple(axes),
                      max_frequency_hz=max_frequency, kind=kind)
 

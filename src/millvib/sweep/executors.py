@@ -21,7 +21,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from millvib.errors import IntegrationError, MillvibError
 from millvib.parameters import Parameters, SolverSettings
@@ -308,10 +308,8 @@ def run_dask(chunks: Chunks, points: Sequence[Parameters], settings: SolverSetti
         raise
 
 
-def default_chunk_size(backend: str, where: Literal["local", "dask"]) -> int:
-    """Points per chunk: 1 for the reference backend (the pool spreads points), 8 on dask
-    for the fast backend (it parallelises inside a batch). A local fast sweep does not
-    chunk (see :func:`stream_local`)."""
-    if backend == "reference":
-        return 1
-    return max(1, 2 * (os.cpu_count() or 1)) if where == "local" else 8
+def default_chunk_size(backend: str) -> int:
+    """Points per chunk: 1 for the reference backend (the pool or the cluster spreads the
+    points), 8 for the fast backend on dask (it parallelises inside a batch). A local fast
+    sweep does not chunk (see :func:`stream_local`)."""
+    return 1 if backend == "reference" else 8

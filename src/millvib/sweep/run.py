@@ -14,7 +14,7 @@ import errno
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -89,25 +89,24 @@ def run_sweep(
         resumed = n - len(todo)
         if resumed and notify is not None:
             notify(f"resuming: {resumed} of {n} runs already finished in {parts}")
-        where: Literal["local", "dask"] = "local" if client is None else "dask"
-        size = chunk_size or default_chunk_size(spec.settings.backend, where)
-        chunks = chunks_of(todo, steps, max(1, size))
         done_steps = sum(steps[i] for i in range(n) if results[i] is not None)
         total_steps = sum(steps)
         done = resumed
         if progress is not None:
             progress(SweepProgress(done, n, done_steps, total_steps, resumed))
-        if client is None:
-            nworkers = workers if workers is not None else (os.cpu_count() or 1)
-            if spec.settings.backend == "fast":  # one batch over all cores, run by run
-                runner = stream_local([i for chunk in chunks for i in chunk], plan.points,
-                                      plan.plans, spec.settings, plan.request_max_hz)
-            else:
-                runner = run_local(chunks, plan.points, spec.settings, plan.request_max_hz,
-                                   nworkers)
+        if client is None and spec.settings.backend == "fast":
+            # one batch over all cores, run by run (the batch orders the runs itself)
+            runner = stream_local(todo, plan.points, plan.plans, spec.settings,
+                                  plan.request_max_hz)
         else:
-            runner = run_dask(chunks, plan.points, spec.settings, plan.request_max_hz,
-                              client, spec.digest, idle_timeout_s=dask_timeout_s)
+            size = chunk_size or default_chunk_size(spec.settings.backend)
+            chunks = chunks_of(todo, steps, max(1, size))
+            if client is None:
+                runner = run_local(chunks, plan.points, spec.settings, plan.request_max_hz,
+                                   workers if workers is not None else (os.cpu_count() or 1))
+            else:
+                runner = run_dask(chunks, plan.points, spec.settings, plan.request_max_hz,
+                                  client, spec.digest, idle_timeout_s=dask_timeout_s)
         try:
             for chunk, chunk_results in runner:
                 for index, raw in zip(chunk, chunk_results, strict=True):

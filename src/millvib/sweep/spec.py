@@ -320,7 +320,8 @@ def make_spec(base: Parameters, settings: SolverSettings,
               max_frequency_hz: float = DEFAULT_MAX_FREQUENCY_HZ, *, kind: str = "sweep",
               duration_s: float | None = None, settle_s: float | None = None) -> SweepSpec:
     """A spec from a grid ``{name: values}`` (or :class:`Axis` objects), forcing one
-    duration and settling time on the settings (see :func:`sweep_settings`)."""
+    duration and settling time on the settings (see :func:`sweep_settings`); without a given
+    or configured settling time, the longest over the grid (:func:`grid_settling_time`)."""
     axes = (tuple(grid) if not isinstance(grid, Mapping)
             else tuple(Axis(name, tuple(values)) for name, values in grid.items()))
     if settle_s is None and settings.settle_s is None:
@@ -340,7 +341,7 @@ MAX_SETTLE_PROBES = 256
 def grid_settling_time(base: Parameters, axes: Sequence[Axis]) -> float:
     """The longest settling time [s] over the grid, so that every point's steady window
     starts after its preload transient (0.3 s where no point carries a static load)."""
-    from millvib.simulate import DEFAULT_SETTLE_S, settling_time
+    from millvib.simulate import settling_time
 
     y0_axis = [a for a in axes if a.name == "preload_y0_mm"]
     if base.operation.preload_y0_mm == 0.0 and not any(

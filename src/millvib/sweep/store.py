@@ -1,8 +1,7 @@
 """The part store of a sweep: one verified ``.npz`` per finished run, for resume.
 
 Each finished run is written atomically (:func:`millvib.files.atomic_write`, without fsync)
-as
-``<digest16>-<index>.npz`` in ``<out>.parts`` before it is reported done. A part carries the
+as ``<digest16>-<index>.npz`` in ``<out>.parts`` before it is reported done. A part carries the
 spec digest, its index and a SHA-256 over its arrays' bytes; one that does not verify (a
 flipped byte, a truncated file, another spec's) is discarded with a one-line note and its run
 computed again, so a damaged part never blocks a resume.

@@ -8,8 +8,10 @@ every reported quantity; what the hand-made LLVM intrinsics buy.
 
 Fixed case: severity de3, 1000 r/min, dt = 5e-6 s, 1 s simulated (200 000 RK4 steps). A
 roller evaluation is one roller's contribution to one bearing-force evaluation: a fixed-step
-RK4 run makes steps * 4 stages * Z of them, an event-aligned run also Z at each sample inside
-a step; solve_ivp makes nfev * Z. Slow engines run a shorter
+RK4 run makes steps * 4 stages * Z of them; an event-aligned run also Z at each recorded sample
+that is no step's first stage (inside a step, or on an event); solve_ivp makes nfev * Z. Batch
+runs (the waterfall, the accuracy table) record the steady window only and evaluate no other
+sample (RunPlan.force_evaluations(window_only=True)). Slow engines run a shorter
 interval and are scaled to 1 s (printed as such). All ratios are against a baseline measured
 in this process. Timings are wall clock of this process; the load average at the start is
 printed because other work on the machine slows every figure."""
@@ -109,7 +111,7 @@ def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
                                                     "coarse": new.dt_s})}
         r = _quantities(c, ref)
         for name, plan in plans.items():
-            evals[name] += plan.force_evaluations * c.rollers
+            evals[name] += plan.force_evaluations(window_only=True) * c.rollers
             for k, v in _change(_quantities(c, plan), r).items():
                 worst[name][k] = max(worst[name][k], v)
     print()
@@ -350,8 +352,9 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins; the former rule
     # (fixed step) on the same speeds as the baseline. A roller evaluation here counts every
-    # bearing-force evaluation (RunPlan.force_evaluations: four a step, one at each sample
-    # inside a step) times Z.
+    # bearing-force evaluation of the batch path, which records the steady window only
+    # (RunPlan.force_evaluations(window_only=True): four a step, one at each window sample
+    # inside a step or on an event), times Z.
     speeds = np.arange(100.0, 2301.0, 10.0)
     if args.quick:
         speeds = speeds[::10]
@@ -359,8 +362,8 @@ def main(argv: list[str] | None = None) -> int:
     settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast")
     plans = [plan_run(p, settings) for p in points]
     old_plans = [plan_run(p, settings, fixed_step=True) for p in points]
-    evals = sum(pl.force_evaluations * z for pl in plans)
-    old_evals = sum(pl.force_evaluations * z for pl in old_plans)
+    evals = sum(pl.force_evaluations(window_only=True) * z for pl in plans)
+    old_evals = sum(pl.force_evaluations(window_only=True) * z for pl in old_plans)
     constants = [model.prepare(p) for p in points]
     t_old, _ = _timed(lambda: kernels.map_batch(
         constants, old_plans, lambda i, x2, a2: summarise_window(x2, a2, old_plans[i], 1000.0)))
@@ -379,8 +382,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{t_old / t_wf:.2f}x less wall time")
     if args.quick:
         all_speeds = np.arange(100.0, 2301.0, 10.0)
-        all_evals = sum(plan_run(params.with_speed(float(n)), settings).force_evaluations
-                        * z for n in all_speeds)
+        all_evals = sum(plan_run(params.with_speed(float(n)), settings)
+                        .force_evaluations(window_only=True) * z for n in all_speeds)
         print(f"    scaled to all {all_speeds.size} speeds: about {t_wf * all_evals / evals:.1f} s"
               " wall")
     print(f"    reference backend, estimated from its ns/roller eval: "

@@ -335,5 +335,5 @@ def test_force_evaluations_count_what_the_reference_engine_calls(
     inside = plan.n_steps + 1 - on_boundary
     assert inside > 0  # the coarse steps span samples
     on_event = int(np.count_nonzero(plan.nudge & (plan.kinds >= 0)))
-    assert plan.force_evaluations == calls[0] + inside + 1 + on_event
+    assert plan.force_evaluations() == calls[0] + inside + 1 + on_event
     assert calls[0] == 4 * plan.integration_steps

@@ -136,16 +136,29 @@ class RunPlan:
         """RK4 steps the run takes (n_steps with a fixed step)."""
         return self.n_steps if self.boundaries is None else self.boundaries.size - 1
 
-    @property
-    def force_evaluations(self) -> int:
-        """Bearing-force evaluations of a run with the classical RK4: four a step, one at each
-        sample inside a step, one at the last sample, and one at a sample on an event (whose
-        steps see the force inside them)."""
+    def force_evaluations(self, window_only: bool = False) -> int:
+        """Bearing-force evaluations of a run with the classical RK4, as the compiled loops make
+        them: four a step, and one more at each recorded sample that no step's first stage
+        serves: a sample inside a step (dense output), a sample on an event boundary (its
+        steps' stages are evaluated inside them) and the last sample.
+
+        Without ``window_only`` every sample is recorded (:func:`millvib.simulate.simulate`,
+        :func:`millvib.integrate.kernels.integrate_one`); with it only the steady window's
+        (:func:`millvib.integrate.kernels.map_batch`, as run_many and run_batch use it), so
+        the samples outside the window cost nothing beyond the steps, and the last sample,
+        just past the window, is not evaluated at all."""
+        lo, hi = self.n_settle, self.n_settle + self.n_window
+
+        def wanted(k: NDArray[np.int64]) -> NDArray[np.bool_]:  # recorded samples
+            return (k >= lo) & (k < hi) if window_only else k >= 0
+
+        last = np.array([self.n_steps], dtype=np.int64)
         if self.boundaries is None:
-            return 4 * self.n_steps + 1
+            return 4 * self.n_steps + int(np.count_nonzero(wanted(last)))
         _, kinds, nudge, _, samples = self.grid_arrays()
-        return (4 * self.integration_steps + samples.size + 1
-                + int(np.count_nonzero(nudge & (kinds >= 0))))
+        on_event = nudge[:-1] & wanted(kinds[:-1])
+        return (4 * self.integration_steps + int(np.count_nonzero(wanted(samples)))
+                + int(np.count_nonzero(wanted(kinds[-1:]))) + int(np.count_nonzero(on_event)))
 
     @property
     def max_step_s(self) -> float:

@@ -15,6 +15,7 @@ from millvib.mill.structure import modal_analysis
 from millvib.parameters import CompoundFault, MillStructure, Parameters, SolverSettings
 from millvib.simulate import (
     ResolutionWarning,
+    RunPlan,
     SimulationResult,
     event_times,
     plan_run,
@@ -311,16 +312,50 @@ def test_consistent_result_reports_the_modes_with_the_bearing_spring():
     assert result.natural_frequencies_hz == pytest.approx(expected, rel=1e-6)
 
 
+def _own_evaluations(plan: RunPlan, window_only: bool) -> int:
+    """Recorded samples that need a force evaluation of their own, from the step boundaries'
+    times, their nudge and the sample times k*dt alone: a sample at (within 1e-9 dt) a
+    boundary that starts a step without a nudge is served by that step's first stage; any
+    other (inside a step, on a nudged boundary, the final boundary) is not. The compiled batch
+    path records the steady window only: the samples outside it, and the last one just past
+    it, cost nothing."""
+    dt = plan.dt_s
+    if plan.boundaries is None:  # a fixed step: every sample is a boundary, none nudged
+        tb, nudge = np.arange(plan.n_steps + 1) * dt, np.zeros(plan.n_steps + 1, dtype=bool)
+    else:
+        assert plan.nudge is not None
+        tb, nudge = plan.boundaries, plan.nudge
+    k = np.arange(plan.n_steps + 1)
+    if window_only:
+        assert plan.n_steps == plan.n_settle + plan.n_window  # the last sample is past it
+        k = k[(k >= plan.n_settle) & (k < plan.n_settle + plan.n_window)]
+    t = k * dt
+    serving = tb[:-1][~nudge[:-1]]
+    j = np.searchsorted(serving, t)
+    below = serving[np.clip(j - 1, 0, serving.size - 1)]
+    above = serving[np.clip(j, 0, serving.size - 1)]
+    gap = np.minimum(np.abs(t - below), np.abs(t - above))
+    return int(np.count_nonzero(gap > 1e-9 * dt))
+
+
+@pytest.mark.parametrize(("speed_rpm", "duration_s", "settle_s", "fixed_step"), [
+    (1000.0, 0.03, 0.01, False),  # inner and outer pit events, samples inside the steps
+    (1600.0, 0.2, 0.05, False),  # also samples on events, before the window and in it
+    (1000.0, 0.03, 0.01, True),
+])
 def test_force_evaluations_count_what_the_reference_engine_calls(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """The count the benchmark compares (RunPlan.force_evaluations) against calls observed
-    in the readable engine: four right-hand sides a step (counted on model.rhs), plus one
-    force at every sample that is not a step boundary (counted from the boundaries' kinds),
-    the last sample, and each sample on an event."""
+        monkeypatch: pytest.MonkeyPatch, speed_rpm: float, duration_s: float, settle_s: float,
+        fixed_step: bool) -> None:
+    """The count the benchmark compares (RunPlan.force_evaluations) is the right-hand sides
+    observed in the readable engine (counted on model.rhs: four a step) plus the samples
+    that need an evaluation of their own (:func:`_own_evaluations`), for the whole record
+    and for the steady window only (the compiled batch path)."""
     from millvib.simulate import integrate_reference
 
-    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
-    plan = plan_run(params, SolverSettings(duration_s=0.07, settle_s=0.01))
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
+    plan = plan_run(params, SolverSettings(duration_s=duration_s, settle_s=settle_s),
+                    fixed_step=fixed_step)
+    assert (plan.boundaries is None) == fixed_step
     calls = [0]
     real = model.rhs
 
@@ -330,10 +365,17 @@ def test_force_evaluations_count_what_the_reference_engine_calls(
 
     monkeypatch.setattr(model, "rhs", counting)
     integrate_reference(model.prepare(params), plan)
-    assert plan.kinds is not None and plan.nudge is not None
-    on_boundary = np.unique(plan.kinds[plan.kinds >= 0]).size
-    inside = plan.n_steps + 1 - on_boundary
-    assert inside > 0  # the coarse steps span samples
-    on_event = int(np.count_nonzero(plan.nudge & (plan.kinds >= 0)))
-    assert plan.force_evaluations() == calls[0] + inside + 1 + on_event
     assert calls[0] == 4 * plan.integration_steps
+    whole, window = _own_evaluations(plan, False), _own_evaluations(plan, True)
+    if fixed_step:
+        assert (whole, window) == (1, 0)  # the last sample only, which the window lacks
+    else:
+        assert plan.boundaries is not None and plan.nudge is not None
+        assert window > plan.n_window // 3  # the coarse steps span samples
+        assert whole > window + 1  # the settling samples inside steps
+        pos = plan.boundaries[plan.nudge] / plan.dt_s
+        k_event = np.round(pos[np.abs(pos - np.round(pos)) < 1e-9])  # samples on events
+        if speed_rpm == 1600.0:
+            assert np.any(k_event < plan.n_settle) and np.any(k_event >= plan.n_settle)
+    assert plan.force_evaluations() == calls[0] + whole
+    assert plan.force_evaluations(window_only=True) == calls[0] + window

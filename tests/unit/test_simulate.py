@@ -156,15 +156,38 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
 
 def test_steps_are_graded_next_to_the_inner_pit_edges():
     """Where a roller enters the inner pit, K_j - K ~ sqrt(distance) (eq. 8), so the steps
-    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10)."""
+    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10); the
+    same before an exit. The entries and exits are worked out here by hand: roller j is at
+    rel = 2 pi j/Z - start - (omega_s - omega_c) t from the pit centre (start 0), so it
+    enters (rel = +phi_di/2) at t = (2 pi j/Z - phi_di/2 + 2 pi m)/(omega_s - omega_c) and
+    leaves (rel = -phi_di/2) at t = (2 pi j/Z + phi_di/2 + 2 pi m)/(omega_s - omega_c); they
+    count while the pit centre omega_s t is in the load zone (225 to 315 deg). (de3: 2a = 20 mm
+    < L_e, so the contact length has no zero inside the pit.)"""
     from millvib.integrate.events import singular_points
 
-    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    n = 1000.0
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(n)
     plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
     assert plan.boundaries is not None
-    entries, exits = singular_points(params, plan.duration_s)
-    assert entries.size > 3 and exits.size > 3
-    h = min(1.5 * plan.dt_s, event_times(params)["inner pit passage"] / 10)
+    omega_s = 2 * math.pi * n / 60
+    omega_c = math.pi * n / 60 * (1 - RATIO)
+    w = omega_s - omega_c
+    half = 0.5 * 4 * 14.0 / 845.0  # phi_di/2 = 2 b_i/D0, de3: b_i = 14 mm
+    z = params.bearing.rollers
+    t_end = plan.duration_s
+
+    def crossings(a: float) -> list[float]:
+        times = [(2 * math.pi * j / z - a + 2 * math.pi * m) / w
+                 for j in range(z) for m in range(-1, math.ceil(w * t_end / (2 * math.pi)) + 2)]
+        return sorted(t for t in times if 0 < t < t_end
+                      and 1.25 * math.pi < (omega_s * t) % (2 * math.pi) < 1.75 * math.pi)
+
+    entries, exits = crossings(half), crossings(-half)
+    assert len(entries) > 3 and len(exits) > 3
+    after, before = singular_points(params, t_end)  # the planner's own points agree
+    assert after[:3] == pytest.approx(entries[:3], rel=1e-12)
+    assert before[:3] == pytest.approx(exits[:3], rel=1e-12)
+    h = min(1.5 * plan.dt_s, 2 * half / w / 10)
     tb = plan.boundaries
     for t in entries[:3]:
         for frac in (0.0, 0.125, 0.25, 0.5):

@@ -75,7 +75,7 @@ def integrate_reference(
 ) -> tuple[Array, Array]:
     """Reference path: readable RK4 on the numpy right-hand side. Returns the states
     (n_steps + 1, 6) and the bearing force at each sample."""
-    if plan.boundaries is None or plan.kinds is None:
+    if plan.boundaries is None:
         states = rk4.integrate(
             lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
             progress=progress,

@@ -209,6 +209,22 @@ def test_refine_splits_every_step_on_the_same_output_grid():
         plan_run(params, settings, refine=0)
 
 
+def test_a_plan_takes_its_step_boundaries_with_all_their_arrays():
+    plan = plan_run(Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0),
+                    SolverSettings(duration_s=0.03, settle_s=0.01))
+    assert plan.boundaries is not None
+    with pytest.raises(ValueError, match=r"^RunPlan: nudge, dense_samples missing;"):
+        dataclasses.replace(plan, nudge=None, dense_samples=None)
+    assert dataclasses.replace(plan) == plan
+    other = dataclasses.replace(plan, nudge=~plan.grid_arrays()[2])
+    assert other != plan and other.boundaries is plan.boundaries
+    fixed = dataclasses.replace(plan, boundaries=None, kinds=None, nudge=None,
+                                dense_samples=None, dense_steps=None)
+    assert fixed != plan and fixed == dataclasses.replace(fixed)
+    with pytest.raises(ValueError, match="fixed-step plan has no step boundaries"):
+        fixed.grid_arrays()
+
+
 def test_default_plan_at_100_rpm():
     plan = plan_run(Parameters(), SolverSettings())
     assert plan.rule == "highest natural period"

@@ -69,7 +69,8 @@ class RunPlan:
     boundary (increasing times [s], from 0 to duration_s), ``kinds`` says which boundary
     is which sample (see :data:`EVENT`, :data:`SUBSTEP`), ``nudge`` which boundaries are on a
     jump or kink of the force (their stages are evaluated :data:`EVENT_NUDGE` inside the
-    step), and the samples ``dense_samples`` lie inside the steps ``dense_steps``.
+    step), and the samples ``dense_samples`` lie inside the steps ``dense_steps``; these five
+    arrays are given together or not at all.
     """
 
     dt_s: float
@@ -82,11 +83,19 @@ class RunPlan:
     boundaries: Array | None = field(default=None, repr=False)
     #: per boundary: the sample index, EVENT or SUBSTEP
     kinds: NDArray[np.int64] | None = field(default=None, repr=False)
-    #: per boundary: on a closed-form event (None: where kinds is EVENT)
+    #: per boundary: on a closed-form event
     nudge: NDArray[np.bool_] | None = field(default=None, repr=False)
     #: samples inside a step (dense output) and the index of the step of each
     dense_samples: NDArray[np.int64] | None = field(default=None, repr=False)
     dense_steps: NDArray[np.int64] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        grid = {"boundaries": self.boundaries, "kinds": self.kinds, "nudge": self.nudge,
+                "dense_samples": self.dense_samples, "dense_steps": self.dense_steps}
+        missing = [name for name, value in grid.items() if value is None]
+        if missing and len(missing) < len(grid):
+            raise ValueError(f"RunPlan: {', '.join(missing)} missing; boundaries, kinds, nudge, "
+                             "dense_samples and dense_steps are given together or not at all")
 
     def _key(self) -> tuple[float, int, int, int, float, str]:
         return (self.dt_s, self.n_steps, self.n_settle, self.n_window, self.dt_rule_s,
@@ -100,21 +109,17 @@ class RunPlan:
             return False
         if self.boundaries is None or other.boundaries is None:
             return self.boundaries is None and other.boundaries is None
-        return bool(np.array_equal(self.boundaries, other.boundaries) and all(
-            np.array_equal(a, b) for a, b in zip(self.grid_arrays()[1:],
-                                                 other.grid_arrays()[1:], strict=True)))
+        return all(np.array_equal(a, b) for a, b in zip(self.grid_arrays(),
+                                                        other.grid_arrays(), strict=True))
 
     def grid_arrays(self) -> tuple[Array, NDArray[np.int64], NDArray[np.bool_],
                                    NDArray[np.int64], NDArray[np.int64]]:
-        """(boundaries, kinds, nudge, dense_steps, dense_samples) of a plan with boundaries,
-        the defaults filled in (nudge where kinds is EVENT; no dense samples)."""
-        if self.boundaries is None or self.kinds is None:
+        """(boundaries, kinds, nudge, dense_steps, dense_samples) of a plan with boundaries."""
+        tb, kinds, nudge = self.boundaries, self.kinds, self.nudge
+        steps, samples = self.dense_steps, self.dense_samples
+        if tb is None or kinds is None or nudge is None or steps is None or samples is None:
             raise ValueError("a fixed-step plan has no step boundaries")
-        nudge = self.kinds == EVENT if self.nudge is None else self.nudge
-        none = np.empty(0, dtype=np.int64)
-        steps = none if self.dense_steps is None else self.dense_steps
-        samples = none if self.dense_samples is None else self.dense_samples
-        return self.boundaries, self.kinds, nudge, steps, samples
+        return tb, kinds, nudge, steps, samples
 
     def __hash__(self) -> int:
         return hash(self._key())

@@ -111,9 +111,8 @@ def _pit_events(params: Parameters, t_end: float
             d_k = half * math.sqrt(1.0 - (length / (2.0 * axial)) ** 2)
             marks += [d_k, -d_k]
         geo: list[Array] = [_times(offsets - start - a, w, t_end) for a in marks]
-        in_zone = [g[_covered(np.sort(g), zone, zone_len)] for g in (np.sort(x) for x in geo)]
-        inner = np.sort(np.concatenate(in_zone))
-        events.append(inner)
+        in_zone = [g[_covered(g, zone, zone_len)] for g in (np.sort(x) for x in geo)]
+        events.append(np.concatenate(in_zone))  # (all events are sorted together below)
         # rel decreases with t: +half is the entry, -half the exit; the zero of L_e - y
         # (when there is one) is singular on both sides
         after = np.concatenate([in_zone[0], *in_zone[2:]])

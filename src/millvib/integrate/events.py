@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing import faults, kinematics
+from millvib.integrate.plan import EVENT, SUBSTEP
 from millvib.integrate.plan import EVENT_MERGE as MERGE
 from millvib.parameters import Parameters
 
@@ -49,6 +50,21 @@ def _times(base: Array, speed: float, t_end: float, pad: int = 1) -> Array:
     t = (np.asarray(base, dtype=np.float64)[..., None] + TWO_PI * m) / speed
     t = t.ravel()
     return t[(t >= -period * pad) & (t <= t_end + period * pad)]
+
+
+def _near_sample(x: Array, dt: float, tol: float) -> tuple[NDArray[np.bool_], Array]:
+    """Whether each time x [s] is within tol*dt of a sample k*dt, and the nearest k (as
+    floats)."""
+    pos = x / dt
+    k = np.round(pos)
+    return np.abs(pos - k) < tol, k
+
+
+def _merged(x: Array, gap: float) -> Array:
+    """The sorted times x [s] without those within ``gap`` [s] of the one before."""
+    if x.size > 1:
+        x = x[np.concatenate(([True], np.diff(x) > gap))]
+    return x
 
 
 def _covered(x: Array, starts: Array, length: float) -> NDArray[np.bool_]:
@@ -142,7 +158,7 @@ class Grid(NamedTuple):
     :class:`millvib.integrate.plan.RunPlan`)."""
 
     boundaries: Array  #: increasing times [s], from 0 to the end of the run
-    kinds: NDArray[np.int64]  #: per boundary: the sample index k >= 0, -1 an event, -2 neither
+    kinds: NDArray[np.int64]  #: per boundary: the sample index k >= 0, EVENT or SUBSTEP
     nudge: NDArray[np.bool_]  #: per boundary: a jump or kink of the force is there
     dense_steps: NDArray[np.int64]  #: per sample inside a step: the step's index
     dense_samples: NDArray[np.int64]  #: the indices of those samples (increasing)
@@ -174,27 +190,21 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     grade = np.empty(0)
     if has_events:
         ev, spans, (after, before) = _pit_events(params, t_end)
-        pos = ev / dt
-        near = np.abs(pos - np.round(pos)) < MERGE  # on a sample: the sample serves
-        at_sample = np.round(pos[near]).astype(np.int64)
-        ev = ev[~near]
-        if ev.size > 1:
-            ev = ev[np.concatenate(([True], np.diff(ev) > MERGE * dt))]
+        near, k_near = _near_sample(ev, dt, MERGE)  # on a sample: the sample serves
+        at_sample = k_near[near].astype(np.int64)
+        ev = _merged(ev[~near], MERGE * dt)
         if "inner pit passage" in steps and (after.size or before.size):
             h = min(steps["coarse"], steps["inner pit passage"])
             fr = np.asarray(GRADE) * h
             g = np.concatenate(((after[:, None] + fr).ravel(), (before[:, None] - fr).ravel()))
             g = np.sort(g[(g > 0.0) & (g < t_end)])
-            gp = g / dt
-            g = g[np.abs(gp - np.round(gp)) >= MERGE]  # a sample serves
+            g = g[~_near_sample(g, dt, MERGE)[0]]  # a sample serves
             if ev.size and g.size:  # an event serves
                 j = np.clip(np.searchsorted(ev, g), 1, ev.size) - 1
                 k = np.clip(j + 1, 0, ev.size - 1)
                 gap = np.minimum(np.abs(g - ev[j]), np.abs(g - ev[k]))
                 g = g[gap > MERGE * dt]
-            if g.size > 1:
-                g = g[np.concatenate(([True], np.diff(g) > MERGE * dt))]
-            grade = g
+            grade = _merged(g, MERGE * dt)
     else:
         ev, spans = np.empty(0), []
     if has_events:  # where the pit steps are finer than the coarse ones, no sample is a knot
@@ -211,8 +221,8 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     is_knot[knots] = True
     samples = np.flatnonzero(is_knot).astype(np.int64)
     times = np.concatenate((samples * dt, ev, grade))
-    kind = np.concatenate((samples, np.full(ev.size, -1, dtype=np.int64),
-                           np.full(grade.size, -2, dtype=np.int64)))
+    kind = np.concatenate((samples, np.full(ev.size, EVENT, dtype=np.int64),
+                           np.full(grade.size, SUBSTEP, dtype=np.int64)))
     flag = np.concatenate((is_event[samples], np.ones(ev.size, dtype=bool),
                            np.zeros(grade.size, dtype=bool)))
     order = np.argsort(times, kind="stable")
@@ -235,15 +245,14 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     bounds = np.empty(seg.size + 1)
     bounds[:-1] = starts[seg] + local * (lens[seg] / counts[seg])
     bounds[-1] = t_end
-    kinds = np.full(seg.size + 1, -2, dtype=np.int64)
+    kinds = np.full(seg.size + 1, SUBSTEP, dtype=np.int64)
     kinds[first] = kind[:-1]
     kinds[-1] = n_steps
     nudge = np.zeros(seg.size + 1, dtype=bool)
     nudge[first] = flag[:-1]
-    sub = np.flatnonzero(kinds == -2)  # substeps on a sample become the sample
-    pos = bounds[sub] / dt
-    on = np.abs(pos - np.round(pos)) < 1e-9
-    k_on = np.round(pos[on]).astype(np.int64)
+    sub = np.flatnonzero(kinds == SUBSTEP)  # substeps on a sample become the sample
+    on, k_sub = _near_sample(bounds[sub], dt, 1e-9)
+    k_on = k_sub[on].astype(np.int64)
     bounds[sub[on]] = k_on * dt
     kinds[sub[on]] = k_on
     held = np.zeros(n_steps + 1, dtype=bool)

@@ -66,15 +66,13 @@ def _on_grid(p: Any, like: Any, steps: dict[str, float]) -> Any:
     """A plan on the output grid of ``like`` whose steps follow ``steps`` (limits [s] off the
     pits, "coarse", and over them; without pit limits: equal steps, no events), every sample
     a step boundary."""
+    import dataclasses
+
     from millvib.integrate.events import event_boundaries
-    from millvib.simulate import RunPlan
 
     g = event_boundaries(p, like.dt_s, like.n_steps, steps)
     assert not isinstance(g, int)
-    return RunPlan(dt_s=like.dt_s, n_steps=like.n_steps, n_settle=like.n_settle,
-                   n_window=like.n_window, dt_rule_s=like.dt_rule_s, rule=like.rule,
-                   boundaries=g.boundaries, kinds=g.kinds, nudge=g.nudge,
-                   dense_samples=g.dense_samples, dense_steps=g.dense_steps)
+    return dataclasses.replace(like, **g._asdict())
 
 
 def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
@@ -101,7 +99,7 @@ def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
         p = params.with_speed(n)
         c = model.prepare(p)
         new = plan_run(p, settings)
-        rule = plan_run(p, settings, fixed_step=True).dt_rule_s
+        rule = new.dt_rule_s  # the former rule's fixed step (as plan_run(fixed_step=True))
         pits = {k: v for k, v in event_times(p).items() if k != "highest natural period"}
         ref = _on_grid(p, new, {**{k: rule / 4 for k in pits}, "coarse": rule / 4})
         plans = {"former rule": _on_grid(p, new, {"coarse": rule}),

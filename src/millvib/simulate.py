@@ -388,7 +388,6 @@ def run_many(
         plans = list(plans)
     else:
         plans = plan_runs(points, settings)
-    chosen: list[RunPlan] = plans
     top: list[float | None]
     if max_frequency_hz is None or isinstance(max_frequency_hz, (int, float)):
         top = [max_frequency_hz] * len(points)  # None: the whole spectrum
@@ -398,7 +397,7 @@ def run_many(
             raise MillvibError(f"run_many: {len(top)} frequencies for {len(points)} points")
 
     def reduce(i: int, x2: Array, a2: Array) -> PointResult:
-        result = summarise_window(x2, a2, chosen[i], top[i])
+        result = summarise_window(x2, a2, plans[i], top[i])
         if on_result is not None:
             on_result(i, result)
         return result
@@ -406,7 +405,7 @@ def run_many(
     if settings.backend == "fast":
         from millvib.integrate import kernels
 
-        return kernels.map_batch([model.prepare(p) for p in points], chosen, reduce,
+        return kernels.map_batch([model.prepare(p) for p in points], plans, reduce,
                                  threads=threads, cancel=cancel)
     out: list[PointResult] = []
     for p, plan in zip(points, plans, strict=True):

@@ -74,9 +74,10 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert np.all(plan.boundaries[plan.dense_steps] < t_dense)
     assert np.all(t_dense < plan.boundaries[plan.dense_steps + 1])
     steps = np.diff(plan.boundaries)
-    # two coarse steps span three output intervals: less than period / steps_per_period (20)
+    # two coarse steps span three output intervals of at most period / (2 * steps_per_period):
+    # at most 0.75 period / steps_per_period (20)
     assert np.all(steps > 0) and np.max(steps) <= 1.5 * plan.dt_s * (1 + 1e-9)
-    assert 1.5 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
+    assert 1.5 * plan.dt_s <= 0.75 / F3_HZ / 20 * (1 + 1e-9)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -115,9 +116,9 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
     b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
     assert a.boundaries is not None and b.boundaries is not None
-    # the step limits halve: 1.5 output intervals (< period / steps_per_period) off the pits,
-    # and min(that, passage / steps_per_event) over each pit (events and the grading next to
-    # the inner pit's edges still cut steps shorter in both plans)
+    # the step limits halve: 1.5 output intervals (<= 0.75 period / steps_per_period) off the
+    # pits, and min(that, passage / steps_per_event) over each pit (events and the grading next
+    # to the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
     events = event_times(params)
     assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
@@ -128,7 +129,7 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
         coarse = 1.5 * plan.dt_s
-        assert coarse <= events["highest natural period"] / per_event * (1 + 1e-9)
+        assert coarse <= 0.75 * events["highest natural period"] / per_event * (1 + 1e-9)
         assert np.max(steps) <= coarse * (1 + 1e-9)
         assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
         for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):

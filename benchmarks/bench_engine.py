@@ -8,8 +8,10 @@ every reported quantity; what the hand-made LLVM intrinsics buy.
 
 Fixed case: severity de3, 1000 r/min, dt = 5e-6 s, 1 s simulated (200 000 RK4 steps). A
 roller evaluation is one roller's contribution to one bearing-force evaluation: a fixed-step
-RK4 run makes steps * 4 stages * Z of them, an event-aligned run also Z at each sample inside
-a step; solve_ivp makes nfev * Z. Slow engines run a shorter
+RK4 run makes steps * 4 stages * Z of them; an event-aligned run also Z at each recorded sample
+that is no step's first stage (inside a step, or on an event); solve_ivp makes nfev * Z. Batch
+runs (the waterfall, the accuracy table) record the steady window only and evaluate no other
+sample (RunPlan.force_evaluations(window_only=True)). Slow engines run a shorter
 interval and are scaled to 1 s (printed as such). All ratios are against a baseline measured
 in this process. Timings are wall clock of this process; the load average at the start is
 printed because other work on the machine slows every figure."""
@@ -64,15 +66,13 @@ def _on_grid(p: Any, like: Any, steps: dict[str, float]) -> Any:
     """A plan on the output grid of ``like`` whose steps follow ``steps`` (limits [s] off the
     pits, "coarse", and over them; without pit limits: equal steps, no events), every sample
     a step boundary."""
+    import dataclasses
+
     from millvib.integrate.events import event_boundaries
-    from millvib.simulate import RunPlan
 
     g = event_boundaries(p, like.dt_s, like.n_steps, steps)
     assert not isinstance(g, int)
-    return RunPlan(dt_s=like.dt_s, n_steps=like.n_steps, n_settle=like.n_settle,
-                   n_window=like.n_window, dt_rule_s=like.dt_rule_s, rule=like.rule,
-                   boundaries=g.boundaries, kinds=g.kinds, nudge=g.nudge,
-                   dense_samples=g.dense_samples, dense_steps=g.dense_steps)
+    return dataclasses.replace(like, **g._asdict())
 
 
 def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
@@ -99,7 +99,7 @@ def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
         p = params.with_speed(n)
         c = model.prepare(p)
         new = plan_run(p, settings)
-        rule = plan_run(p, settings, fixed_step=True).dt_rule_s
+        rule = new.dt_rule_s  # the former rule's fixed step (as plan_run(fixed_step=True))
         pits = {k: v for k, v in event_times(p).items() if k != "highest natural period"}
         ref = _on_grid(p, new, {**{k: rule / 4 for k in pits}, "coarse": rule / 4})
         plans = {"former rule": _on_grid(p, new, {"coarse": rule}),
@@ -109,7 +109,7 @@ def _accuracy(quick: bool, old_evals: float, new_evals: float) -> None:
                                                     "coarse": new.dt_s})}
         r = _quantities(c, ref)
         for name, plan in plans.items():
-            evals[name] += plan.force_evaluations * c.rollers
+            evals[name] += plan.force_evaluations(window_only=True) * c.rollers
             for k, v in _change(_quantities(c, plan), r).items():
                 worst[name][k] = max(worst[name][k], v)
     print()
@@ -350,8 +350,9 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- one waterfall: 221 speeds, de3, default resolution rule, 1 Hz bins; the former rule
     # (fixed step) on the same speeds as the baseline. A roller evaluation here counts every
-    # bearing-force evaluation (RunPlan.force_evaluations: four a step, one at each sample
-    # inside a step) times Z.
+    # bearing-force evaluation of the batch path, which records the steady window only
+    # (RunPlan.force_evaluations(window_only=True): four a step, one at each window sample
+    # inside a step or on an event), times Z.
     speeds = np.arange(100.0, 2301.0, 10.0)
     if args.quick:
         speeds = speeds[::10]
@@ -359,8 +360,8 @@ def main(argv: list[str] | None = None) -> int:
     settings = SolverSettings(duration_s=1.3, settle_s=0.3, backend="fast")
     plans = [plan_run(p, settings) for p in points]
     old_plans = [plan_run(p, settings, fixed_step=True) for p in points]
-    evals = sum(pl.force_evaluations * z for pl in plans)
-    old_evals = sum(pl.force_evaluations * z for pl in old_plans)
+    evals = sum(pl.force_evaluations(window_only=True) * z for pl in plans)
+    old_evals = sum(pl.force_evaluations(window_only=True) * z for pl in old_plans)
     constants = [model.prepare(p) for p in points]
     t_old, _ = _timed(lambda: kernels.map_batch(
         constants, old_plans, lambda i, x2, a2: summarise_window(x2, a2, old_plans[i], 1000.0)))
@@ -379,8 +380,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{t_old / t_wf:.2f}x less wall time")
     if args.quick:
         all_speeds = np.arange(100.0, 2301.0, 10.0)
-        all_evals = sum(plan_run(params.with_speed(float(n)), settings).force_evaluations
-                        * z for n in all_speeds)
+        all_evals = sum(plan_run(params.with_speed(float(n)), settings)
+                        .force_evaluations(window_only=True) * z for n in all_speeds)
         print(f"    scaled to all {all_speeds.size} speeds: about {t_wf * all_evals / evals:.1f} s"
               " wall")
     print(f"    reference backend, estimated from its ns/roller eval: "

@@ -15,6 +15,7 @@ from millvib.mill.structure import modal_analysis
 from millvib.parameters import CompoundFault, MillStructure, Parameters, SolverSettings
 from millvib.simulate import (
     ResolutionWarning,
+    RunPlan,
     SimulationResult,
     event_times,
     plan_run,
@@ -73,9 +74,10 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert np.all(plan.boundaries[plan.dense_steps] < t_dense)
     assert np.all(t_dense < plan.boundaries[plan.dense_steps + 1])
     steps = np.diff(plan.boundaries)
-    # two coarse steps span three output intervals: less than period / steps_per_period (20)
+    # two coarse steps span three output intervals of at most period / (2 * steps_per_period):
+    # at most 0.75 period / steps_per_period (20)
     assert np.all(steps > 0) and np.max(steps) <= 1.5 * plan.dt_s * (1 + 1e-9)
-    assert 1.5 * plan.dt_s <= 1 / F3_HZ / 20 * (1 + 1e-9)
+    assert 1.5 * plan.dt_s <= 0.75 / F3_HZ / 20 * (1 + 1e-9)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -114,9 +116,9 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
     b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
     assert a.boundaries is not None and b.boundaries is not None
-    # the step limits halve: 1.5 output intervals (< period / steps_per_period) off the pits,
-    # and min(that, passage / steps_per_event) over each pit (events and the grading next to
-    # the inner pit's edges still cut steps shorter in both plans)
+    # the step limits halve: 1.5 output intervals (<= 0.75 period / steps_per_period) off the
+    # pits, and min(that, passage / steps_per_event) over each pit (events and the grading next
+    # to the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
     events = event_times(params)
     assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
@@ -127,7 +129,7 @@ def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
         coarse = 1.5 * plan.dt_s
-        assert coarse <= events["highest natural period"] / per_event * (1 + 1e-9)
+        assert coarse <= 0.75 * events["highest natural period"] / per_event * (1 + 1e-9)
         assert np.max(steps) <= coarse * (1 + 1e-9)
         assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
         for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):
@@ -155,15 +157,38 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
 
 def test_steps_are_graded_next_to_the_inner_pit_edges():
     """Where a roller enters the inner pit, K_j - K ~ sqrt(distance) (eq. 8), so the steps
-    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10)."""
+    after the entry are h/8, h/8, h/4, h/2 of the pit step h = min(coarse, passage/10); the
+    same before an exit. The entries and exits are worked out here by hand: roller j is at
+    rel = 2 pi j/Z - start - (omega_s - omega_c) t from the pit centre (start 0), so it
+    enters (rel = +phi_di/2) at t = (2 pi j/Z - phi_di/2 + 2 pi m)/(omega_s - omega_c) and
+    leaves (rel = -phi_di/2) at t = (2 pi j/Z + phi_di/2 + 2 pi m)/(omega_s - omega_c); they
+    count while the pit centre omega_s t is in the load zone (225 to 315 deg). (de3: 2a = 20 mm
+    < L_e, so the contact length has no zero inside the pit.)"""
     from millvib.integrate.events import singular_points
 
-    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
+    n = 1000.0
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(n)
     plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
     assert plan.boundaries is not None
-    entries, exits = singular_points(params, plan.duration_s)
-    assert entries.size > 3 and exits.size > 3
-    h = min(1.5 * plan.dt_s, event_times(params)["inner pit passage"] / 10)
+    omega_s = 2 * math.pi * n / 60
+    omega_c = math.pi * n / 60 * (1 - RATIO)
+    w = omega_s - omega_c
+    half = 0.5 * 4 * 14.0 / 845.0  # phi_di/2 = 2 b_i/D0, de3: b_i = 14 mm
+    z = params.bearing.rollers
+    t_end = plan.duration_s
+
+    def crossings(a: float) -> list[float]:
+        times = [(2 * math.pi * j / z - a + 2 * math.pi * m) / w
+                 for j in range(z) for m in range(-1, math.ceil(w * t_end / (2 * math.pi)) + 2)]
+        return sorted(t for t in times if 0 < t < t_end
+                      and 1.25 * math.pi < (omega_s * t) % (2 * math.pi) < 1.75 * math.pi)
+
+    entries, exits = crossings(half), crossings(-half)
+    assert len(entries) > 3 and len(exits) > 3
+    after, before = singular_points(params, t_end)  # the planner's own points agree
+    assert after[:3] == pytest.approx(entries[:3], rel=1e-12)
+    assert before[:3] == pytest.approx(exits[:3], rel=1e-12)
+    h = min(1.5 * plan.dt_s, 2 * half / w / 10)
     tb = plan.boundaries
     for t in entries[:3]:
         for frac in (0.0, 0.125, 0.25, 0.5):
@@ -183,6 +208,22 @@ def test_refine_splits_every_step_on_the_same_output_grid():
     assert np.allclose(b.boundaries[::3], a.boundaries, rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match="refine"):
         plan_run(params, settings, refine=0)
+
+
+def test_a_plan_takes_its_step_boundaries_with_all_their_arrays():
+    plan = plan_run(Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0),
+                    SolverSettings(duration_s=0.03, settle_s=0.01))
+    assert plan.boundaries is not None
+    with pytest.raises(ValueError, match=r"^RunPlan: nudge, dense_samples missing;"):
+        dataclasses.replace(plan, nudge=None, dense_samples=None)
+    assert dataclasses.replace(plan) == plan
+    other = dataclasses.replace(plan, nudge=~plan.grid_arrays()[2])
+    assert other != plan and other.boundaries is plan.boundaries
+    fixed = dataclasses.replace(plan, boundaries=None, kinds=None, nudge=None,
+                                dense_samples=None, dense_steps=None)
+    assert fixed != plan and fixed == dataclasses.replace(fixed)
+    with pytest.raises(ValueError, match="fixed-step plan has no step boundaries"):
+        fixed.grid_arrays()
 
 
 def test_default_plan_at_100_rpm():
@@ -311,16 +352,50 @@ def test_consistent_result_reports_the_modes_with_the_bearing_spring():
     assert result.natural_frequencies_hz == pytest.approx(expected, rel=1e-6)
 
 
+def _own_evaluations(plan: RunPlan, window_only: bool) -> int:
+    """Recorded samples that need a force evaluation of their own, from the step boundaries'
+    times, their nudge and the sample times k*dt alone: a sample at (within 1e-9 dt) a
+    boundary that starts a step without a nudge is served by that step's first stage; any
+    other (inside a step, on a nudged boundary, the final boundary) is not. The compiled batch
+    path records the steady window only: the samples outside it, and the last one just past
+    it, cost nothing."""
+    dt = plan.dt_s
+    if plan.boundaries is None:  # a fixed step: every sample is a boundary, none nudged
+        tb, nudge = np.arange(plan.n_steps + 1) * dt, np.zeros(plan.n_steps + 1, dtype=bool)
+    else:
+        assert plan.nudge is not None
+        tb, nudge = plan.boundaries, plan.nudge
+    k = np.arange(plan.n_steps + 1)
+    if window_only:
+        assert plan.n_steps == plan.n_settle + plan.n_window  # the last sample is past it
+        k = k[(k >= plan.n_settle) & (k < plan.n_settle + plan.n_window)]
+    t = k * dt
+    serving = tb[:-1][~nudge[:-1]]
+    j = np.searchsorted(serving, t)
+    below = serving[np.clip(j - 1, 0, serving.size - 1)]
+    above = serving[np.clip(j, 0, serving.size - 1)]
+    gap = np.minimum(np.abs(t - below), np.abs(t - above))
+    return int(np.count_nonzero(gap > 1e-9 * dt))
+
+
+@pytest.mark.parametrize(("speed_rpm", "duration_s", "settle_s", "fixed_step"), [
+    (1000.0, 0.03, 0.01, False),  # inner and outer pit events, samples inside the steps
+    (1600.0, 0.2, 0.05, False),  # also samples on events, before the window and in it
+    (1000.0, 0.03, 0.01, True),
+])
 def test_force_evaluations_count_what_the_reference_engine_calls(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """The count the benchmark compares (RunPlan.force_evaluations) against calls observed
-    in the readable engine: four right-hand sides a step (counted on model.rhs), plus one
-    force at every sample that is not a step boundary (counted from the boundaries' kinds),
-    the last sample, and each sample on an event."""
+        monkeypatch: pytest.MonkeyPatch, speed_rpm: float, duration_s: float, settle_s: float,
+        fixed_step: bool) -> None:
+    """The count the benchmark compares (RunPlan.force_evaluations) is the right-hand sides
+    observed in the readable engine (counted on model.rhs: four a step) plus the samples
+    that need an evaluation of their own (:func:`_own_evaluations`), for the whole record
+    and for the steady window only (the compiled batch path)."""
     from millvib.simulate import integrate_reference
 
-    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
-    plan = plan_run(params, SolverSettings(duration_s=0.07, settle_s=0.01))
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
+    plan = plan_run(params, SolverSettings(duration_s=duration_s, settle_s=settle_s),
+                    fixed_step=fixed_step)
+    assert (plan.boundaries is None) == fixed_step
     calls = [0]
     real = model.rhs
 
@@ -330,10 +405,17 @@ def test_force_evaluations_count_what_the_reference_engine_calls(
 
     monkeypatch.setattr(model, "rhs", counting)
     integrate_reference(model.prepare(params), plan)
-    assert plan.kinds is not None and plan.nudge is not None
-    on_boundary = np.unique(plan.kinds[plan.kinds >= 0]).size
-    inside = plan.n_steps + 1 - on_boundary
-    assert inside > 0  # the coarse steps span samples
-    on_event = int(np.count_nonzero(plan.nudge & (plan.kinds >= 0)))
-    assert plan.force_evaluations == calls[0] + inside + 1 + on_event
     assert calls[0] == 4 * plan.integration_steps
+    whole, window = _own_evaluations(plan, False), _own_evaluations(plan, True)
+    if fixed_step:
+        assert (whole, window) == (1, 0)  # the last sample only, which the window lacks
+    else:
+        assert plan.boundaries is not None and plan.nudge is not None
+        assert window > plan.n_window // 3  # the coarse steps span samples
+        assert whole > window + 1  # the settling samples inside steps
+        pos = plan.boundaries[plan.nudge] / plan.dt_s
+        k_event = np.round(pos[np.abs(pos - np.round(pos)) < 1e-9])  # samples on events
+        if speed_rpm == 1600.0:
+            assert np.any(k_event < plan.n_settle) and np.any(k_event >= plan.n_settle)
+    assert plan.force_evaluations() == calls[0] + whole
+    assert plan.force_evaluations(window_only=True) == calls[0] + window

@@ -21,7 +21,7 @@ from millvib import limits
 from millvib.analysis import Indicators, Peak, amplitude_spectrum, fault_lines, indicators
 from millvib.analysis import labelled_peaks as _labelled_peaks
 from millvib.bearing import kinematics
-from millvib.errors import MillvibError, ResolutionWarning
+from millvib.errors import IntegrationError, MillvibError, ResolutionWarning
 from millvib.errors import require_count as _require_count
 from millvib.errors import require_frequency as _require_frequency
 from millvib.errors import require_type as _require
@@ -379,7 +379,8 @@ def run_many(
     settings)`` for each point, or plans of other settings: then ``settings`` only chooses
     the backend); ``on_result(i, result)`` is called as each run finishes (in
     the thread that ran it); once ``cancel`` is set, runs not yet started are skipped (fast
-    backend; their entries are None)."""
+    backend; their entries are None). A run that diverges raises
+    :class:`~millvib.errors.IntegrationError` with ``run_index``, its place in ``points``."""
     for i, p in enumerate(points):
         _require_params(p, f"points[{i}]")
     if plans is not None:
@@ -410,7 +411,11 @@ def run_many(
     out: list[PointResult] = []
     for p, plan in zip(points, plans, strict=True):
         c = model.prepare(p)
-        states, force = integrate_reference(c, plan)
+        try:
+            states, force = integrate_reference(c, plan)
+        except IntegrationError as exc:
+            exc.run_index = len(out)  # as the fast batch names it
+            raise
         window = slice(plan.n_settle, plan.n_settle + plan.n_window)
         _, a2, _ = model.accelerations(states[window, :3].T, states[window, 3:].T,
                                        force[window], c)

@@ -5,6 +5,7 @@ addresses and scheduler files that cannot work, work bounds, and the commands' -
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import zipfile
 from pathlib import Path
@@ -104,9 +105,12 @@ def _diverge_at(speed: float):  # type: ignore[no-untyped-def]
     real = sweep_executors.run_many
 
     def run_many(points, settings, max_hz, threads=None):  # type: ignore[no-untyped-def]
-        if any(p.operation.speed_rpm == speed for p in points):
-            raise IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
-                                   "try a smaller dt_s")
+        for k, p in enumerate(points):  # as run_many reports it: the run's place in the batch
+            if p.operation.speed_rpm == speed:
+                exc = IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
+                                       "try a smaller dt_s")
+                exc.run_index = k
+                raise exc
         return real(points, settings, max_hz, threads=threads)
 
     return run_many
@@ -180,8 +184,10 @@ def test_divergence_advice_fits_the_sweep_command(tmp_path: Path,
         if len(points) == 1:
             calls.append(points[0].operation.speed_rpm)
             if len(calls) == 3:
-                raise IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
+                exc = IntegrationError("integration diverged at t = 0.01 s (state [nan]); "
                                        "try a smaller dt_s")
+                exc.run_index = 0
+                raise exc
         return real(points, settings, max_hz, threads=threads)
 
     monkeypatch.setattr(sweep_executors, "run_many", third_call_diverges)
@@ -306,3 +312,29 @@ def test_json_summary_of_a_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[s
         assert [p["x2_p2p_m"] for p in summary["points"]] == ds["x2_p2p"].values.tolist()
         assert [p["a2_kurtosis"] for p in summary["points"]] == ds["a2_kurtosis"].values.tolist()
     assert [p["severity"] for p in summary["points"]] == ["de1", "de3"]
+
+
+def test_the_reference_batch_names_the_run_that_diverged(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """run_many on the reference backend reports a divergence with the run's place in the
+    batch, as the fast batch does, so a sweep can name the point without running it again."""
+    simulate_module = importlib.import_module("millvib.simulate")  # the module, not the function
+    real = simulate_module.integrate_reference
+    seen: list[float] = []
+
+    def third_diverges(c, plan, progress=None):  # type: ignore[no-untyped-def]
+        seen.append(c.omega_c_rad_s)
+        if len(seen) == 3:
+            raise IntegrationError("integration diverged at t = 0.01 s (state [nan])")
+        return real(c, plan, progress)
+
+    monkeypatch.setattr(simulate_module, "integrate_reference", third_diverges)
+    points = [Parameters().with_speed(s) for s in SPEEDS]
+    with pytest.raises(IntegrationError) as info:
+        simulate_module.run_many(points, TINY, 300.0)
+    assert info.value.run_index == 2
+    # and a chunk maps it to its sweep point without a second run of any point
+    seen.clear()
+    with pytest.raises(SweepDivergedError) as named:
+        sweep_executors._run_chunk(points, TINY, 300.0, None, [7, 8, 9])
+    assert named.value.index == 9 and len(seen) == 3

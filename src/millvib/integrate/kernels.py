@@ -120,7 +120,7 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
     force = np.empty(plan.n_steps + 1)
     y = np.zeros(6)
     p, table = pack(c), schedule_table(c, schedule)
-    if plan.boundaries is not None and plan.kinds is not None:
+    if plan.boundaries is not None:
         _on_grid(p, table, plan, y, states, force, 0, _NONE, _NONE)
         if progress is not None:
             progress(plan.n_steps)

@@ -46,7 +46,7 @@ def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, 
     def f(t: float, y: Array) -> Array:
         return model.rhs(t, y, c, schedule)
 
-    if plan.boundaries is None or plan.kinds is None:
+    if plan.boundaries is None:
         states = rk4.integrate(f, np.zeros(6), plan.dt_s, plan.n_steps, progress=progress)
     else:
         states = rk4.integrate_on(f, np.zeros(6), plan, progress=progress)

@@ -91,16 +91,16 @@ def _run_chunk(points: list[Parameters], settings: SolverSettings, max_frequency
         except IntegrationError as exc:
             if isinstance(exc, SweepDivergedError):
                 raise
-            where = list(range(len(points))) if indices is None else indices
-            if len(points) == 1:
-                raise SweepDivergedError(where[0], _detail(exc)) from None
-            # Which point? Run them one by one (only on failure) to name it.
-            for k, p in enumerate(points):
-                try:
-                    run_many([p], settings, max_frequency_hz, threads=threads)
-                except IntegrationError as one:
-                    raise SweepDivergedError(where[k], _detail(one)) from None
-            raise  # pragma: no cover - a point diverged in the batch but not alone
+            raise _named(exc, list(range(len(points))) if indices is None else indices
+                         ) from None
+
+
+def _named(exc: IntegrationError, indices: Sequence[int]) -> SweepDivergedError:
+    """The divergence of run ``exc.run_index`` of a batch (run_many names it) as the sweep
+    point ``indices[run_index]``."""
+    if exc.run_index is None:  # pragma: no cover - run_many names the run on both backends
+        raise exc
+    return SweepDivergedError(indices[exc.run_index], _detail(exc))
 
 
 def chunks_of(todo: list[int], steps: Sequence[int], size: int) -> Chunks:
@@ -157,10 +157,7 @@ def stream_local(todo: Sequence[int], points: Sequence[Parameters],
             if item is None:
                 return
             if isinstance(item, IntegrationError):
-                k = item.run_index
-                if k is None:  # pragma: no cover - map_batch always names the run
-                    raise item
-                raise SweepDivergedError(todo[k], _detail(item)) from None
+                raise _named(item, todo) from None
             if isinstance(item, BaseException):
                 raise item
             k, result = item

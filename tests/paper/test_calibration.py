@@ -19,6 +19,8 @@ from millvib.reproduce.calib_space import (
     with_unknowns,
 )
 from millvib.reproduce.calibrate import calibrate
+from millvib.reproduce.pipeline import QUICK, Reproducer
+from millvib.sweep import SweepSpec
 
 #: A small profile: short windows, one speed per crossing, 8 design points and a polish.
 TINY = CalibrationProfile("tiny", sobol_points=8, polish_evals=15, window_s=0.3, settle_s=0.2,
@@ -119,3 +121,59 @@ def test_claims_table_shows_a_diverged_judging_run() -> None:
                     ("k2: second", "3e-8 m", "3e-8 m", "agree", "run diverged", "n/a"))
     assert _claim_rows([], d)[1] == ("k2: second", "3e-8 m", "run diverged", "n/a",
                                      "3e-8 m", "agree")
+
+
+
+class _StopError(Exception):
+    pass
+
+
+def _design_spec(rep: Reproducer) -> SweepSpec:
+    """The spec of the reproduction's Fig. 21 design sweep (not run)."""
+    seen: list[SweepSpec] = []
+
+    def keep(key: str, spec: SweepSpec) -> None:
+        seen.append(spec)
+        raise _StopError
+
+    rep._sweep = keep  # type: ignore[method-assign,assignment]
+    with pytest.raises(_StopError):
+        rep.design()
+    return seen[0]
+
+
+@pytest.mark.parametrize("y0", [0.0, 0.01])
+def test_runs_settle_as_the_reproduction_settles(tmp_path: Path, y0: float) -> None:
+    """A candidate's runs settle as the reproduction's sweeps of the same parameters: the
+    profile's settling time without a horizontal preload (the quick one's 0.2 s, shorter
+    than the 0.3 s of a single run), and 13.8 decay times of the slowest mode (from the
+    modes' damping ratios) with one, for the waterfalls and the 100 r/min runs alike."""
+    from millvib.operating import operating_point
+    from millvib.parameters import CompoundFault
+
+    assert QUICK_CALIBRATION.settle_s == QUICK.settle_s == 0.2
+    base, aspect = with_unknowns(Parameters(), ["preload_y0_mm"], [y0])
+    specs = cr.candidate_specs(cr.Candidate(base, aspect), SolverSettings(),
+                               QUICK_CALIBRATION, indicators=True)
+    if y0 == 0.0:
+        waterfall, slow = 0.2, 0.3
+    else:
+        modal = operating_point(base).modal
+        rate = min(z * 2 * math.pi * f for z, f in
+                   zip(modal.damping_ratios, modal.natural_frequencies_hz, strict=True))
+        waterfall = slow = math.log(1e6) / rate
+        assert waterfall > 0.3
+    assert set(specs) == {"waterfall_in4", "waterfall_in6", "waterfall_de1", "waterfall_de3",
+                          "waterfall_de6", "design", "indicators"}
+    for name, spec in specs.items():
+        settle, window = ((waterfall, QUICK_CALIBRATION.window_s)
+                          if name.startswith("waterfall_") else (slow, cr.SLOW_WINDOW_S))
+        assert spec.settings.settle_s == pytest.approx(settle, rel=1e-4), name
+        assert spec.settings.duration_s == pytest.approx(spec.settings.settle_s + window,
+                                                        rel=1e-12), name
+    # the reproduction's own sweeps on the same base settle alike
+    rep = Reproducer(tmp_path / "r", QUICK, base=base)
+    de3 = base.with_fault(CompoundFault.preset("de3"))
+    assert (rep._spec(de3, {"speed_rpm": [1000.0]}, kind="waterfall").settings.settle_s
+            == specs["waterfall_de3"].settings.settle_s)
+    assert _design_spec(rep).settings.settle_s == specs["design"].settings.settle_s

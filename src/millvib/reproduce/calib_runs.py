@@ -28,9 +28,9 @@ from millvib.reproduce.claims import RULES, measured_amplitude
 from millvib.reproduce.measures import source_slopes
 from millvib.reproduce.paper_values import BY_KEY, PAPER_CLAIMS, PaperValue
 from millvib.reproduce.report import Claim
-from millvib.reproduce.results import FULL, Reproduction
+from millvib.reproduce.results import FULL, Reproduction, settle_for
 from millvib.reproduce.verdicts import Context
-from millvib.simulate import PointResult, natural_frequencies, run_many, settling_time
+from millvib.simulate import PointResult, natural_frequencies, run_many
 from millvib.sweep import SweepSpec, assemble, make_spec, plan_sweep
 from millvib.sweep.run import conform
 
@@ -95,7 +95,8 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
     """The small sweeps of one candidate, by the names the reproduction gives its sweeps."""
     f1, f2, _ = natural_frequencies(c.base)
     modes, slopes = {"f1": float(f1), "f2": float(f2)}, source_slopes(c.base.bearing)
-    settle = max(profile.settle_s, settling_time(c.base))
+    # settled as the reproduction settles its sweeps of the same parameters
+    settle = settle_for(c.base, profile.settle_s)
     specs = {}
     for s in series_names(rows):
         speeds = crossing_speeds(rows, s, modes, slopes, profile.offsets)
@@ -103,7 +104,7 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
             c.base.with_fault(fault(s, c.aspect)), settings, {"speed_rpm": speeds}, MAX_HZ,
             kind="waterfall", duration_s=settle + profile.window_s, settle_s=settle)
     slow = c.base.with_speed(100.0)
-    slow_settle = max(0.3, settling_time(slow))
+    slow_settle = settle_for(slow, 0.3)
     timing = {"kind": "design", "duration_s": slow_settle + SLOW_WINDOW_S,
               "settle_s": slow_settle}
     z = [int(r.at("rollers")) for r in rows if r.measure == "design_p2p"]

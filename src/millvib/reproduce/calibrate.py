@@ -48,7 +48,9 @@ JAC_STEP = 0.02
 BATCH = 8
 #: Candidates within this rms log-ratio of the best one give the reported ranges.
 RANGE_MISFIT = 0.05
-_FORMAT = 1
+#: Version of the stored candidates: 2 since the runs settle as the reproduction's sweeps
+#: (the profile's settling time without a horizontal preload, no longer at least 0.3 s).
+_FORMAT = 2
 
 Notify = Callable[[str], None]
 

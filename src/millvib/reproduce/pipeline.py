@@ -28,8 +28,8 @@ from millvib.reproduce.calib_space import FULL_CALIBRATION, QUICK_CALIBRATION
 from millvib.reproduce.claims import evaluate_claims
 from millvib.reproduce.release import release_curve
 from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
-from millvib.reproduce.results import FULL, QUICK, Profile, Reproduction
-from millvib.simulate import SimulationResult, natural_frequencies, settling_time, simulate
+from millvib.reproduce.results import FULL, QUICK, Profile, Reproduction, settle_for
+from millvib.simulate import SimulationResult, natural_frequencies, simulate
 from millvib.sweep import SweepProgress, SweepSpec, make_spec, reference_lines, run_to_file
 from millvib.version import __version__
 
@@ -58,15 +58,6 @@ def waterfall_speeds(params: Parameters, profile: Profile) -> list[float]:
     if profile.add_crossings:
         grid += crossing_speeds(params)
     return sorted({float(round(s, 6)) for s in grid if lo <= s <= hi})
-
-
-def settle_for(base: Parameters, settle_s: float) -> float:
-    """The profile's settling time [s], or longer where a horizontal preload y0 gives the
-    mill a static load whose transient lasts longer (:func:`millvib.simulate.settling_time`;
-    the speed and the pits do not change it)."""
-    if base.operation.preload_y0_mm == 0.0:
-        return settle_s
-    return max(settle_s, settling_time(base))
 
 
 Notify = Callable[[str], None]
@@ -185,10 +176,13 @@ class Reproducer:
     def design(self) -> None:
         p = self.profile
         base = self.r.base.with_speed(100.0).with_fault(CompoundFault.preset("de1"))
+        # as the Fig. 20 series: 0.3 s, or longer where the base's y0 gives a static load
+        settle = settle_for(base, 0.3)
         spec = make_spec(base, self.r.settings,
                          {"rollers": list(p.design_rollers),
                           "contact_angle_deg": list(p.design_angles_deg)},
-                         WATERFALL_MAX_HZ, kind="design", duration_s=0.3 + 1.2, settle_s=0.3)
+                         WATERFALL_MAX_HZ, kind="design", duration_s=settle + 1.2,
+                         settle_s=settle)
         ds = self._sweep("design", spec)
         self._save(plot_design(ds), "fig21_design.png",
                    "Fig. 21: x2 peak-to-peak over roller count and contact angle (de1, 100 r/min)")

@@ -16,7 +16,7 @@ import xarray as xr
 
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce.report import Claim
-from millvib.simulate import SimulationResult
+from millvib.simulate import SimulationResult, settling_time
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,16 @@ QUICK = Profile(
     add_crossings=True,
     preloads=((0.0, 0.01), (0.0, 0.04), (0.01, 0.02)),
 )
+
+
+def settle_for(base: Parameters, settle_s: float) -> float:
+    """The settling time [s] of a sweep on ``base``: ``settle_s``, or longer where a
+    horizontal preload y0 gives the mill a static load whose transient lasts longer
+    (:func:`millvib.simulate.settling_time`; the speed and the pits do not change it). The
+    reproduction's sweeps and the calibration's runs both settle by it."""
+    if base.operation.preload_y0_mm == 0.0:
+        return settle_s
+    return max(settle_s, settling_time(base))
 
 
 @dataclass

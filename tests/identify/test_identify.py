@@ -207,3 +207,9 @@ def test_a_point_evaluated_before_costs_no_simulation(monkeypatch: pytest.Monkey
     assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0]  # still free at budget 0
     with pytest.raises(search.BudgetSpentError):
         ev.run(np.array([[0.1, 0.1]]), "polish")
+    # another realisation of a point kept beside it (a window phase) does not answer for it
+    ev.units.append(a)
+    ev.thetas.append(sp.from_unit(a[None, :])[0])
+    ev.feats.append(np.array([-1.0]))
+    ev.stages.append("phase")
+    assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0] and len(simulated) == 3

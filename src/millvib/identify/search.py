@@ -161,6 +161,14 @@ class Evaluator:
     thetas: list[Array] = dataclasses.field(default_factory=list)
     feats: list[Array] = dataclasses.field(default_factory=list)
     stages: list[str] = dataclasses.field(default_factory=list)
+    #: row of each unit-cube point that :meth:`run` evaluated (by its bytes); rows appended
+    #: by other means (another realisation of a point: window phase, finer step) stay out
+    _index: dict[bytes, int] = dataclasses.field(default_factory=dict, init=False,
+                                                 repr=False)
+
+    def __post_init__(self) -> None:
+        for k, u in enumerate(self.units):
+            self._index.setdefault(np.asarray(u, dtype=np.float64).tobytes(), k)
 
     @property
     def count(self) -> int:
@@ -197,12 +205,11 @@ class Evaluator:
         features. A point evaluated before (a polish starting at a design point) is taken
         from the candidates kept, without a simulation or a budget unit."""
         units = np.atleast_2d(np.asarray(units, dtype=np.float64))
-        known = {u.tobytes(): k for k, u in enumerate(self.units)}
         fresh: dict[bytes, Array] = {}
         take = 0  # rows answered: known ones, and new ones while the budget lasts
         for u in units:
             key = u.tobytes()
-            if key not in known and key not in fresh:
+            if key not in self._index and key not in fresh:
                 if len(fresh) >= self.left:
                     break
                 fresh[key] = u
@@ -220,14 +227,14 @@ class Evaluator:
                            for k in range(0, len(thetas), DASK_CHUNK)]
                 feats = [f for fut in futures for f in fut.result()]
             for u, t, f in zip(new, thetas, feats, strict=True):
-                known[u.tobytes()] = len(self.units)
+                self._index[u.tobytes()] = len(self.units)
                 self.units.append(u)
                 self.thetas.append(t)
                 self.feats.append(f)
                 self.stages.append(stage)
             if self.progress is not None:
                 self.progress(self.count, self.budget)
-        return [self.feats[known[u.tobytes()]] for u in units[:take]]
+        return [self.feats[self._index[u.tobytes()]] for u in units[:take]]
 
     def costs(self) -> Array:
         return np.array([self.cost(f) for f in self.feats])

@@ -50,12 +50,12 @@ MIN_BOX = 8
 MIN_COARSE_LOG2 = 5
 #: Forward-difference step of the polish in unit-cube coordinates.
 JAC_STEP = 0.02
-#: Polish starts: the best candidates at least this far apart (max-norm, unit cube), so that
+#: Polish starts: the best candidates more than this far apart (max-norm, unit cube), so that
 #: separate basins of the misfit (a large and a small inner pit can both explain part of the
 #: spectrum) each get a start.
 START_SEPARATION = 0.25
-#: ... except the second and third starts, which only need to be this far from the first (a
-#: neighbouring, narrow basin).
+#: ... except the second and third starts, which only need to be more than this far from
+#: those before them (a neighbouring, narrow basin).
 NEAR_SEPARATION = 0.1
 #: Budget a polish start needs; a smaller budget polishes fewer starts.
 EVALS_PER_START = 8
@@ -247,17 +247,16 @@ def _sobol(d: int, n: int, seed: int) -> Array:
     return np.asarray(qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)[:n])
 
 
-def separated(ev: Evaluator, count: int, gap: float, among: list[int] | None = None
-              ) -> list[int]:
-    """Indices of the best candidates (of ``among``, default all) at least ``gap`` apart in
-    the unit cube (max-norm), best first, at most ``count``; invalid ones left out."""
-    costs = ev.costs()
-    idx = np.array(range(ev.count) if among is None else among, dtype=int)
+def separated(ev: Evaluator, costs: Array, order: NDArray[np.intp], count: int,
+              gap: Callable[[int], float]) -> list[int]:
+    """Indices of the candidates ``order`` (best first) each at least ``gap(k)`` from every
+    one chosen before it (max-norm, unit cube; k: how many are chosen so far), at most
+    ``count``; the first invalid one (infinite cost) ends the list."""
     chosen: list[int] = []
-    for i in idx[np.argsort(costs[idx], kind="stable")]:
+    for i in order:
         if len(chosen) >= count or not math.isfinite(costs[i]):
             break
-        if all(np.max(np.abs(ev.units[i] - ev.units[c])) >= gap for c in chosen):
+        if all(np.max(np.abs(ev.units[i] - ev.units[c])) >= gap(len(chosen)) for c in chosen):
             chosen.append(int(i))
     return chosen
 
@@ -288,8 +287,9 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
     ev.run(np.vstack([np.zeros((1, d)), design]), "sobol")
     left = n - (ev.count - start)
     h = 2.0 ** (-m / d)
-    centres = separated(ev, min(REFINE_BOXES, left // MIN_BOX), h,
-                        list(range(start, ev.count)))
+    costs, coarse = ev.costs(), np.arange(start, ev.count)
+    centres = separated(ev, costs, coarse[np.argsort(costs[coarse], kind="stable")],
+                        min(REFINE_BOXES, left // MIN_BOX), lambda k: h)
     if not centres:
         return  # what is left goes to the polish
     side = min(1.0, 2.0 * h)
@@ -302,9 +302,10 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
 
 
 def polish(ev: Evaluator, starts: int = 6) -> Array | None:
-    """Least-squares polish from the ``starts`` best candidates so far (at least
-    :data:`START_SEPARATION` apart; fewer when the budget left is short), then on from the
-    best point found, until the budget is spent; returns the Jacobian (residuals per unit-cube
+    """Least-squares polish from the ``starts`` best candidates so far (each more than
+    :data:`START_SEPARATION` from those before it, the second and third more than
+    :data:`NEAR_SEPARATION`; fewer when the budget left is short), then on from the best
+    point found, until the budget is spent; returns the Jacobian (residuals per unit-cube
     coordinate) at the best point found, or None when the budget left no room for one."""
     d = ev.space.dim
     best_jac: dict[str, Any] = {}
@@ -327,15 +328,10 @@ def polish(ev: Evaluator, starts: int = 6) -> Array | None:
 
     starts = max(1, min(starts, ev.left // EVALS_PER_START))
     costs = ev.costs()
-    order = np.argsort(costs)
-    chosen: list[Array] = []
-    for i in order:
-        if len(chosen) >= starts or not math.isfinite(costs[i]):
-            break
-        u = ev.units[i]
-        gap = NEAR_SEPARATION if len(chosen) < 3 else START_SEPARATION
-        if all(np.max(np.abs(u - c)) > gap for c in chosen):
-            chosen.append(u)
+    # more than the separation apart (the float just above it, as "at least")
+    chosen = [ev.units[i] for i in separated(
+        ev, costs, np.argsort(costs), starts,
+        lambda k: math.nextafter(NEAR_SEPARATION if k < 3 else START_SEPARATION, math.inf))]
     # where the budget allows, a last part polishes on from the best point found (which a
     # start's share may have left short of its minimum); else the last start takes the rest
     parts = len(chosen) + (1 if ev.left >= (len(chosen) + 1) * EVALS_PER_START else 0)

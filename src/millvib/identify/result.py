@@ -32,7 +32,8 @@ class IdentifyResult:
     S/n; ``candidates`` (n_eval, p) the values of every simulation, ``misfits`` their S,
     ``stages`` which step made each (sobol, refine, polish, jacobian, phase, fine step),
     ``accepted`` those within the noise; ``misfit_limit`` the misfit the recording's noise alone
-    exceeds with probability 0.001 (above it the fit misses the recording). ``recording`` is
+    exceeds with probability :data:`~millvib.identify.uncertainty.POOR_FIT_PFA` (above it the
+    fit misses the recording). ``recording`` is
     the analysis of the whole recording; ``best_fit`` that of the
     best candidate's simulated window, with ``recording_window`` the analysis of the
     recording's first window of the same length.

@@ -283,8 +283,7 @@ def global_search(ev: Evaluator, n: int, seed: int) -> None:
     top = max(1, math.floor(math.log2(max(n - 1, 2))))
     m = max(min(MIN_COARSE_LOG2, top),
             math.floor(math.log2(max(COARSE_SHARE * n - 1, 2))))
-    design = qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
-    ev.run(np.vstack([np.zeros((1, d)), design]), "sobol")
+    ev.run(np.vstack([np.zeros((1, d)), _sobol(d, 2 ** m, seed)]), "sobol")
     left = n - (ev.count - start)
     h = 2.0 ** (-m / d)
     costs, coarse = ev.costs(), np.arange(start, ev.count)

@@ -15,6 +15,7 @@ from millvib.reproduce.calib_space import UNITS
 from millvib.reproduce.calibrate import RANGE_MISFIT, CalibrationResult
 from millvib.reproduce.paper_values import BY_KEY
 from millvib.reproduce.report import Claim, Section, Table
+from millvib.reproduce.verdicts import AGREE, metres
 
 #: How close to an end of the searched interval (in unit-cube terms) a value is "at a bound".
 AT_BOUND = 0.02
@@ -125,16 +126,16 @@ def _claim_rows(default: Sequence[Claim], best: Sequence[Claim]
 def _evidence(res: CalibrationResult) -> list[str | Table]:
     ranges = claim_ranges(res)
     never = [r for r in ranges if not r.agrees_somewhere]
-    alone = [r for r in ranges if r.agrees_somewhere and abs(r.best - 1) > 0.25]
+    alone = [r for r in ranges if r.agrees_somewhere and abs(r.best - 1) > AGREE]
     n = len(res.stages)
     out: list[str | Table] = [
         f"Claims that no setting in the searched box reproduces: {len(never)} of "
-        f"{len(ranges)} calibrated claims agree (within 25 %) at none of the {n} candidates;"
-        f" {len(alone)} more agree at some candidate but not at the best fit, that is alone "
-        "but not together with the others. model / paper over all candidates:",
+        f"{len(ranges)} calibrated claims agree (within {100 * AGREE:g} %) at none of the "
+        f"{n} candidates; {len(alone)} more agree at some candidate but not at the best fit, "
+        "that is alone but not together with the others. model / paper over all candidates:",
         Table(("claim", "paper", "at the defaults", "at the best fit", "over all candidates",
                "reproduced by some setting"), tuple(
-            (r.key, BY_KEY[r.key].paper or f"{BY_KEY[r.key].value[0]:.2e} m", _num(r.default),
+            (r.key, BY_KEY[r.key].paper or metres(BY_KEY[r.key].value[0]), _num(r.default),
              _num(r.best), f"{_num(r.lo)} to {_num(r.hi)}",
              "yes" if r.agrees_somewhere else "no") for r in ranges))]
     ev = ratio_evidence(res)
@@ -149,8 +150,8 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
            "defaults)" if z0 else " (not run)")
         + " shows how little z0 alone moves each ratio, the range over all candidates how "
         "far the unknowns together move it. A paper ratio outside the latter (by more than "
-        "25 %) is a shape no setting of the unknowns gives; the two claims cannot both "
-        "agree:",
+        f"{100 * AGREE:g} %) is a shape no setting of the unknowns gives; the two claims "
+        "cannot both agree:",
         Table(("ratio", "paper", "default", "best fit", "along the z0 line",
                "over all candidates", "reachable"), tuple(
             (f"{e.numerator} / {e.denominator}", _num(e.paper), _num(e.default),

@@ -28,7 +28,13 @@ from millvib.reproduce.claims import RULES, measured_amplitude
 from millvib.reproduce.measures import source_slopes
 from millvib.reproduce.paper_values import BY_KEY, PAPER_CLAIMS, PaperValue
 from millvib.reproduce.report import Claim
-from millvib.reproduce.results import FULL, Reproduction, settle_for
+from millvib.reproduce.results import (
+    FULL,
+    SPEED_RANGE,
+    WATERFALL_MAX_HZ,
+    Reproduction,
+    settle_for,
+)
 from millvib.reproduce.verdicts import Context
 from millvib.simulate import PointResult, natural_frequencies, run_many
 from millvib.sweep import SweepSpec, assemble, make_spec, plan_sweep
@@ -43,8 +49,6 @@ ALSO_JUDGED = ("fig13-3x-largest", "fig14-inner", "fig19-3x-largest", "fig20-pea
                "fig20-rms", "fig20-crest", "fig20-kurtosis")
 #: Log-ratio given to a printed amplitude the candidate gives none for (a factor 100).
 MISSING_LOG_RATIO = math.log(100.0)
-SPEED_RANGE = (100.0, 2300.0)
-MAX_HZ = 1000.0
 #: The Fig. 21 contact angle: the largest of the reproduction's design grid [deg].
 DESIGN_ANGLE_DEG = float(FULL.design_angles_deg[-1])
 #: Steady window of the 100 r/min runs (Figs. 20-21): as the reproduction's [s].
@@ -101,8 +105,9 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
     for s in series_names(rows):
         speeds = crossing_speeds(rows, s, modes, slopes, profile.offsets)
         specs[f"waterfall_{s}"] = make_spec(
-            c.base.with_fault(fault(s, c.aspect)), settings, {"speed_rpm": speeds}, MAX_HZ,
-            kind="waterfall", duration_s=settle + profile.window_s, settle_s=settle)
+            c.base.with_fault(fault(s, c.aspect)), settings, {"speed_rpm": speeds},
+            WATERFALL_MAX_HZ, kind="waterfall", duration_s=settle + profile.window_s,
+            settle_s=settle)
     slow = c.base.with_speed(100.0)
     slow_settle = settle_for(slow, 0.3)
     timing = {"kind": "design", "duration_s": slow_settle + SLOW_WINDOW_S,
@@ -111,11 +116,11 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
     if z:
         specs["design"] = make_spec(slow.with_fault(fault("de1", c.aspect)), settings,
                                     {"rollers": z, "contact_angle_deg": [DESIGN_ANGLE_DEG]},
-                                    MAX_HZ, **timing)  # type: ignore[arg-type]
+                                    WATERFALL_MAX_HZ, **timing)  # type: ignore[arg-type]
     if indicators:
         specs["indicators"] = make_spec(
             slow, settings, {"severity": [fault(f"de{i}", c.aspect) for i in range(1, 7)]},
-            MAX_HZ, **{**timing, "kind": "indicators"})  # type: ignore[arg-type]
+            WATERFALL_MAX_HZ, **{**timing, "kind": "indicators"})  # type: ignore[arg-type]
     return specs
 
 

@@ -28,16 +28,20 @@ from millvib.reproduce.calib_space import FULL_CALIBRATION, QUICK_CALIBRATION
 from millvib.reproduce.claims import evaluate_claims
 from millvib.reproduce.release import release_curve
 from millvib.reproduce.report import FigureEntry, flat_parameters, write_report
-from millvib.reproduce.results import FULL, QUICK, Profile, Reproduction, settle_for
+from millvib.reproduce.results import (
+    FULL,
+    QUICK,
+    SPEED_RANGE,
+    WATERFALL_MAX_HZ,
+    Profile,
+    Reproduction,
+    settle_for,
+)
 from millvib.simulate import SimulationResult, natural_frequencies, simulate
 from millvib.sweep import SweepProgress, SweepSpec, make_spec, reference_lines, run_to_file
 from millvib.version import __version__
 
 __all__ = ["FULL", "QUICK", "Profile", "Reproducer", "Reproduction", "reproduce"]
-
-SPEED_RANGE = (100.0, 2300.0)
-WATERFALL_MAX_HZ = 1000.0
-
 
 def crossing_speeds(params: Parameters) -> list[float]:
     """Speeds in the paper's range where BPFO or BPFI (1x) meets f1 or f2, where 5x and 6x

@@ -1,5 +1,6 @@
-"""What a reproduction is run with and what it makes: the profile (how finely) and the
-:class:`Reproduction` (runs, sweeps, figures, timings, claims).
+"""What a reproduction is run with and what it makes: the profile (how finely), the speed
+range, frequency limit and settling of its sweeps (which the calibration's runs share), and
+the :class:`Reproduction` (runs, sweeps, figures, timings, claims).
 
 This module sits below both :mod:`millvib.reproduce.claims`, which reads a reproduction, and
 :mod:`millvib.reproduce.pipeline`, which fills one.
@@ -14,9 +15,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from millvib.analysis.resonance import SPEED_RANGE_RPM
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce.report import Claim
 from millvib.simulate import SimulationResult, settling_time
+
+#: The paper's speed range [r/min]: the waterfalls' and the calibration's runs lie in it.
+SPEED_RANGE = SPEED_RANGE_RPM
+#: Highest frequency the reproduction's sweeps (and the calibration's runs) keep [Hz].
+WATERFALL_MAX_HZ = 1000.0
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ the calibration evaluated.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calibrate import CalibrationResult
 from millvib.reproduce.paper_values import BY_KEY
 from millvib.reproduce.verdicts import AGREE
@@ -49,12 +49,7 @@ class ClaimRange:
 
 def ratios(res: CalibrationResult) -> np.ndarray:
     """model / paper, (candidate, claim); of two printed values the nearer (NaN: none)."""
-    out = np.full(res.model.shape, np.nan)
-    for j, t in enumerate(res.targets):
-        for i, v in enumerate(res.model[:, j]):
-            if np.isfinite(v) and v > 0:
-                out[i, j] = min((v / x for x in t), key=lambda q: abs(math.log(q)))
-    return out
+    return np.stack([cr.paper_ratios(m, res.targets) for m in res.model])
 
 
 def claim_ranges(res: CalibrationResult) -> list[ClaimRange]:
@@ -118,16 +113,17 @@ def ratio_evidence(res: CalibrationResult) -> list[RatioEvidence]:
 @dataclass(frozen=True)
 class FrequencyRatio:
     """f2/f1: the paper's (implied by its 10x and 6x resonance speeds), the model's at the
-    defaults, and its range over every candidate."""
+    defaults, and its range over the candidates that have one."""
 
     paper: float
     default: float
     lo: float
     hi: float
+    candidates: int  #: those with both natural frequencies (a diverged run has none)
 
 
 def frequency_ratio(res: CalibrationResult) -> FrequencyRatio:
     q = res.natural_hz[:, 1] / res.natural_hz[:, 0]
     ok = q[np.isfinite(q)]
     paper = BY_KEY["natural-f2"].value[0] / BY_KEY["natural-f1"].value[0]
-    return FrequencyRatio(paper, float(q[0]), float(ok.min()), float(ok.max()))
+    return FrequencyRatio(paper, float(q[0]), float(ok.min()), float(ok.max()), int(ok.size))

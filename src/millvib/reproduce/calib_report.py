@@ -7,8 +7,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numpy as np
-
 from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calib_evidence import claim_ranges, frequency_ratio, ratio_evidence
 from millvib.reproduce.calib_space import UNITS
@@ -56,7 +54,7 @@ def _factor(misfit: float) -> str:
 def calibration_section(res: CalibrationResult) -> Section:
     """The section, with the defaults kept (the report says why)."""
     b, p = res.best, res.profile
-    stages = {s: res.stages.count(s) for s in ("sobol", "polish", "z0-line")}
+    sobol, line, polish = (res.stage_counts().get(s, 0) for s in ("sobol", "z0-line", "polish"))
     intro = (
         f"The calibration ({p.name} profile) fits the unknowns to the {len(res.keys)} printed "
         "amplitudes of Figs. 11-19 and 21. The misfit of a candidate is the root mean square"
@@ -67,11 +65,10 @@ def calibration_section(res: CalibrationResult) -> Section:
         f"{', '.join(f'{o:+g}' for o in p.offsets)}) and at 2300 r/min, with a "
         f"{p.window_s:g} s steady window, and the de1 design at Z = 35, 37, 46 and "
         f"{cr.DESIGN_ANGLE_DEG:g} deg; the claims are measured on them by the report's own "
-        f"code. Candidates: {len(res.stages)} (the defaults, {stages['sobol']} of a Sobol "
-        f"design, {stages['z0-line']} on a line of z0 alone, {stages['polish']} of a "
-        "least-squares polish from the best of these); wall time "
-        f"{res.wall_s:.0f} s" + (f", {res.reused} taken from an earlier run" if res.reused
-                                else "") + ".")
+        f"code. Candidates: {len(res.stages)} (the defaults, {sobol} of a Sobol design, "
+        f"{line} on a line of z0 alone, {polish} of a least-squares polish from the best of "
+        f"these); wall time {res.wall_s:.0f} s"
+        + (f", {res.reused} taken from an earlier run" if res.reused else "") + ".")
     ranges = res.ranges()
     values = Table(("unknown", "default", "best fit", f"range within {RANGE_MISFIT:g} of "
                     "the best misfit", "searched"), tuple(
@@ -159,12 +156,11 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
              f"{_num(e.lo)} to {_num(e.hi)}", "yes" if e.reachable else "no")
             for e in ev))]
     fr = frequency_ratio(res)
-    q = res.natural_hz[:, 1] / res.natural_hz[:, 0]
     out.append(
         f"Natural frequency ratio f2/f1, the ratio of a line's resonance speeds at the two "
         f"modes: paper {fr.paper:.3f} (from its 10x and 6x f_axis resonance speeds), ours "
         f"{fr.default:.3f} at the defaults and {_num(fr.lo)} to {_num(fr.hi)} over all "
-        f"candidates ({int(np.isfinite(q).sum())}). The mill structure (Table 1) sets it; "
+        f"candidates ({fr.candidates}). The mill structure (Table 1) sets it; "
         "the preloads move it only through the bearing spring of a horizontal preload"
         + (", and no candidate reaches the paper's ratio: no setting of the unknowns brings "
            "the f2 resonance speeds onto the paper's." if not fr.lo <= fr.paper <= fr.hi

@@ -166,15 +166,21 @@ def model_values(ctx: Context, rows: Sequence[PaperValue] = CALIBRATED) -> np.nd
     return np.asarray(out, dtype=float)
 
 
-def log_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
-    """log(model / target) of each row; of two printed values the nearer counts; a missing
-    or non-positive amplitude gives :data:`MISSING_LOG_RATIO`."""
-    out = np.full(len(targets), MISSING_LOG_RATIO)
+def paper_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """model / target of each row; of two printed values the nearer (by ratio) counts; NaN
+    for a missing or non-positive amplitude."""
+    out = np.full(len(targets), np.nan)
     for i, (v, t) in enumerate(zip(values, targets, strict=True)):
         if np.isfinite(v) and v > 0:
-            logs = [math.log(v / x) for x in t]
-            out[i] = min(logs, key=abs)
+            out[i] = min((v / x for x in t), key=lambda q: abs(math.log(q)))
     return out
+
+
+def log_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """log(model / target) of each row (:func:`paper_ratios`); a missing or non-positive
+    amplitude gives :data:`MISSING_LOG_RATIO`."""
+    return np.array([math.log(q) if math.isfinite(q) else MISSING_LOG_RATIO
+                     for q in paper_ratios(values, targets)], dtype=float)
 
 
 def evaluate(cands: Sequence[Candidate], settings: SolverSettings,

@@ -19,6 +19,7 @@ import hashlib
 import json
 import math
 import time
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -81,6 +82,10 @@ class CalibrationResult:
     @property
     def best(self) -> int:
         return int(np.nanargmin(self.misfit))
+
+    def stage_counts(self) -> dict[str, int]:
+        """How many candidates each stage evaluated, in the order the stages ran."""
+        return dict(Counter(self.stages))
 
     def ranges(self) -> list[tuple[float, float]]:
         """Per unknown, its range over the candidates within :data:`RANGE_MISFIT` of the

@@ -177,3 +177,42 @@ def test_runs_settle_as_the_reproduction_settles(tmp_path: Path, y0: float) -> N
     assert (rep._spec(de3, {"speed_rpm": [1000.0]}, kind="waterfall").settings.settle_s
             == specs["waterfall_de3"].settings.settle_s)
     assert _design_spec(rep).settings.settle_s == specs["design"].settings.settle_s
+
+
+def test_the_z0_line_keeps_all_its_points(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The z0 line of the default box runs through the defaults (its midpoint, unit 0.5, is
+    the defaults' z0 0.02 mm): that candidate is taken from the defaults' run and still
+    counts as one of the line's 5 points in the evidence. Here a stand-in model whose
+    fig11-f2 / fig11-f1 ratio is least at the defaults' z0 (1, rising as ln(z0/0.02)^2)."""
+    import millvib.reproduce.calibrate as cal
+    from millvib.reproduce.calib_evidence import ratio_evidence
+
+    keys = [r.key for r in cr.CALIBRATED]
+    paper = np.array([r.value[0] for r in cr.CALIBRATED])
+
+    def fake_evaluate(cands, *args, **kwargs):  # type: ignore[no-untyped-def]
+        return list(cands)  # the candidate stands for its runs
+
+    def fake_measure(self, c):  # type: ignore[no-untyped-def]
+        z0 = c.base.operation.preload_z0_mm
+        model = paper.copy()
+        model[keys.index("fig11-f2")] *= (paper[keys.index("fig11-f1")]
+                                           / paper[keys.index("fig11-f2")]
+                                           * (1 + math.log(z0 / 0.02) ** 2))
+        return model, np.array([122.7, 388.2])
+
+    monkeypatch.setattr(cr, "evaluate", fake_evaluate)
+    monkeypatch.setattr(cal.Calibrator, "_measure", fake_measure)
+    res = calibrate(Parameters(), SolverSettings(), QUICK_CALIBRATION.with_budget(3),
+                    judge=False)
+    # budget 3: the defaults, 2^floor(log2(0.6 * 2)) = 1 Sobol point, 1 polish evaluation
+    # (fewer than the 3 free unknowns + 1 a polish needs: none), and the line's 4 new points
+    assert res.stage_counts() == {"default": 1, "sobol": 1, "z0-line": 4}
+    assert len(res.line) == 5 and res.line[2] == 0
+    z0 = [float(res.values[i][0]) for i in res.line]
+    np.testing.assert_allclose(z0, [0.002, 0.002 * 10 ** 0.5, 0.02, 0.02 * 10 ** 0.5, 0.2],
+                               rtol=1e-12)
+    ratio = next(e for e in ratio_evidence(res) if (e.numerator, e.denominator)
+                 == ("fig11-f2", "fig11-f1"))
+    assert ratio.line_lo == pytest.approx(1.0, rel=1e-12)
+    assert ratio.line_hi == pytest.approx(1 + math.log(10.0) ** 2, rel=1e-12)

@@ -100,8 +100,8 @@ def ratio_evidence(res: CalibrationResult) -> list[RatioEvidence]:
         if ok.size == 0:
             continue
         paper = res.targets[index[num]][0] / res.targets[index[den]][0]
-        on_line = np.array([s == "z0-line" for s in res.stages])
-        line = q[on_line & np.isfinite(q) & (q > 0)]
+        line = q[list(res.line)]
+        line = line[np.isfinite(line) & (line > 0)]
         nan = float("nan")
         out.append(RatioEvidence(num, den, paper, float(q[0]), float(q[res.best]),
                                  float(ok.min()), float(ok.max()),

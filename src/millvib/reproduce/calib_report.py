@@ -55,6 +55,8 @@ def calibration_section(res: CalibrationResult) -> Section:
     """The section, with the defaults kept (the report says why)."""
     b, p = res.best, res.profile
     sobol, line, polish = (res.stage_counts().get(s, 0) for s in ("sobol", "z0-line", "polish"))
+    on_line = (f"{line} more for a {len(res.line)}-point line of z0 alone through the "
+               "defaults" if res.line else "no line of z0 alone")
     intro = (
         f"The calibration ({p.name} profile) fits the unknowns to the {len(res.keys)} printed "
         "amplitudes of Figs. 11-19 and 21. The misfit of a candidate is the root mean square"
@@ -66,7 +68,7 @@ def calibration_section(res: CalibrationResult) -> Section:
         f"{p.window_s:g} s steady window, and the de1 design at Z = 35, 37, 46 and "
         f"{cr.DESIGN_ANGLE_DEG:g} deg; the claims are measured on them by the report's own "
         f"code. Candidates: {len(res.stages)} (the defaults, {sobol} of a Sobol design, "
-        f"{line} on a line of z0 alone, {polish} of a least-squares polish from the best of "
+        f"{on_line}, {polish} of a least-squares polish from the best of "
         f"these); wall time {res.wall_s:.0f} s"
         + (f", {res.reused} taken from an earlier run" if res.reused else "") + ".")
     ranges = res.ranges()
@@ -136,9 +138,8 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
              _num(r.best), f"{_num(r.lo)} to {_num(r.hi)}",
              "yes" if r.agrees_somewhere else "no") for r in ranges))]
     ev = ratio_evidence(res)
-    line = [i for i, s in enumerate(res.stages) if s == "z0-line"]
     names = [u.key for u in res.unknowns]
-    z0 = ([float(res.values[i][names.index("preload_z0_mm")]) for i in line]
+    z0 = ([float(res.values[i][names.index("preload_z0_mm")]) for i in res.line]
           if "preload_z0_mm" in names else [])
     out += [
         "Ratios of printed amplitudes. A preload that scales every amplitude alike leaves "

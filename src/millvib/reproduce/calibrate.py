@@ -76,6 +76,9 @@ class CalibrationResult:
     stages: list[str]
     wall_s: float
     reused: int  #: candidates taken from an earlier run's file
+    #: the candidates of the z0 line, in order of z0; a point of it evaluated before (in the
+    #: default box its midpoint: the defaults) is among them, though made by another stage
+    line: tuple[int, ...] = ()
     default_claims: list[Claim] = field(default_factory=list)
     best_claims: list[Claim] = field(default_factory=list)
 
@@ -117,6 +120,7 @@ class Calibrator:
         self._cache: dict[bytes, int] = {}
         self._old: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.reused = 0
+        self.line: list[int] = []
 
     # -- candidates ---------------------------------------------------------------------
 
@@ -140,9 +144,10 @@ class Calibrator:
         return np.asarray(u, dtype=np.float64).tobytes()
 
     def run(self, units: Sequence[np.ndarray], stage: str,
-            values: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
-        """Log-ratios of the unit-cube points (simulated unless stored); the budget bounds
-        how many new ones are evaluated."""
+            values: Sequence[np.ndarray] | None = None) -> list[int]:
+        """The candidates (indices) of the unit-cube points: one evaluated before answers
+        for its point; new ones are simulated unless stored, as many as the budget allows
+        (else :class:`_BudgetSpentError`) and recorded as made by ``stage``."""
         units = [np.asarray(u, dtype=np.float64) for u in units]
         if values is None:
             values = [np.array([x.value(v) for x, v in zip(self.unknowns, u, strict=True)])
@@ -174,7 +179,7 @@ class Calibrator:
                 self.notify(f"calibration ({self.profile.name}): {done}/"
                             f"{self.profile.budget} candidates, best rms log-ratio "
                             f"{min(self.misfits()):.3f}")
-        return [self.residuals(self._cache[self._key(u)]) for u in units]
+        return [self._cache[self._key(u)] for u in units]
 
     def _measure(self, ctx: Context | None) -> tuple[np.ndarray, np.ndarray]:
         if ctx is None:
@@ -237,9 +242,9 @@ class Calibrator:
             line = [unit0.copy() for _ in range(self.profile.z0_line)]
             for k, u in enumerate(line):
                 u[j] = k / (self.profile.z0_line - 1)
-            self.run(line, "z0-line",
-                     [np.where(np.arange(d) == j, self.unknowns[j].value(u[j]), default)
-                      for u in line])
+            self.line = self.run(
+                line, "z0-line", [np.where(np.arange(d) == j, self.unknowns[j].value(u[j]),
+                                           default) for u in line])
         free = [j for j, u in enumerate(self.unknowns) if not u.integer]
         if not free or self.profile.polish_evals < len(free) + 1:
             return
@@ -251,7 +256,7 @@ class Calibrator:
             return u
 
         def fun(x: np.ndarray) -> np.ndarray:
-            return self.run([full(x)], "polish")[0]
+            return self.residuals(self.run([full(x)], "polish")[0])
 
         def jac(x: np.ndarray) -> np.ndarray:
             steps = [JAC_STEP if x[k] + JAC_STEP <= 1.0 else -JAC_STEP
@@ -261,7 +266,7 @@ class Calibrator:
                 y = x.copy()
                 y[k] += h
                 pts.append(full(y))
-            r = self.run(pts, "polish")
+            r = [self.residuals(i) for i in self.run(pts, "polish")]
             return np.stack([(r[k + 1] - r[0]) / h for k, h in enumerate(steps)], axis=1)
 
         x0 = np.clip(start[free], 1e-6, 1 - 1e-6)
@@ -278,7 +283,8 @@ class Calibrator:
             keys=tuple(r.key for r in cr.CALIBRATED), targets=self.targets,
             values=np.stack(self.values), model=np.stack(self.model),
             misfit=np.array(self.misfits()), natural_hz=np.stack(self.natural),
-            stages=list(self.stages), wall_s=wall_s, reused=self.reused)
+            stages=list(self.stages), wall_s=wall_s, reused=self.reused,
+            line=tuple(self.line))
 
 
 def calibrate(base: Parameters, settings: SolverSettings, profile: CalibrationProfile,

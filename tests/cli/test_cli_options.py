@@ -129,15 +129,19 @@ def test_reproduce_json(tmp_path, monkeypatch, capsys):
 
     claims = [SimpleNamespace(verdict=v) for v in ("agree", "agree", "partly", "differ")]
 
-    def fake(out_dir, quick, backend, notify, progress):
+    def fake(out_dir, quick, backend, notify, progress, calibrate=False,
+             calibration_budget=None):
+        assert (calibrate, calibration_budget) == (False, None)
         return (SimpleNamespace(figures=[("a.png", "a")] * 3, timings={"total": 2.0},
-                                claims=claims), out_dir / "report.md", out_dir / "report.html")
+                                claims=claims, calibration=None),
+                out_dir / "report.md", out_dir / "report.html")
 
     monkeypatch.setattr(pipeline, "reproduce", fake)
     assert main(["reproduce", "--quick", "--out", str(tmp_path / "q"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["verdicts"] == {"agree": 2, "partly": 1, "differ": 1}
     assert data["claims"] == 4 and data["figures"] == 3 and data["profile"] == "quick"
+    assert "calibration" not in data
 
 
 # --------------------------------------------------------------------------- --severity

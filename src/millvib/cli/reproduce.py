@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -74,13 +74,9 @@ def reproduce(
             return on_sweep
 
         with one_line_warnings():
-            # the calibration's keywords only when asked for (a stand-in pipeline in the
-            # tests takes the plain ones)
-            extra: dict[str, Any] = ({"calibrate": True, "calibration_budget": budget}
-                                     if calibrate else {})
             rep, md, page = run_reproduction(out_dir, quick=quick, backend=backend,
                                              notify=display.note, progress=progress,
-                                             **extra)
+                                             calibrate=calibrate, calibration_budget=budget)
     if json:
         summary: dict[str, object] = {
             "report_md": str(md), "report_html": str(page), "figures": len(rep.figures),
@@ -89,9 +85,8 @@ def reproduce(
             "verdicts": {v: sum(c.verdict == v for c in rep.claims)
                          for v in ("agree", "partly", "differ")},
         }
-        calibration = getattr(rep, "calibration", None)
-        if calibration is not None:
-            summary["calibration"] = calibration_summary(calibration)
+        if rep.calibration is not None:
+            summary["calibration"] = calibration_summary(rep.calibration)
         emit_json(summary)
         return
     out.print(f"wrote {md} and {page} ({len(rep.figures)} figures) in "

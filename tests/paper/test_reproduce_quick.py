@@ -101,20 +101,26 @@ def test_preload_study_settles_its_horizontal_preload(report: Path) -> None:
 
 
 def test_calibrate_adds_its_section(report: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # The smallest budget: the defaults and one design point (plus the z0 line).
+    # A budget of 3: the defaults, a Sobol design of 2^floor(log2(0.6 * 2)) = 1 point and 1
+    # polish evaluation, fewer than the 3 free unknowns + 1 a polish needs, so none; besides
+    # the budget, the 5-point z0 line through the defaults, whose midpoint is the defaults.
     capsys.readouterr()
     assert main(["reproduce", "--quick", "--out", str(report), "--calibrate",
                  "--calibration-budget", "3", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     cal = summary["calibration"]
-    assert cal["profile"] == "quick" and cal["candidates"] >= 3
-    assert sum(cal["candidates_by_stage"].values()) == cal["candidates"]
-    assert cal["candidates_by_stage"]["default"] == 1
+    assert cal["profile"] == "quick" and cal["candidates"] == 6
+    assert cal["candidates_by_stage"] == {"default": 1, "sobol": 1, "z0-line": 4}
     assert set(cal["best"]) == {"preload_z0_mm", "preload_y0_mm", "inner_aspect"}
-    assert cal["misfit_best"] <= cal["misfit_default"]
+    # the defaults' amplitudes are several times the paper's (the claims table): a smaller
+    # z0 on the line fits better, so the best fit is not the defaults
+    assert cal["misfit_best"] < cal["misfit_default"]
+    assert cal["best"]["preload_z0_mm"] < 0.02
     md = (report / "report.md").read_text()
     section = md.split("\n## Calibration\n")[1].split("\n## ")[0]
     for words in ("| z0 (axial initial deformation) | 0.02 mm |", "Misfit at the defaults",
+                  "4 more for a 5-point line of z0 alone through the defaults",
+                  "z0 from 0.002 to 0.2 mm",
                   "The defaults are kept unchanged", "| fig11-f1: S = 315 pi",
                   "Claims that no setting in the searched box reproduces",
                   "| fig11-f2 / fig11-f1 | 0.772 |", "Natural frequency ratio f2/f1"):

@@ -119,13 +119,15 @@ def test_poor_fit_limit_is_the_chi_square_quantile_at_unit_noise() -> None:
 
 def test_poor_fit_limit_is_exceeded_by_noise_at_its_rate() -> None:
     # residual variances from 0.02 to 1 of sigma^2: the misfit of pure noise exceeds the
-    # limit about as often as asked (the scaled chi-square matches mean and variance, not the
-    # tail exactly)
+    # limit about as often as asked. The scaled chi-square matches the sum's mean and
+    # variance; the sum itself is more skewed (sum lam^3 * sum lam >= (sum lam^2)^2), so its
+    # tail is a little heavier: for these weights P(S > limit) = 0.0109 (Imhof's integral),
+    # and 400k draws give it to a standard deviation of 0.00016 (this seed: 0.0109).
     lam = np.linspace(0.02, 1.0, 40)
     limit = poor_fit_limit(lam, np.ones(40), 40, 0.01)
     z = np.random.default_rng(3).standard_normal((400_000, 40))
     rate = float(np.mean(np.sum(lam * z * z, axis=1) > limit))
-    assert 0.7 * 0.01 < rate < 1.5 * 0.01
+    assert 0.0095 < rate < 0.012
 
 
 def test_healthy_recording_gives_the_lower_bound() -> None:

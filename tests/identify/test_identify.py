@@ -119,13 +119,15 @@ def test_poor_fit_limit_is_the_chi_square_quantile_at_unit_noise() -> None:
 
 def test_poor_fit_limit_is_exceeded_by_noise_at_its_rate() -> None:
     # residual variances from 0.02 to 1 of sigma^2: the misfit of pure noise exceeds the
-    # limit about as often as asked (the scaled chi-square matches mean and variance, not the
-    # tail exactly)
+    # limit about as often as asked. The scaled chi-square matches the sum's mean and
+    # variance; the sum itself is more skewed (sum lam^3 * sum lam >= (sum lam^2)^2), so its
+    # tail is a little heavier: for these weights P(S > limit) = 0.0109 (Imhof's integral),
+    # and 400k draws give it to a standard deviation of 0.00016 (this seed: 0.0109).
     lam = np.linspace(0.02, 1.0, 40)
     limit = poor_fit_limit(lam, np.ones(40), 40, 0.01)
     z = np.random.default_rng(3).standard_normal((400_000, 40))
     rate = float(np.mean(np.sum(lam * z * z, axis=1) > limit))
-    assert 0.7 * 0.01 < rate < 1.5 * 0.01
+    assert 0.0095 < rate < 0.012
 
 
 def test_healthy_recording_gives_the_lower_bound() -> None:
@@ -207,3 +209,9 @@ def test_a_point_evaluated_before_costs_no_simulation(monkeypatch: pytest.Monkey
     assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0]  # still free at budget 0
     with pytest.raises(search.BudgetSpentError):
         ev.run(np.array([[0.1, 0.1]]), "polish")
+    # another realisation of a point kept beside it (a window phase) does not answer for it
+    ev.units.append(a)
+    ev.thetas.append(sp.from_unit(a[None, :])[0])
+    ev.feats.append(np.array([-1.0]))
+    ev.stages.append("phase")
+    assert [f[0] for f in ev.run(a[None, :], "polish")] == [3.0] and len(simulated) == 3

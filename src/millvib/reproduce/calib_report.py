@@ -7,14 +7,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numpy as np
-
 from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calib_evidence import claim_ranges, frequency_ratio, ratio_evidence
 from millvib.reproduce.calib_space import UNITS
 from millvib.reproduce.calibrate import RANGE_MISFIT, CalibrationResult
 from millvib.reproduce.paper_values import BY_KEY
 from millvib.reproduce.report import Claim, Section, Table
+from millvib.reproduce.verdicts import AGREE, metres
 
 #: How close to an end of the searched interval (in unit-cube terms) a value is "at a bound".
 AT_BOUND = 0.02
@@ -55,7 +54,9 @@ def _factor(misfit: float) -> str:
 def calibration_section(res: CalibrationResult) -> Section:
     """The section, with the defaults kept (the report says why)."""
     b, p = res.best, res.profile
-    stages = {s: res.stages.count(s) for s in ("sobol", "polish", "z0-line")}
+    sobol, line, polish = (res.stage_counts().get(s, 0) for s in ("sobol", "z0-line", "polish"))
+    on_line = (f"{line} more for a {len(res.line)}-point line of z0 alone through the "
+               "defaults" if res.line else "no line of z0 alone")
     intro = (
         f"The calibration ({p.name} profile) fits the unknowns to the {len(res.keys)} printed "
         "amplitudes of Figs. 11-19 and 21. The misfit of a candidate is the root mean square"
@@ -66,11 +67,10 @@ def calibration_section(res: CalibrationResult) -> Section:
         f"{', '.join(f'{o:+g}' for o in p.offsets)}) and at 2300 r/min, with a "
         f"{p.window_s:g} s steady window, and the de1 design at Z = 35, 37, 46 and "
         f"{cr.DESIGN_ANGLE_DEG:g} deg; the claims are measured on them by the report's own "
-        f"code. Candidates: {len(res.stages)} (the defaults, {stages['sobol']} of a Sobol "
-        f"design, {stages['z0-line']} on a line of z0 alone, {stages['polish']} of a "
-        "least-squares polish from the best of these); wall time "
-        f"{res.wall_s:.0f} s" + (f", {res.reused} taken from an earlier run" if res.reused
-                                else "") + ".")
+        f"code. Candidates: {len(res.stages)} (the defaults, {sobol} of a Sobol design, "
+        f"{on_line}, {polish} of a least-squares polish from the best of "
+        f"these); wall time {res.wall_s:.0f} s"
+        + (f", {res.reused} taken from an earlier run" if res.reused else "") + ".")
     ranges = res.ranges()
     values = Table(("unknown", "default", "best fit", f"range within {RANGE_MISFIT:g} of "
                     "the best misfit", "searched"), tuple(
@@ -125,22 +125,21 @@ def _claim_rows(default: Sequence[Claim], best: Sequence[Claim]
 def _evidence(res: CalibrationResult) -> list[str | Table]:
     ranges = claim_ranges(res)
     never = [r for r in ranges if not r.agrees_somewhere]
-    alone = [r for r in ranges if r.agrees_somewhere and abs(r.best - 1) > 0.25]
+    alone = [r for r in ranges if r.agrees_somewhere and abs(r.best - 1) > AGREE]
     n = len(res.stages)
     out: list[str | Table] = [
         f"Claims that no setting in the searched box reproduces: {len(never)} of "
-        f"{len(ranges)} calibrated claims agree (within 25 %) at none of the {n} candidates;"
-        f" {len(alone)} more agree at some candidate but not at the best fit, that is alone "
-        "but not together with the others. model / paper over all candidates:",
+        f"{len(ranges)} calibrated claims agree (within {100 * AGREE:g} %) at none of the "
+        f"{n} candidates; {len(alone)} more agree at some candidate but not at the best fit, "
+        "that is alone but not together with the others. model / paper over all candidates:",
         Table(("claim", "paper", "at the defaults", "at the best fit", "over all candidates",
                "reproduced by some setting"), tuple(
-            (r.key, BY_KEY[r.key].paper or f"{BY_KEY[r.key].value[0]:.2e} m", _num(r.default),
+            (r.key, BY_KEY[r.key].paper or metres(BY_KEY[r.key].value[0]), _num(r.default),
              _num(r.best), f"{_num(r.lo)} to {_num(r.hi)}",
              "yes" if r.agrees_somewhere else "no") for r in ranges))]
     ev = ratio_evidence(res)
-    line = [i for i, s in enumerate(res.stages) if s == "z0-line"]
     names = [u.key for u in res.unknowns]
-    z0 = ([float(res.values[i][names.index("preload_z0_mm")]) for i in line]
+    z0 = ([float(res.values[i][names.index("preload_z0_mm")]) for i in res.line]
           if "preload_z0_mm" in names else [])
     out += [
         "Ratios of printed amplitudes. A preload that scales every amplitude alike leaves "
@@ -149,8 +148,8 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
            "defaults)" if z0 else " (not run)")
         + " shows how little z0 alone moves each ratio, the range over all candidates how "
         "far the unknowns together move it. A paper ratio outside the latter (by more than "
-        "25 %) is a shape no setting of the unknowns gives; the two claims cannot both "
-        "agree:",
+        f"{100 * AGREE:g} %) is a shape no setting of the unknowns gives; the two claims "
+        "cannot both agree:",
         Table(("ratio", "paper", "default", "best fit", "along the z0 line",
                "over all candidates", "reachable"), tuple(
             (f"{e.numerator} / {e.denominator}", _num(e.paper), _num(e.default),
@@ -158,12 +157,11 @@ def _evidence(res: CalibrationResult) -> list[str | Table]:
              f"{_num(e.lo)} to {_num(e.hi)}", "yes" if e.reachable else "no")
             for e in ev))]
     fr = frequency_ratio(res)
-    q = res.natural_hz[:, 1] / res.natural_hz[:, 0]
     out.append(
         f"Natural frequency ratio f2/f1, the ratio of a line's resonance speeds at the two "
         f"modes: paper {fr.paper:.3f} (from its 10x and 6x f_axis resonance speeds), ours "
         f"{fr.default:.3f} at the defaults and {_num(fr.lo)} to {_num(fr.hi)} over all "
-        f"candidates ({int(np.isfinite(q).sum())}). The mill structure (Table 1) sets it; "
+        f"candidates ({fr.candidates}). The mill structure (Table 1) sets it; "
         "the preloads move it only through the bearing spring of a horizontal preload"
         + (", and no candidate reaches the paper's ratio: no setting of the unknowns brings "
            "the f2 resonance speeds onto the paper's." if not fr.lo <= fr.paper <= fr.hi

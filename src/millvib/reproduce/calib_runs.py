@@ -28,9 +28,15 @@ from millvib.reproduce.claims import RULES, measured_amplitude
 from millvib.reproduce.measures import source_slopes
 from millvib.reproduce.paper_values import BY_KEY, PAPER_CLAIMS, PaperValue
 from millvib.reproduce.report import Claim
-from millvib.reproduce.results import FULL, Reproduction
+from millvib.reproduce.results import (
+    FULL,
+    SPEED_RANGE,
+    WATERFALL_MAX_HZ,
+    Reproduction,
+    settle_for,
+)
 from millvib.reproduce.verdicts import Context
-from millvib.simulate import PointResult, natural_frequencies, run_many, settling_time
+from millvib.simulate import PointResult, natural_frequencies, run_many
 from millvib.sweep import SweepSpec, assemble, make_spec, plan_sweep
 from millvib.sweep.run import conform
 
@@ -43,8 +49,6 @@ ALSO_JUDGED = ("fig13-3x-largest", "fig14-inner", "fig19-3x-largest", "fig20-pea
                "fig20-rms", "fig20-crest", "fig20-kurtosis")
 #: Log-ratio given to a printed amplitude the candidate gives none for (a factor 100).
 MISSING_LOG_RATIO = math.log(100.0)
-SPEED_RANGE = (100.0, 2300.0)
-MAX_HZ = 1000.0
 #: The Fig. 21 contact angle: the largest of the reproduction's design grid [deg].
 DESIGN_ANGLE_DEG = float(FULL.design_angles_deg[-1])
 #: Steady window of the 100 r/min runs (Figs. 20-21): as the reproduction's [s].
@@ -95,26 +99,28 @@ def candidate_specs(c: Candidate, settings: SolverSettings, profile: Calibration
     """The small sweeps of one candidate, by the names the reproduction gives its sweeps."""
     f1, f2, _ = natural_frequencies(c.base)
     modes, slopes = {"f1": float(f1), "f2": float(f2)}, source_slopes(c.base.bearing)
-    settle = max(profile.settle_s, settling_time(c.base))
+    # settled as the reproduction settles its sweeps of the same parameters
+    settle = settle_for(c.base, profile.settle_s)
     specs = {}
     for s in series_names(rows):
         speeds = crossing_speeds(rows, s, modes, slopes, profile.offsets)
         specs[f"waterfall_{s}"] = make_spec(
-            c.base.with_fault(fault(s, c.aspect)), settings, {"speed_rpm": speeds}, MAX_HZ,
-            kind="waterfall", duration_s=settle + profile.window_s, settle_s=settle)
+            c.base.with_fault(fault(s, c.aspect)), settings, {"speed_rpm": speeds},
+            WATERFALL_MAX_HZ, kind="waterfall", duration_s=settle + profile.window_s,
+            settle_s=settle)
     slow = c.base.with_speed(100.0)
-    slow_settle = max(0.3, settling_time(slow))
+    slow_settle = settle_for(slow, 0.3)
     timing = {"kind": "design", "duration_s": slow_settle + SLOW_WINDOW_S,
               "settle_s": slow_settle}
     z = [int(r.at("rollers")) for r in rows if r.measure == "design_p2p"]
     if z:
         specs["design"] = make_spec(slow.with_fault(fault("de1", c.aspect)), settings,
                                     {"rollers": z, "contact_angle_deg": [DESIGN_ANGLE_DEG]},
-                                    MAX_HZ, **timing)  # type: ignore[arg-type]
+                                    WATERFALL_MAX_HZ, **timing)  # type: ignore[arg-type]
     if indicators:
         specs["indicators"] = make_spec(
             slow, settings, {"severity": [fault(f"de{i}", c.aspect) for i in range(1, 7)]},
-            MAX_HZ, **{**timing, "kind": "indicators"})  # type: ignore[arg-type]
+            WATERFALL_MAX_HZ, **{**timing, "kind": "indicators"})  # type: ignore[arg-type]
     return specs
 
 
@@ -160,15 +166,21 @@ def model_values(ctx: Context, rows: Sequence[PaperValue] = CALIBRATED) -> np.nd
     return np.asarray(out, dtype=float)
 
 
-def log_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
-    """log(model / target) of each row; of two printed values the nearer counts; a missing
-    or non-positive amplitude gives :data:`MISSING_LOG_RATIO`."""
-    out = np.full(len(targets), MISSING_LOG_RATIO)
+def paper_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """model / target of each row; of two printed values the nearer (by ratio) counts; NaN
+    for a missing or non-positive amplitude."""
+    out = np.full(len(targets), np.nan)
     for i, (v, t) in enumerate(zip(values, targets, strict=True)):
         if np.isfinite(v) and v > 0:
-            logs = [math.log(v / x) for x in t]
-            out[i] = min(logs, key=abs)
+            out[i] = min((v / x for x in t), key=lambda q: abs(math.log(q)))
     return out
+
+
+def log_ratios(values: np.ndarray, targets: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """log(model / target) of each row (:func:`paper_ratios`); a missing or non-positive
+    amplitude gives :data:`MISSING_LOG_RATIO`."""
+    return np.array([math.log(q) if math.isfinite(q) else MISSING_LOG_RATIO
+                     for q in paper_ratios(values, targets)], dtype=float)
 
 
 def evaluate(cands: Sequence[Candidate], settings: SolverSettings,

@@ -1,5 +1,6 @@
-"""What a reproduction is run with and what it makes: the profile (how finely) and the
-:class:`Reproduction` (runs, sweeps, figures, timings, claims).
+"""What a reproduction is run with and what it makes: the profile (how finely), the speed
+range, frequency limit and settling of its sweeps (which the calibration's runs share), and
+the :class:`Reproduction` (runs, sweeps, figures, timings, claims).
 
 This module sits below both :mod:`millvib.reproduce.claims`, which reads a reproduction, and
 :mod:`millvib.reproduce.pipeline`, which fills one.
@@ -14,9 +15,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from millvib.analysis.resonance import SPEED_RANGE_RPM
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce.report import Claim
-from millvib.simulate import SimulationResult
+from millvib.simulate import SimulationResult, settling_time
+
+#: The paper's speed range [r/min]: the waterfalls' and the calibration's runs lie in it.
+SPEED_RANGE = SPEED_RANGE_RPM
+#: Highest frequency the reproduction's sweeps (and the calibration's runs) keep [Hz].
+WATERFALL_MAX_HZ = 1000.0
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,16 @@ QUICK = Profile(
     add_crossings=True,
     preloads=((0.0, 0.01), (0.0, 0.04), (0.01, 0.02)),
 )
+
+
+def settle_for(base: Parameters, settle_s: float) -> float:
+    """The settling time [s] of a sweep on ``base``: ``settle_s``, or longer where a
+    horizontal preload y0 gives the mill a static load whose transient lasts longer
+    (:func:`millvib.simulate.settling_time`; the speed and the pits do not change it). The
+    reproduction's sweeps and the calibration's runs both settle by it."""
+    if base.operation.preload_y0_mm == 0.0:
+        return settle_s
+    return max(settle_s, settling_time(base))
 
 
 @dataclass

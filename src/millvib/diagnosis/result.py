@@ -58,6 +58,8 @@ class AnalysisResult:
     slip: float
     parameters: dict[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    #: Shaft speed estimated from the recording [r/min] (None when not estimated).
+    speed_rpm_estimated: float | None = None
 
     @property
     def duration_s(self) -> float:
@@ -85,6 +87,7 @@ class AnalysisResult:
         return {
             "source": self.source,
             "speed_rpm": self.speed_rpm,
+            "speed_rpm_estimated": self.speed_rpm_estimated,
             "fs_hz": self.fs_hz,
             "duration_s": self.duration_s,
             "quantity": self.quantity,

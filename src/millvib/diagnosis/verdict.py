@@ -74,6 +74,8 @@ class ComponentVerdict:
     spectra: tuple[str, ...]
     harmonics_detected: dict[str, int]
     sidebands_detected: int
+    #: "clear", "probable" or "not found"; ``detected`` is grade == "clear".
+    grade: str = "not found"
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -129,5 +131,6 @@ def judge(lines: Sequence[LineResult], sidebands: Sequence[LineResult],
         side = sum(1 for s in sidebands if s.name == name and s.detected
                    and s.spectrum in shown)
         verdicts[component] = ComponentVerdict(component, name, bool(shown), tuple(shown),
-                                               counts, side)
+                                               counts, side,
+                                               "clear" if shown else "not found")
     return [verdicts[c] for c in components]

@@ -1,9 +1,13 @@
 """``analyze``: one recording in, an :class:`AnalysisResult` out.
 
 Steps (Randall and Antoni 2011, section 5): check the recording against the lines asked;
-amplitude spectrum; demodulation band by the fast kurtogram (or the band given); squared
-envelope spectrum; harmonics and sidebands of FTF, BPFO, BPFI, BSF and 2xBSF in both spectra;
-verdict per component; indicators, severity and resonance risk.
+amplitude spectrum; cepstral prewhitening (:mod:`millvib.diagnosis.prewhiten`) to take out
+what is periodic; demodulation band by the fast kurtogram of the prewhitened signal (or the
+band given); its squared envelope spectrum; the shaft speed the recording shows, within a
+tolerance of the stated one (:mod:`millvib.diagnosis.speed`); harmonics and sidebands of FTF,
+BPFO, BPFI, BSF and 2xBSF in both spectra; a grade per component, decided in the squared
+envelope spectrum with one explanation per line (:func:`~millvib.diagnosis.verdict.
+grade_components`); indicators, severity and resonance risk.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from millvib.analysis.spectrum import amplitude_spectrum
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
+from millvib.diagnosis.prewhiten import cepstral_prewhiten
 from millvib.diagnosis.lines import (
     DEFAULT_HARMONICS,
     DEFAULT_SLIP,
@@ -34,7 +39,8 @@ from millvib.diagnosis.lines import (
 from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.severity import severity
 from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
-from millvib.diagnosis.verdict import COMPONENTS, judge
+from millvib.diagnosis.speed import DEFAULT_SPEED_TOLERANCE, MAX_SPEED_TOLERANCE, estimate_speed
+from millvib.diagnosis.verdict import COMPONENTS, grade_components
 from millvib.errors import MillvibError
 from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
 
@@ -44,12 +50,17 @@ MIN_LINE_PERIODS = 10.0
 #: Families searched for each component (the verdict uses the first).
 FAMILIES = {"outer race": ("BPFO",), "inner race": ("BPFI",), "roller": ("2xBSF", "BSF"),
             "cage": ("FTF",)}
-#: Demodulation band at least this many times the highest line searched (when fs allows).
-ENVELOPE_WIDTH_LINES = 3.0
+#: Demodulation band at least as wide as the harmonics searched of the highest line plus
+#: one (so that the squared envelope spectrum holds them), and at least this fraction of the
+#: sampling rate (the kurtogram's levels 0 to 2: a wide band keeps the transients sharp).
+MIN_BAND_FRACTION = 1.0 / 8.0
+#: Ways to separate the periodic part before the envelope.
+SEPARATIONS = ("cepstral", "none")
 
 #: How the Python API names its arguments in error messages (the CLI names its flags).
 API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
-             "harmonics": "harmonics", "slip": "slip", "components": "components"}
+             "harmonics": "harmonics", "slip": "slip", "components": "components",
+             "speed_tolerance": "speed_tolerance", "separation": "separation"}
 
 
 def natural_frequencies(mill: MillStructure, bearing: BearingGeometry) -> tuple[float, ...]:
@@ -77,6 +88,8 @@ def analyze(
     components: Sequence[str] | None = None,
     column: str | None = None,
     scale: float = 1.0,
+    speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
+    separation: str = "cepstral",
 ) -> AnalysisResult:
     """Diagnose one recording of the work-roll bearing.
 
@@ -88,8 +101,11 @@ def analyze(
     ``band`` = (lo, hi) [Hz] replaces the kurtogram's demodulation band; ``harmonics`` is
     the number K of harmonics searched, ``slip`` the half-width of the search window as a
     fraction of the line frequency (plus one bin); ``components`` a subset of "outer race",
-    "inner race", "roller", "cage". Bad input raises MillvibError (a ValueError) naming the
-    argument.
+    "inner race", "roller", "cage"; ``speed_tolerance`` the fraction around ``speed_rpm``
+    within which the shaft speed is estimated from the recording (0: take it as stated);
+    ``separation`` "cepstral" (prewhitening before the envelope, the default) or "none" (the
+    raw signal, as for sizing, whose features are line amplitudes). Bad input raises
+    MillvibError (a ValueError) naming the argument.
     """
     if isinstance(signal, str | os.PathLike):
         rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
@@ -98,7 +114,8 @@ def analyze(
         rec = Recording(x, check_fs(fs, "fs"), "signal", "signal", "fs")
     return analyze_recording(rec, speed_rpm, bearing=bearing, mill=mill,
                              natural_frequencies_hz=natural_frequencies_hz, quantity=quantity,
-                             band=band, harmonics=harmonics, slip=slip, components=components)
+                             band=band, harmonics=harmonics, slip=slip, components=components,
+                             speed_tolerance=speed_tolerance, separation=separation)
 
 
 def _file_parts(rec: Recording) -> tuple[BearingGeometry | None, MillStructure | None]:
@@ -121,6 +138,8 @@ def analyze_recording(
     slip: float = DEFAULT_SLIP,
     components: Sequence[str] | None = None,
     names: dict[str, str] | None = None,
+    speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
+    separation: str = "cepstral",
 ) -> AnalysisResult:
     """:func:`analyze` on a :class:`Recording`; ``names`` maps argument to the name used in
     error messages (:data:`API_NAMES` by default)."""
@@ -147,6 +166,14 @@ def analyze_recording(
         raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 2..50")
     if not isinstance(slip, int | float) or not 0 <= slip <= 0.1:
         raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
+    if (isinstance(speed_tolerance, bool) or not isinstance(speed_tolerance, int | float)
+            or not 0 <= speed_tolerance <= MAX_SPEED_TOLERANCE):
+        raise MillvibError(f"{nm['speed_tolerance']} = {speed_tolerance!r}: allowed 0 <= "
+                           f"tolerance <= {MAX_SPEED_TOLERANCE:g} (a fraction of the speed; "
+                           "0 takes the speed as stated)")
+    if separation not in SEPARATIONS:
+        raise MillvibError(f"{nm['separation']} = {separation!r}: allowed "
+                           f"{', '.join(SEPARATIONS)}")
     comps = list(COMPONENTS) if components is None else list(components)
     unknown = [c for c in comps if c not in COMPONENTS]
     if unknown or not comps:
@@ -161,10 +188,12 @@ def analyze_recording(
     _check_rate(rec, lines_hz, slip)
 
     f, a = amplitude_spectrum(x, 1.0 / fs)
+    y = cepstral_prewhiten(x) if separation == "cepstral" else x
     kg = None
-    width = min(ENVELOPE_WIDTH_LINES * max(lines_hz.values()), fs / 2.0)
+    width = min(max((harmonics + 1) * max(lines_hz.values()), MIN_BAND_FRACTION * fs),
+                fs / 2.0)
     if band is None:
-        kg = kurtogram(x, fs, min_width_hz=width)
+        kg = kurtogram(y, fs, min_width_hz=width)
         band_hz = (kg.best.lo_hz, kg.best.hi_hz)
         band_source = "kurtogram"
     else:
@@ -173,7 +202,14 @@ def analyze_recording(
         env.check_band((float(band[0]), float(band[1])), fs, nm["band"])
         band_hz = (float(band[0]), float(band[1]))
         band_source = "given"
-    fe, ae = env.envelope_spectrum(x, fs, band_hz)
+    fe, ae = env.envelope_spectrum(y, fs, band_hz)
+
+    multiples = {name: hz / fr.f_axis for name, hz in lines_hz.items()}
+    est = estimate_speed((f, a), (fe, ae), speed, multiples, float(speed_tolerance))
+    if est.estimated_rpm != speed:
+        fr = characteristic_frequencies(bearing, est.estimated_rpm)
+        all_lines = line_frequencies(fr)
+        lines_hz = {name: all_lines[name] for name in lines_hz}
 
     found = (search_lines(f, a, "direct", lines_hz, harmonics, slip)
              + search_lines(fe, ae, "envelope", lines_hz, harmonics, slip))
@@ -182,16 +218,21 @@ def analyze_recording(
             + search_sidebands(fe, ae, [ln for ln in found if ln.spectrum == "envelope"], mods,
                                slip))
     bins = {"direct": float(f[1] - f[0]), "envelope": float(fe[1] - fe[0])}
-    verdicts = judge(found, side, comps, fr.f_axis, bins)
+    verdicts, grades = grade_components(found, side, comps, fr.f_axis, bins,
+                                        {"direct": float(f[-1]), "envelope": float(fe[-1])})
 
     natural = (tuple(float(v) for v in natural_frequencies_hz)
                if natural_frequencies_hz is not None else natural_frequencies(mill, bearing))
     detected_lines = {v.line for v in verdicts if v.detected}
     resonance = _resonance(found, detected_lines, natural, bearing)
     notes = list(rec.notes)
+    speed_note = est.note()
+    if speed_note:
+        notes.append(speed_note)
     if band_source == "kurtogram" and kg is not None and kg.best.width_hz < fs / 2 - 1e-9:
         notes.append(f"demodulation band of largest spectral kurtosis ({kg.best.kurtosis:.3g}) "
-                     f"among bands at least {width:.4g} Hz wide")
+                     f"among bands at least {width:.4g} Hz wide"
+                     + (" (after cepstral prewhitening)" if separation == "cepstral" else ""))
     params = {"bearing": dataclasses.asdict(bearing), "mill": dataclasses.asdict(mill)}
     return AnalysisResult(
         speed_rpm=speed, fs_hz=fs, quantity=quantity, source=rec.source, signal=x,
@@ -199,7 +240,9 @@ def analyze_recording(
         band_source=band_source, kurtogram=kg, lines=found, sidebands=side,
         verdicts=verdicts, indicators=indicators(x), severity=severity(x, fs, quantity),
         natural_frequencies_hz=natural, resonance=resonance, harmonics=harmonics,
-        slip=float(slip), parameters=params, notes=tuple(notes))
+        slip=float(slip), parameters=params, notes=tuple(notes), grades=grades,
+        speed_rpm_estimated=est.estimated_rpm, speed_source=est.source,
+        separation=separation)
 
 
 def _check_length(rec: Recording, speed: float, f_axis: float, lines_hz: dict[str, float],

@@ -15,7 +15,7 @@ from millvib.bearing.kinematics import CharacteristicFrequencies
 from millvib.diagnosis.kurtogram import Kurtogram
 from millvib.diagnosis.lines import LineResult
 from millvib.diagnosis.severity import Severity
-from millvib.diagnosis.verdict import RULE, ComponentVerdict
+from millvib.diagnosis.verdict import GRADE_RULE, ComponentVerdict, Grade
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -58,8 +58,14 @@ class AnalysisResult:
     slip: float
     parameters: dict[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
-    #: Shaft speed estimated from the recording [r/min] (None when not estimated).
+    #: Each component's grade and its evidence (same order as ``verdicts``).
+    grades: list[Grade] = field(default_factory=list)
+    #: Shaft speed the lines were searched at [r/min] (see :mod:`millvib.diagnosis.speed`).
     speed_rpm_estimated: float | None = None
+    #: How it was found: "shaft harmonics", "<line> family" or "stated".
+    speed_source: str = "stated"
+    #: Separation of the periodic part before the envelope: "cepstral" or "none".
+    separation: str = "cepstral"
 
     @property
     def duration_s(self) -> float:
@@ -73,6 +79,11 @@ class AnalysisResult:
     def detected(self) -> list[str]:
         """Line names (BPFO, BPFI, 2xBSF, FTF) of the components detected."""
         return [v.line for v in self.verdicts if v.detected]
+
+    @property
+    def probable(self) -> list[str]:
+        """Line names of the components graded probable."""
+        return [v.line for v in self.verdicts if v.grade == "probable"]
 
     def __repr__(self) -> str:
         found = ", ".join(self.detected) or "nothing"
@@ -88,6 +99,8 @@ class AnalysisResult:
             "source": self.source,
             "speed_rpm": self.speed_rpm,
             "speed_rpm_estimated": self.speed_rpm_estimated,
+            "speed_source": self.speed_source,
+            "separation": self.separation,
             "fs_hz": self.fs_hz,
             "duration_s": self.duration_s,
             "quantity": self.quantity,
@@ -100,8 +113,10 @@ class AnalysisResult:
                                     "BPFI": fr.bpfi, "BSF": fr.bsf, "2xBSF": 2 * fr.bsf},
             "indicators": self.indicators.as_dict(),
             "detected": self.detected,
-            "components": [v.as_dict() for v in self.verdicts],
-            "rule": RULE,
+            "probable": self.probable,
+            "components": [{**v.as_dict(), **g.as_dict()}
+                           for v, g in zip(self.verdicts, self.grades, strict=True)],
+            "rule": GRADE_RULE,
             "harmonics": self.harmonics,
             "slip": self.slip,
             "lines": [ln.as_dict() for ln in self.lines],
@@ -159,7 +174,7 @@ class AnalysisResult:
             "speed_rpm": self.speed_rpm, "fs_hz": self.fs_hz, "duration_s": self.duration_s,
             "quantity": self.quantity, "band_hz": np.array(self.band_hz),
             "band_source": self.band_source, "detected": ",".join(self.detected),
-            "rule": RULE, "harmonics": self.harmonics, "slip": self.slip,
+            "rule": GRADE_RULE, "harmonics": self.harmonics, "slip": self.slip,
             "natural_frequencies_hz": np.array(self.natural_frequencies_hz),
             "summary_json": json.dumps({k: summary[k] for k in (
                 "indicators", "components", "severity", "resonance", "line_frequencies_hz")},

@@ -28,6 +28,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 if TYPE_CHECKING:
     from millvib.diagnosis.lines import LineResult
 
@@ -134,3 +136,166 @@ def judge(lines: Sequence[LineResult], sidebands: Sequence[LineResult],
                                                counts, side,
                                                "clear" if shown else "not found")
     return [verdicts[c] for c in components]
+
+
+# --- Grades of a recording's analysis (analyze) ---------------------------------------------
+
+#: Grades, strongest first.
+GRADES = ("clear", "probable", "not found")
+#: A line within this many bins of k * f_axis is indistinguishable from shaft harmonic k.
+SHAFT_BINS = 1.5
+#: Harmonics of an inner-race family that make it clear without shaft sidebands.
+INNER_FAMILY = 3
+#: Harmonics other than the fundamental that make a family probable without it.
+PROBABLE_WITHOUT_FUNDAMENTAL = 3
+
+GRADE_RULE = (
+    "decided in the squared envelope spectrum of the cepstrally prewhitened signal; a harmonic "
+    "counts when it reaches its threshold (pure noise reaches it with probability "
+    f"{PFA_PER_HARMONIC:g}) and is not within {SHAFT_BINS:g} bins of a shaft harmonic or of a "
+    "harmonic or shaft sideband of a stronger family already found; clear: the fundamental "
+    "and at least one more harmonic count (inner race: also a shaft sideband, or "
+    f"{INNER_FAMILY} harmonics); probable: an inner-race pair without sidebands, or "
+    f"{PROBABLE_WITHOUT_FUNDAMENTAL} harmonics other than the fundamental, or the fundamental "
+    "with a sideband of it; the direct spectrum supports a call, never makes one")
+
+
+@dataclass(frozen=True)
+class Grade:
+    """One component's grade and the evidence for it (see :data:`GRADE_RULE`).
+
+    ``harmonics`` are the envelope harmonics that count, with their SNR [dB]; ``excluded``
+    maps a harmonic that reached its threshold but does not count to what explains it
+    ("shaft harmonic 14", "BPFI harmonic 2", "BPFI sideband"); ``direct`` the harmonics the
+    direct spectrum shows (support); ``sidebands`` the shaft sidebands (inner race) or cage
+    sidebands (roller) that reach their threshold around the counted harmonics."""
+
+    component: str
+    line: str
+    grade: str
+    harmonics: dict[int, float]
+    excluded: dict[int, str]
+    direct: tuple[int, ...]
+    sidebands: int
+    reason: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"grade": self.grade, "reason": self.reason,
+                "harmonics_snr_db": {str(k): v for k, v in self.harmonics.items()},
+                "excluded": {str(k): v for k, v in self.excluded.items()},
+                "direct_harmonics": list(self.direct), "sidebands": self.sidebands}
+
+
+def _explains(freq: float, by: Sequence[tuple[str, int, float, float]], f_axis_hz: float
+              ) -> str:
+    """What in ``by`` (name, harmonic, frequency, tolerance of a stronger family's harmonic)
+    lies within its tolerance of ``freq``: the harmonic itself, or one of its shaft
+    sidebands."""
+    for name, k, f, tol in by:
+        j = round((freq - f) / f_axis_hz)
+        if abs(j) <= EXPLAIN_SIDEBANDS and abs(freq - f - j * f_axis_hz) <= tol:
+            return f"{name} harmonic {k}" if j == 0 else f"{name} harmonic {k} {j:+d}x shaft"
+    return ""
+
+
+def _family_lines(name: str, counted: dict[int, LineResult], top_hz: float, tol_hz: float
+                  ) -> list[tuple[str, int, float, float]]:
+    """The harmonics of a family found: those counted where they were found, the others
+    (up to ``top_hz``, beyond the harmonics searched too) at multiples of the fundamental
+    that the counted ones give, with a tolerance that grows with the distance."""
+    f1 = float(np.median([ln.frequency_hz / k for k, ln in counted.items()]))
+    kmax = max(counted)
+    out = []
+    for m in range(1, int(top_hz / f1) + 1):
+        if m in counted:
+            out.append((name, m, counted[m].frequency_hz, tol_hz))
+        else:
+            out.append((name, m, m * f1, tol_hz * max(1.0, m / kmax)))
+    return out
+
+
+def shaft_harmonic(freq: float, f_axis_hz: float, tol_hz: float) -> int:
+    """k >= 1 when ``freq`` lies within ``tol_hz`` of k * f_axis, else 0."""
+    k = round(freq / f_axis_hz)
+    return k if k >= 1 and abs(freq - k * f_axis_hz) <= tol_hz else 0
+
+
+def grade_components(lines: Sequence[LineResult], sidebands: Sequence[LineResult],
+                     components: Sequence[str], f_axis_hz: float, bin_hz: dict[str, float],
+                     top_spectrum_hz: dict[str, float] | None = None
+                     ) -> tuple[list[ComponentVerdict], list[Grade]]:
+    """Grade each component (:data:`GRADE_RULE`). Families are taken strongest first (sum of
+    the SNRs of their envelope harmonics that reach the threshold away from shaft
+    harmonics); the counted harmonics of a family found clear or probable, and their shaft
+    sidebands, explain coinciding lines of the weaker ones. ``bin_hz`` is the bin width of
+    each spectrum [Hz], ``top_spectrum_hz`` its highest frequency (how far a stronger family's
+    harmonics are followed). Returns the verdicts (``detected`` = clear) and the grades."""
+    top_spectrum_hz = top_spectrum_hz or {}
+    tol_env = SHAFT_BINS * bin_hz["envelope"]
+    tol_dir = SHAFT_BINS * bin_hz["direct"]
+
+    def env_hits(name: str) -> list[LineResult]:
+        return [ln for ln in lines if ln.name == name and ln.spectrum == "envelope"
+                and ln.detected and not ln.order]
+
+    def strength(component: str) -> float:
+        return sum(ln.snr_db for ln in env_hits(COMPONENTS[component])
+                   if not shaft_harmonic(ln.frequency_hz, f_axis_hz, tol_env))
+
+    order = sorted(components, key=lambda c: (-strength(c), list(COMPONENTS).index(c)))
+    found_by: list[tuple[str, int, float, float]] = []
+    top_hz = max((ln.frequency_hz for ln in lines if ln.spectrum == "envelope"), default=0.0)
+    top_hz = max(top_hz, top_spectrum_hz.get("envelope", 0.0))
+    grades: dict[str, Grade] = {}
+    verdicts: dict[str, ComponentVerdict] = {}
+    for component in order:
+        name = COMPONENTS[component]
+        counted: dict[int, LineResult] = {}
+        excluded: dict[int, str] = {}
+        for ln in env_hits(name):
+            k = shaft_harmonic(ln.frequency_hz, f_axis_hz, tol_env)
+            why = (f"shaft harmonic {k}" if k else
+                   _explains(ln.frequency_hz, found_by, f_axis_hz))
+            if why:
+                excluded[ln.harmonic] = why
+            else:
+                counted[ln.harmonic] = ln
+        direct = tuple(sorted(
+            ln.harmonic for ln in lines
+            if ln.name == name and ln.spectrum == "direct" and ln.detected and not ln.order
+            and not shaft_harmonic(ln.frequency_hz, f_axis_hz, tol_dir)))
+        side = sum(1 for s in sidebands
+                   if s.name == name and s.spectrum == "envelope" and s.detected
+                   and s.harmonic in counted
+                   and not shaft_harmonic(s.frequency_hz, f_axis_hz, tol_env))
+        ks = set(counted)
+        pair = 1 in ks and len(ks) >= 2
+        if pair and (component != "inner race" or side >= 1 or len(ks) >= INNER_FAMILY):
+            grade, reason = "clear", (f"fundamental and {len(ks) - 1} more harmonic(s) in the "
+                                      "squared envelope spectrum")
+            if component == "inner race":
+                reason += (f", {side} shaft sideband(s)" if side
+                           else f", a family of {len(ks)}")
+        elif pair:
+            grade, reason = "probable", ("fundamental and one more harmonic, but no shaft "
+                                         "sideband")
+        elif len(ks - {1}) >= PROBABLE_WITHOUT_FUNDAMENTAL:
+            grade, reason = "probable", (f"harmonics {', '.join(map(str, sorted(ks - {1})))} "
+                                         "without the fundamental")
+        elif 1 in ks and side:
+            grade, reason = "probable", (f"the fundamental and {side} sideband(s) of it")
+        else:
+            grade = "not found"
+            reason = ("indistinguishable: " + "; ".join(
+                f"harmonic {k} is {w}" for k, w in sorted(excluded.items()))
+                      if excluded and not ks else
+                      f"{len(ks)} harmonic(s) reach the threshold on their own")
+        if grade != "not found":
+            found_by.extend(_family_lines(name, counted, top_hz, tol_env))
+        grades[component] = Grade(component, name, grade,
+                                  {k: counted[k].snr_db for k in sorted(counted)}, excluded,
+                                  direct, side, reason)
+        verdicts[component] = ComponentVerdict(
+            component, name, grade == "clear", ("envelope",) if grade == "clear" else (),
+            {"direct": len(direct), "envelope": len(ks)}, side, grade)
+    return [verdicts[c] for c in components], [grades[c] for c in components]

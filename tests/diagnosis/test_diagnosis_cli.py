@@ -159,12 +159,13 @@ def test_missing_speed_for_a_plain_recording(tmp_path, millvib_main):
 
 
 def test_config_gives_the_users_bearing(tmp_path, millvib_main):
-    """A config with 30 rollers: BPFO = 30 * FTF (hand formula) in the lines searched."""
+    """A config with 30 rollers: BPFO = 30 * FTF (hand formula) in the lines searched (at the
+    stated speed: --speed-tolerance 0)."""
     cfg = tmp_path / "mill.toml"
     cfg.write_text("[bearing]\nrollers = 30\n")
     path, _ = _write("npy", bearing_signal("healthy", seed=0), tmp_path)
     r = millvib_main(["analyze", path, "--fs", str(FS), "--speed", str(SPEED), "--config",
-                      cfg, "--json"])
+                      cfg, "--json", "--speed-tolerance", "0"])
     assert r.code == 0, r.stderr
     lf = json.loads(r.stdout)["line_frequencies_hz"]
     assert lf["BPFO"] == pytest.approx(30 * lf["FTF"])

@@ -44,8 +44,8 @@ def test_healthy_gives_neither(seed):
 
 def test_lines_sit_where_the_textbook_formulas_put_them():
     """The nominal line frequencies come from the bearing kinematics; the generator computes
-    them from the textbook formulas independently."""
-    r = millvib.analyze(bearing_signal("outer", seed=0), FS, SPEED)
+    them from the textbook formulas independently (at the stated speed: no estimate)."""
+    r = millvib.analyze(bearing_signal("outer", seed=0), FS, SPEED, speed_tolerance=0)
     ref = fault_frequencies(SPEED)
     for name in ("FTF", "BPFO", "BPFI", "BSF"):
         first = next(ln for ln in r.lines if ln.name == name and ln.harmonic == 1)

@@ -14,7 +14,8 @@ from millvib.errors import MillvibError
 
 #: Flag names used in error messages of the analysis.
 FLAG_NAMES = {"fs": "--fs", "speed": "--speed", "band": "--band", "quantity": "--quantity",
-              "harmonics": "--harmonics", "slip": "--slip", "components": "--components"}
+              "harmonics": "--harmonics", "slip": "--slip", "components": "--components",
+              "speed_tolerance": "--speed-tolerance", "separation": "--separation"}
 
 
 #: The recording options that ``analyze`` and ``identify`` share.
@@ -69,6 +70,14 @@ def analyze(
                                "--speed).")] = None,
     pulses_per_rev: Annotated[int, typer.Option(
         "--pulses-per-rev", help="Tacho pulses per roll revolution.")] = 1,
+    speed_tolerance: Annotated[float, typer.Option(
+        "--speed-tolerance", help="Fraction around --speed within which the shaft speed is "
+                                  "estimated from the recording (0: take it as stated).")
+    ] = 0.02,
+    separation: Annotated[str, typer.Option(
+        "--separation", help="Before the envelope: cepstral (prewhitening), none, or auto "
+                             "(none for a millvib simulation file, else cepstral).")
+    ] = "auto",
 ) -> None:
     """Find the bearing's fault lines in a vibration recording and say which race is hit."""
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
@@ -103,7 +112,8 @@ def analyze(
         result = analyze_recording(rec, speed, bearing=bearing, mill=mill,
                                    natural_frequencies_hz=natural, quantity=quantity,
                                    band=band, harmonics=harmonics, slip=slip,
-                                   components=comps, names=FLAG_NAMES)
+                                   components=comps, names=FLAG_NAMES,
+                                   speed_tolerance=speed_tolerance, separation=separation)
     deliver(result, out_file, plot, json, _print)
 
 
@@ -217,16 +227,21 @@ def _print(d: dict[str, Any]) -> None:
         f"({'kurtogram' if d['band_source'] == 'kurtogram' else 'given'}); peak "
         f"{ind['peak']:.4g}, RMS {ind['rms']:.4g}, crest {ind['crest']:.3g}, kurtosis "
         f"{ind['kurtosis']:.3g}", markup=False)
-    v = Table(title="Verdict per component")
-    for col in ("component", "line", "Hz", "detected", "in", "harmonics (direct/env.)",
-                "sidebands"):
+    if d["speed_source"] != "stated":
+        out.print(f"shaft speed from the recording ({d['speed_source']}): "
+                  f"{d['speed_rpm_estimated']:.5g} r/min", markup=False)
+    v = Table(title="Grade per component (decided in the squared envelope spectrum)")
+    for col in ("component", "line", "Hz", "grade", "harmonics: SNR dB", "sidebands",
+                "direct", "why"):
         v.add_column(col)
     lf = d["line_frequencies_hz"]
     for c in d["components"]:
-        h = c["harmonics_detected"]
-        v.add_row(c["component"], c["line"], f"{lf[c['line']]:.2f}",
-                  "YES" if c["detected"] else "no", ", ".join(c["spectra"]) or "-",
-                  f"{h['direct']}/{h['envelope']}", str(c["sidebands_detected"]))
+        snr = ", ".join(f"{k}: {x:.0f}" for k, x in c["harmonics_snr_db"].items()) or "-"
+        why = c["reason"]
+        if c["excluded"] and c["grade"] != "not found":
+            why += "; not counted: " + "; ".join(f"{k}: {w}" for k, w in c["excluded"].items())
+        v.add_row(c["component"], c["line"], f"{lf[c['line']]:.2f}", c["grade"], snr,
+                  str(c["sidebands"]), ",".join(map(str, c["direct_harmonics"])) or "-", why)
     out.print(v)
     t = Table(title=f"Fundamentals and harmonics that reach the threshold (SNR against the "
                     f"local median floor; window +/-{100 * d['slip']:g} % + 1 bin; all in "
@@ -262,7 +277,8 @@ def _print(d: dict[str, Any]) -> None:
         out.print("speeds where a detected race line meets f1/f2 [r/min]: " + ", ".join(
             f"{x['speed_rpm']:.0f} ({x['harmonic']}x{x['source']}={x['mode']})"
             for x in r["speeds"][:12]), markup=False)
-    out.print(f"detected: {', '.join(d['detected']) or 'none'} (rule: {d['rule']})",
+    prob = f"; probable: {', '.join(d['probable'])}" if d["probable"] else ""
+    out.print(f"detected: {', '.join(d['detected']) or 'none'}{prob} (rule: {d['rule']})",
               markup=False)
     for note in d["notes"]:
         out.print(f"note: {note}", markup=False)

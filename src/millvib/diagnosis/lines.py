@@ -74,8 +74,12 @@ def line_frequencies(fr: CharacteristicFrequencies) -> dict[str, float]:
 
 def search_window(freq: Array, amp: Array, lo_hz: float, hi_hz: float, name: str,
                   harmonic: int, spectrum: str, expected_hz: float,
-                  order: int = 0, modulator: str = "") -> LineResult | None:
-    """Peak, floor and SNR of the window [lo_hz, hi_hz]; None if it leaves the spectrum."""
+                  order: int = 0, modulator: str = "", shaft_hz: float = 0.0,
+                  shaft_bins: float = 0.0) -> LineResult | None:
+    """Peak, floor and SNR of the window [lo_hz, hi_hz]; None if it leaves the spectrum.
+    With ``shaft_hz`` > 0 the bins within ``shaft_bins`` bins of a shaft harmonic
+    k * shaft_hz are not candidates for the peak (they stay in the floor): a line next to a
+    shaft harmonic is still found, and a window holding nothing else finds nothing."""
     df = float(freq[1] - freq[0])
     n = freq.size
     i0, i1 = max(math.ceil(lo_hz / df - 1e-9), 1), math.floor(hi_hz / df + 1e-9)
@@ -86,6 +90,10 @@ def search_window(freq: Array, amp: Array, lo_hz: float, hi_hz: float, name: str
     left = amp[i0 - 1 : i1]
     right = amp[i0 + 1 : i1 + 2]
     is_max = (seg >= left) & (seg >= right)
+    if shaft_hz > 0:
+        f_seg = freq[i0 : i1 + 1]
+        k = np.rint(f_seg / shaft_hz)
+        is_max &= ~((k >= 1) & (np.abs(f_seg - k * shaft_hz) <= shaft_bins * df))
     if is_max.any():
         k = int(np.argmax(np.where(is_max, seg, -np.inf)))
         peak_amp = float(seg[k])
@@ -104,10 +112,11 @@ def search_window(freq: Array, amp: Array, lo_hz: float, hi_hz: float, name: str
 
 
 def search_lines(freq: Array, amp: Array, spectrum: str, lines_hz: dict[str, float],
-                 harmonics: int = DEFAULT_HARMONICS, slip: float = DEFAULT_SLIP
-                 ) -> list[LineResult]:
+                 harmonics: int = DEFAULT_HARMONICS, slip: float = DEFAULT_SLIP,
+                 shaft_hz: float = 0.0, shaft_bins: float = 0.0) -> list[LineResult]:
     """Harmonics 1..``harmonics`` of every line in ``lines_hz`` [Hz] that fit in the
-    spectrum (frequency [Hz], amplitude)."""
+    spectrum (frequency [Hz], amplitude); ``shaft_hz`` and ``shaft_bins`` as in
+    :func:`search_window`."""
     df = float(freq[1] - freq[0])
     out: list[LineResult] = []
     for name, f in lines_hz.items():
@@ -115,16 +124,17 @@ def search_lines(freq: Array, amp: Array, spectrum: str, lines_hz: dict[str, flo
             centre = k * f
             half = slip * centre + df
             found = search_window(freq, amp, centre - half, centre + half, name, k, spectrum,
-                                  centre)
+                                  centre, shaft_hz=shaft_hz, shaft_bins=shaft_bins)
             if found is not None:
                 out.append(found)
     return out
 
 
 def search_sidebands(freq: Array, amp: Array, found: list[LineResult],
-                     modulators_hz: dict[str, float], slip: float = DEFAULT_SLIP
-                     ) -> list[LineResult]:
-    """Sidebands (:data:`SIDEBANDS`) around every harmonic in ``found``."""
+                     modulators_hz: dict[str, float], slip: float = DEFAULT_SLIP,
+                     shaft_hz: float = 0.0, shaft_bins: float = 0.0) -> list[LineResult]:
+    """Sidebands (:data:`SIDEBANDS`) around every harmonic in ``found``; ``shaft_hz`` and
+    ``shaft_bins`` as in :func:`search_window`."""
     df = float(freq[1] - freq[0])
     out: list[LineResult] = []
     for line in found:
@@ -139,7 +149,8 @@ def search_sidebands(freq: Array, amp: Array, found: list[LineResult],
                 if centre - half <= df:
                     continue
                 sb = search_window(freq, amp, centre - half, centre + half, line.name,
-                                   line.harmonic, line.spectrum, centre, sign * j, mod_name)
+                                   line.harmonic, line.spectrum, centre, sign * j, mod_name,
+                                   shaft_hz, shaft_bins)
                 if sb is not None:
                     out.append(sb)
     return out

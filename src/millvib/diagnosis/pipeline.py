@@ -40,7 +40,7 @@ from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.severity import severity
 from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
 from millvib.diagnosis.speed import DEFAULT_SPEED_TOLERANCE, MAX_SPEED_TOLERANCE, estimate_speed
-from millvib.diagnosis.verdict import COMPONENTS, grade_components
+from millvib.diagnosis.verdict import COMPONENTS, SHAFT_BINS, grade_components
 from millvib.errors import MillvibError
 from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
 
@@ -54,8 +54,9 @@ FAMILIES = {"outer race": ("BPFO",), "inner race": ("BPFI",), "roller": ("2xBSF"
 #: one (so that the squared envelope spectrum holds them), and at least this fraction of the
 #: sampling rate (the kurtogram's levels 0 to 2: a wide band keeps the transients sharp).
 MIN_BAND_FRACTION = 1.0 / 8.0
-#: Ways to separate the periodic part before the envelope.
-SEPARATIONS = ("cepstral", "none")
+#: Ways to separate the periodic part before the envelope ("auto": "none" for a millvib
+#: simulation file, whose fault lines are strictly periodic, "cepstral" for anything else).
+SEPARATIONS = ("auto", "cepstral", "none")
 
 #: How the Python API names its arguments in error messages (the CLI names its flags).
 API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
@@ -89,7 +90,7 @@ def analyze(
     column: str | None = None,
     scale: float = 1.0,
     speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
-    separation: str = "cepstral",
+    separation: str = "auto",
 ) -> AnalysisResult:
     """Diagnose one recording of the work-roll bearing.
 
@@ -103,8 +104,10 @@ def analyze(
     fraction of the line frequency (plus one bin); ``components`` a subset of "outer race",
     "inner race", "roller", "cage"; ``speed_tolerance`` the fraction around ``speed_rpm``
     within which the shaft speed is estimated from the recording (0: take it as stated);
-    ``separation`` "cepstral" (prewhitening before the envelope, the default) or "none" (the
-    raw signal, as for sizing, whose features are line amplitudes). Bad input raises
+    ``separation`` "cepstral" (prewhitening before the envelope), "none" (the raw signal, as
+    for sizing, whose features are line amplitudes) or "auto" (the default: "none" for a
+    millvib simulation file, whose fault has no roller slip and so is strictly periodic, which
+    prewhitening would remove with the shaft's lines; "cepstral" for every other recording). Bad input raises
     MillvibError (a ValueError) naming the argument.
     """
     if isinstance(signal, str | os.PathLike):
@@ -139,7 +142,7 @@ def analyze_recording(
     components: Sequence[str] | None = None,
     names: dict[str, str] | None = None,
     speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
-    separation: str = "cepstral",
+    separation: str = "auto",
 ) -> AnalysisResult:
     """:func:`analyze` on a :class:`Recording`; ``names`` maps argument to the name used in
     error messages (:data:`API_NAMES` by default)."""
@@ -174,6 +177,8 @@ def analyze_recording(
     if separation not in SEPARATIONS:
         raise MillvibError(f"{nm['separation']} = {separation!r}: allowed "
                            f"{', '.join(SEPARATIONS)}")
+    if separation == "auto":
+        separation = "none" if rec.parameters else "cepstral"
     comps = list(COMPONENTS) if components is None else list(components)
     unknown = [c for c in comps if c not in COMPONENTS]
     if unknown or not comps:
@@ -211,12 +216,14 @@ def analyze_recording(
         all_lines = line_frequencies(fr)
         lines_hz = {name: all_lines[name] for name in lines_hz}
 
-    found = (search_lines(f, a, "direct", lines_hz, harmonics, slip)
-             + search_lines(fe, ae, "envelope", lines_hz, harmonics, slip))
+    shaft = {"shaft_hz": fr.f_axis, "shaft_bins": SHAFT_BINS}
+    found = (search_lines(f, a, "direct", lines_hz, harmonics, slip, **shaft)
+             + search_lines(fe, ae, "envelope", lines_hz, harmonics, slip, **shaft))
     mods = {"f_axis": fr.f_axis, "FTF": fr.ftf}
-    side = (search_sidebands(f, a, [ln for ln in found if ln.spectrum == "direct"], mods, slip)
+    side = (search_sidebands(f, a, [ln for ln in found if ln.spectrum == "direct"], mods, slip,
+                             **shaft)
             + search_sidebands(fe, ae, [ln for ln in found if ln.spectrum == "envelope"], mods,
-                               slip))
+                               slip, **shaft))
     bins = {"direct": float(f[1] - f[0]), "envelope": float(fe[1] - fe[0])}
     verdicts, grades = grade_components(found, side, comps, fr.f_axis, bins,
                                         {"direct": float(f[-1]), "envelope": float(fe[-1])})

@@ -13,7 +13,15 @@ sustained oscillation near f1 = 122 Hz) and some of them fall in the BPFI and 2x
 windows. A noise-free file has no noise floor for the threshold to refer to, so depending on
 the record length these faint lines can pass it. With a sensor noise floor 20 dB below the
 signal (white noise of 10 % of the steady a2 RMS added to the file) only the outer race is
-detected, and the compound run still shows both.
+detected. In the compound run with that noise floor the outer race is still clear; the
+model's inner-race lines then lie in the low-frequency forced response of the mill (below
+2.5 kHz, shown by the direct spectrum) rather than in a band that the pit impacts ring, so
+the squared envelope spectrum of the kurtogram's band, which alone decides a race, does not
+show them: the direct spectrum supports a call and never makes one alone.
+
+A simulation file is analysed without cepstral prewhitening (``--separation auto``): the
+model's rollers do not slip, so its fault lines are strictly periodic and prewhitening would
+take them out with the shaft's.
 """
 
 from __future__ import annotations
@@ -88,7 +96,19 @@ def test_with_a_sensor_noise_floor_outer_only_gives_only_the_outer_race(
     assert _analyze(millvib_main, _with_sensor_noise(runs["outer"], tmp_path, seed))[
         "detected"] == ["BPFO"]
     both = _analyze(millvib_main, _with_sensor_noise(runs["compound"], tmp_path, seed))
-    assert {"BPFO", "BPFI"} <= set(both["detected"])
+    assert both["detected"] == ["BPFO"]
+    bpfi = next(c for c in both["components"] if c["line"] == "BPFI")
+    assert bpfi["direct_harmonics"][:2] == [1, 2]  # the support the direct spectrum gives
+
+
+def test_a_simulation_file_is_analysed_without_prewhitening(runs, millvib_main, tmp_path):
+    """Prewhitened, the strictly periodic model fault (with the sensor noise floor) is gone
+    with the shaft's lines; the automatic choice leaves it in."""
+    noisy = _with_sensor_noise(runs["outer"], tmp_path, 0)
+    assert _analyze(millvib_main, noisy)["separation"] == "none"
+    r = millvib_main(["analyze", noisy, "--json", "--separation", "cepstral"])
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["detected"] == []
 
 
 def test_simulate_keeps_the_acceleration_spectrum(runs):

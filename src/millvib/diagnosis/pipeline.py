@@ -51,8 +51,9 @@ MIN_LINE_PERIODS = 10.0
 FAMILIES = {"outer race": ("BPFO",), "inner race": ("BPFI",), "roller": ("2xBSF", "BSF"),
             "cage": ("FTF",)}
 #: Demodulation band at least as wide as the harmonics searched of the highest line plus
-#: one (so that the squared envelope spectrum holds them), and at least this fraction of the
-#: sampling rate (the kurtogram's levels 0 to 2: a wide band keeps the transients sharp).
+#: one (so that the squared envelope spectrum holds them), and, for a prewhitened signal, at
+#: least this fraction of the sampling rate (the kurtogram's levels 0 to 2: prewhitened
+#: transients are broadband, and a narrow band of a flat spectrum holds little of them).
 MIN_BAND_FRACTION = 1.0 / 8.0
 #: Ways to separate the periodic part before the envelope ("auto": "none" for a millvib
 #: simulation file, whose fault lines are strictly periodic, "cepstral" for anything else).
@@ -195,8 +196,10 @@ def analyze_recording(
     f, a = amplitude_spectrum(x, 1.0 / fs)
     y = cepstral_prewhiten(x) if separation == "cepstral" else x
     kg = None
-    width = min(max((harmonics + 1) * max(lines_hz.values()), MIN_BAND_FRACTION * fs),
-                fs / 2.0)
+    width = (harmonics + 1) * max(lines_hz.values())
+    if separation == "cepstral":
+        width = max(width, MIN_BAND_FRACTION * fs)
+    width = min(width, fs / 2.0)
     if band is None:
         kg = kurtogram(y, fs, min_width_hz=width)
         band_hz = (kg.best.lo_hz, kg.best.hi_hz)

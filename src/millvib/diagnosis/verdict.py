@@ -150,10 +150,11 @@ INNER_FAMILY = 3
 PROBABLE_WITHOUT_FUNDAMENTAL = 3
 
 GRADE_RULE = (
-    "decided in the squared envelope spectrum of the cepstrally prewhitened signal; a harmonic "
-    "counts when it reaches its threshold (pure noise reaches it with probability "
-    f"{PFA_PER_HARMONIC:g}) and is not within {SHAFT_BINS:g} bins of a shaft harmonic or of a "
-    "harmonic or shaft sideband of a stronger family already found; clear: the fundamental "
+    "decided in the squared envelope spectrum (of the cepstrally prewhitened signal unless "
+    "separation is none); a harmonic counts when it reaches its threshold (pure noise reaches "
+    f"it with probability {PFA_PER_HARMONIC:g}), neither it nor its kinematic position lies "
+    f"within {SHAFT_BINS:g} bins of a shaft harmonic (then it is indistinguishable), and it is "
+    "not a harmonic or shaft sideband of a stronger family already found; clear: the fundamental "
     "and at least one more harmonic count (inner race: also a shaft sideband, or "
     f"{INNER_FAMILY} harmonics); probable: an inner-race pair without sidebands, or "
     f"{PROBABLE_WITHOUT_FUNDAMENTAL} harmonics other than the fundamental, or the fundamental "
@@ -252,7 +253,14 @@ def grade_components(lines: Sequence[LineResult], sidebands: Sequence[LineResult
         name = COMPONENTS[component]
         counted: dict[int, LineResult] = {}
         excluded: dict[int, str] = {}
+        for ln in lines:
+            if ln.name == name and ln.spectrum == "envelope" and not ln.order:
+                k = shaft_harmonic(ln.expected_hz, f_axis_hz, tol_env)
+                if k:
+                    excluded[ln.harmonic] = f"shaft harmonic {k}"
         for ln in env_hits(name):
+            if ln.harmonic in excluded:
+                continue
             k = shaft_harmonic(ln.frequency_hz, f_axis_hz, tol_env)
             why = (f"shaft harmonic {k}" if k else
                    _explains(ln.frequency_hz, found_by, f_axis_hz))

@@ -125,7 +125,12 @@ race or nothing; a ball fault gives ball (with or without cage) or nothing, neve
 
 **{good} of {n} records as their rule says.**
 
-| record | label | benchmark grade | rule | millvib: clear | holds | speed stated -> used [r/min] | envelope band [Hz] | grade and evidence per line (SNR of the counted envelope harmonics; sb: shaft sidebands) |
+Columns: the record; its label; its benchmark grade; the rule; what millvib grades clear;
+whether the rule holds; the speed stated and the speed the lines were searched at [r/min];
+the demodulation band [Hz]; each line's grade with the SNRs [dB] of the envelope harmonics
+that count (sb: shaft sidebands of BPFI).
+
+| record | label | grade | rule | clear | holds | speed | band | grades and evidence |
 |---|---|---|---|---|---|---|---|---|
 {rows}
 """

@@ -64,7 +64,7 @@ def test_the_lines_do_reach_the_direct_spectrum():
     f, a = r.spectrum
     df = f[1] - f[0]
     for hz in (SPEED / 60.0, 50.0, 150.0):
-        i = int(round(hz / df))
+        i = round(hz / df)
         assert a[i] > 20 * np.median(a[max(i - 100, 1): i + 100])
 
 

@@ -4,7 +4,6 @@ test to be compared with itself)."""
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
@@ -50,7 +49,7 @@ def _spectrum(n: int, df: float, lines: dict[float, float], seed: int = 0):
     f = np.arange(n) * df
     a = np.abs(rng.standard_normal(n) + 1j * rng.standard_normal(n))
     for hz, amp in lines.items():
-        a[int(round(hz / df))] = amp
+        a[round(hz / df)] = amp
     return f, a
 
 

@@ -28,7 +28,6 @@ from millvib.analysis.spectrum import amplitude_spectrum
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
-from millvib.diagnosis.prewhiten import cepstral_prewhiten
 from millvib.diagnosis.lines import (
     DEFAULT_HARMONICS,
     DEFAULT_SLIP,
@@ -36,6 +35,7 @@ from millvib.diagnosis.lines import (
     search_lines,
     search_sidebands,
 )
+from millvib.diagnosis.prewhiten import cepstral_prewhiten
 from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.severity import severity
 from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
@@ -108,8 +108,8 @@ def analyze(
     ``separation`` "cepstral" (prewhitening before the envelope), "none" (the raw signal, as
     for sizing, whose features are line amplitudes) or "auto" (the default: "none" for a
     millvib simulation file, whose fault has no roller slip and so is strictly periodic, which
-    prewhitening would remove with the shaft's lines; "cepstral" for every other recording). Bad input raises
-    MillvibError (a ValueError) naming the argument.
+    prewhitening would remove with the shaft's lines; "cepstral" for every other recording).
+    Bad input raises MillvibError (a ValueError) naming the argument.
     """
     if isinstance(signal, str | os.PathLike):
         rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)

@@ -86,7 +86,7 @@ def _floors(freq: Array, amp: Array, centres: Array) -> Array:
     df = float(freq[1] - freq[0])
     out = np.empty(centres.size)
     for j, c in enumerate(centres):
-        i = int(round(c / df))
+        i = round(c / df)
         seg = amp[max(i - FLOOR_BINS, 1): i + FLOOR_BINS + 1]
         out[j] = float(np.median(seg)) if seg.size else 0.0
     return out
@@ -125,7 +125,7 @@ def refine(freq: Array, amp: Array, base_hz: float, multiples: Array, teeth: Arr
     for m, r in zip(multiples, teeth, strict=False):
         if r < threshold:
             continue
-        i = int(round(m * base_hz / df))
+        i = round(m * base_hz / df)
         if i < 2 or i > amp.size - 3:
             continue
         i += int(np.argmax(amp[i - 1: i + 2])) - 1

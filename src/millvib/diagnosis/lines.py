@@ -92,8 +92,8 @@ def search_window(freq: Array, amp: Array, lo_hz: float, hi_hz: float, name: str
     is_max = (seg >= left) & (seg >= right)
     if shaft_hz > 0:
         f_seg = freq[i0 : i1 + 1]
-        order = np.rint(f_seg / shaft_hz)
-        is_max &= ~((order >= 1) & (np.abs(f_seg - order * shaft_hz) <= shaft_bins * df))
+        nearest = np.rint(f_seg / shaft_hz)
+        is_max &= ~((nearest >= 1) & (np.abs(f_seg - nearest * shaft_hz) <= shaft_bins * df))
     if is_max.any():
         k = int(np.argmax(np.where(is_max, seg, -np.inf)))
         peak_amp = float(seg[k])

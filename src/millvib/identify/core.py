@@ -121,7 +121,8 @@ def identify(
     race = ["outer race", "inner race"]
     full = analyze_recording(rec, speed_rpm, bearing=params.bearing, mill=params.mill,
                              quantity=quantity, band=band, harmonics=harmonics, slip=slip,
-                             components=race, names=nm)
+                             components=race, names=nm, separation="none",
+                             speed_tolerance=0.0)
     speed = full.speed_rpm
     params = params.with_speed(speed)
     space = make_space(params, free, bounds, nm)

@@ -1,7 +1,7 @@
 """Run ``millvib analyze`` on the labelled real recordings and write docs/validation.md.
 
-The recordings (CWRU drive end, MFPT) live outside the repository, in ``../shared/realdata``
-beside it (or the folder given with ``--data``); each is analysed exactly as a user would from
+The recordings (CWRU drive end, MFPT) live outside the repository, in a ``shared/realdata``
+folder beside the repository's folder (or the folder given with ``--data``); each is analysed exactly as a user would from
 the command line (``--fs``, ``--speed`` as the data set states them, ``--units g`` and the
 bearing config of its data set from ``examples/``). The page is written from this run, never
 by hand:
@@ -103,8 +103,9 @@ PAGE = """# Validation on real recordings
 
 Written by `python benchmarks/validate_realdata.py` from a run of `millvib analyze` on the
 labelled recordings of two public bearing data sets; do not edit by hand. The recordings are
-not part of the repository (the project's tests read them from `../shared/realdata` beside
-the repository when it is there, and skip with a reason when it is not).
+not part of the repository: the script and the tests look for them, with their manifest, in
+a `shared/realdata` folder beside the repository's folder (the tests skip, saying so, when it
+is not there; `--data DIR` points the script elsewhere).
 
 - **CWRU** (Case Western Reserve University Bearing Data Center): drive-end accelerometer of a
   2 hp motor test rig, SKF 6205-2RS JEM deep-groove ball bearing (`examples/cwru-6205.toml`),

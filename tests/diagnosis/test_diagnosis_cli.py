@@ -126,7 +126,8 @@ BAD = [
     (["rec.npy"], "give --fs"),
     (["notime.csv"], "--fs"),
     (["missing.csv"], "does not exist"),
-    (["rec.mat"], "unknown format"),
+    (["rec.xls"], "unknown format"),
+    (["rec.mat"], "not a readable MATLAB file"),
     (["rec.npy", "--fs", "25600", "--quantity", "jerk"], "--quantity = 'jerk'"),
     (["rec.npy", "--fs", "25600", "--band", "100", "90000"], "--band = 100 90000"),
     (["rec.npy", "--fs", "25600", "--components", "outer,axle"], "--components"),
@@ -139,6 +140,7 @@ BAD = [
 def test_bad_input_is_one_line_and_status_2(args, needle, tmp_path, millvib_main):
     _bad_files(tmp_path)
     (tmp_path / "rec.mat").write_text("x")
+    (tmp_path / "rec.xls").write_text("x")
     argv = ["analyze", str(tmp_path / args[0]), *args[1:]]
     if "--speed" not in argv:
         argv += ["--speed", str(SPEED)]

@@ -19,17 +19,25 @@ FLAG_NAMES = {"fs": "--fs", "speed": "--speed", "band": "--band", "quantity": "-
 
 #: The recording options that ``analyze`` and ``identify`` share.
 SignalArgument = Annotated[Path, typer.Argument(
-    help="Recording: .csv/.tsv (header; time column or --fs), .wav, .nc/.zarr from "
-         "'millvib simulate', .npy (with --fs).")]
+    help="Recording: .csv/.tsv (header; time column or --fs), .wav, .mat (MATLAB, with "
+         "--fs), .nc/.zarr from 'millvib simulate' (or --column of another file), .npy "
+         "(with --fs).")]
 SpeedOption = Annotated[float | None, typer.Option(
     "--speed", help="Roll speed [r/min] (a simulate file carries its own).")]
 ColumnOption = Annotated[str | None, typer.Option(
-    "--column", help="Column name (CSV/TSV), variable (nc/zarr: a2, x2, ...) or number "
-                     "from 0 (WAV channel, .npy column).")]
+    "--column", help="Column name (CSV/TSV), variable (.mat; nc/zarr: a2, x2, ...) or "
+                     "number from 0 (WAV channel, .npy column).")]
 FsOption = Annotated[float | None, typer.Option(
     "--fs", help="Sampling rate [Hz] where the file has no time base.")]
-ScaleOption = Annotated[float, typer.Option(
-    "--scale", help="Factor from file values (e.g. WAV counts) to SI units.")]
+ScaleOption = Annotated[float | None, typer.Option(
+    "--scale", help="Factor from file values (e.g. WAV counts) to the --units (default: SI "
+                    "units).")]
+UnitsOption = Annotated[str | None, typer.Option(
+    "--units", help="Unit of the (scaled) values: g, mg, m/s2, mm/s2, in/s2 (acceleration), "
+                    "m/s, mm/s, um/s, in/s (velocity), m, mm, um, in, mil (displacement).")]
+MaxSamplesOption = Annotated[int | None, typer.Option(
+    "--max-samples", help="Largest recording read, in samples of one channel (default "
+                          "50000000).")]
 QuantityOption = Annotated[str | None, typer.Option(
     "--quantity", help="acceleration (m/s^2, default), velocity (m/s) or displacement "
                        "(m).")]
@@ -45,8 +53,10 @@ def analyze(
     speed: SpeedOption = None,
     column: ColumnOption = None,
     fs: FsOption = None,
-    scale: ScaleOption = 1.0,
+    scale: ScaleOption = None,
+    units: UnitsOption = None,
     quantity: QuantityOption = None,
+    max_samples: MaxSamplesOption = None,
     config: Annotated[Path | None, typer.Option(
         "--config", "-c", help="TOML config: the bearing and mill (default: the paper's).")
     ] = None,
@@ -72,7 +82,7 @@ def analyze(
 ) -> None:
     """Find the bearing's fault lines in a vibration recording and say which race is hit."""
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
-    from millvib.diagnosis.signals import read_recording
+    from millvib.diagnosis.signals import check_channel_format, read_recording
 
     check_writable(out_file, "--out")
     check_writable(plot, "--plot", figure=True)
@@ -86,7 +96,11 @@ def analyze(
     if extra and column is not None and column in extra:
         raise MillvibError(f"--column = {column!r}: is the speed/tacho column; allowed: "
                            "another column of the file")
-    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, skip_columns=extra)
+    for name, flag in ((speed_column, "--speed-column"), (tacho_column, "--tacho-column")):
+        if name is not None:
+            check_channel_format(signal, name, flag)
+    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, skip_columns=extra,
+                         units=units, quantity=quantity, max_samples=max_samples)
     bearing = mill = natural = None
     if config is not None:
         params, _ = load(config)

@@ -33,7 +33,8 @@ from millvib.diagnosis.lines import (
 )
 from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.severity import severity
-from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
+from millvib.diagnosis.signals import API_NAMES as API_READER_NAMES
+from millvib.diagnosis.signals import QUANTITIES, Recording, array_recording, read_recording
 from millvib.diagnosis.verdict import COMPONENTS, judge
 from millvib.errors import MillvibError
 from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
@@ -76,7 +77,8 @@ def analyze(
     slip: float = DEFAULT_SLIP,
     components: Sequence[str] | None = None,
     column: str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
+    units: str | None = None,
 ) -> AnalysisResult:
     """Diagnose one recording of the work-roll bearing.
 
@@ -88,14 +90,16 @@ def analyze(
     ``band`` = (lo, hi) [Hz] replaces the kurtogram's demodulation band; ``harmonics`` is
     the number K of harmonics searched, ``slip`` the half-width of the search window as a
     fraction of the line frequency (plus one bin); ``components`` a subset of "outer race",
-    "inner race", "roller", "cage". Bad input raises MillvibError (a ValueError) naming the
+    "inner race", "roller", "cage". ``scale`` multiplies the values (counts -> units);
+    ``units`` ("g", "m/s2", "mm/s", "in/s", "um", "mil", ...) says what they are, converted
+    to SI, and so the quantity. Bad input raises MillvibError (a ValueError) naming the
     argument.
     """
     if isinstance(signal, str | os.PathLike):
-        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
+                             quantity=quantity, names=API_READER_NAMES)
     else:
-        x = check_samples(signal, "signal") * scale
-        rec = Recording(x, check_fs(fs, "fs"), "signal", "signal", "fs")
+        rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity)
     return analyze_recording(rec, speed_rpm, bearing=bearing, mill=mill,
                              natural_frequencies_hz=natural_frequencies_hz, quantity=quantity,
                              band=band, harmonics=harmonics, slip=slip, components=components)

@@ -400,6 +400,10 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
         else:
             if p.is_dir():
                 raise _damaged(p, "a .nc name but a folder")
+            with p.open("rb") as fh:
+                if fh.read(3) == b"CDF":
+                    raise MillvibError(f"{str(p)!r}: a NetCDF-3 (classic) file, not a result "
+                                       "file millvib wrote (millvib writes NetCDF-4)")
             ds = xr.open_dataset(p, engine="h5netcdf")
     except MillvibError:
         raise
@@ -407,6 +411,12 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise _damaged(p, f"cannot be opened: {first[:120]}") from None
     version = ds.attrs.get("millvib_schema_version")
+    if version is None and ds.attrs.get("millvib_file") != MARKER:
+        listing = ", ".join(f"{n} ({', '.join(str(d) for d in ds[n].dims)})"
+                            for n in ds.data_vars) or "none"
+        ds.close()
+        raise MillvibError(f"{str(p)!r}: not a result file millvib wrote (no millvib "
+                           f"attributes); its variables: {listing}")
     if version != SCHEMA_VERSION:
         ds.close()
         shown = version.item() if isinstance(version, np.generic) else version

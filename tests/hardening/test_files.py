@@ -64,7 +64,9 @@ def test_foreign_file_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[s
     foreign = tmp_path / "other.nc"
     xr.Dataset({"a": ("x", [1.0, 2.0])}).to_netcdf(foreign, engine="h5netcdf")
     assert main(["plot", str(foreign), "--out", str(tmp_path / "f.png")]) == 2
-    assert "schema version None" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not a result file millvib wrote" in err and "a (x)" in err
+    assert "schema version None" not in err
 
 
 def test_plot_of_a_saved_run(run_file: Path, tmp_path: Path) -> None:

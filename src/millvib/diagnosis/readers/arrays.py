@@ -38,7 +38,7 @@ def read_npy(path: Path, column: str | None, fs_hz: float | None, max_samples: i
         data = np.load(path, mmap_mode="r", allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
         detail = str(exc).split("\n")[0]
-        if "allow_pickle" in detail or "Object arrays" in detail:
+        if "allow_pickle" in detail or "Object arrays" in detail or "Python objects" in detail:
             detail = "it holds Python objects (pickled), not numbers"
         raise MillvibError(f"{path}: not a readable .npy array ({detail})") from None
     if fs_hz is None:

@@ -73,7 +73,8 @@ def analyze(
     json: JsonOption = False,
     speed_column: Annotated[str | None, typer.Option(
         "--speed-column", help="Run-up: CSV/TSV column with the roll speed [r/min] at each "
-                               "sample (replaces --speed).")] = None,
+                               "sample, or speed_rpm of a 'millvib runup' file (replaces "
+                               "--speed).")] = None,
     tacho_column: Annotated[str | None, typer.Option(
         "--tacho-column", help="Run-up: CSV/TSV column with a tacho pulse signal (replaces "
                                "--speed).")] = None,

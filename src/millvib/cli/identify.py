@@ -19,6 +19,7 @@ from millvib.cli.analyze import (
     ScaleOption,
     SignalArgument,
     SpeedOption,
+    UnitsOption,
 )
 from millvib.cli.app import app, check_writable, deliver, one_line_warnings, out
 from millvib.cli.commands import JsonOption, load
@@ -50,7 +51,8 @@ def identify(
     speed: SpeedOption = None,
     column: ColumnOption = None,
     fs: FsOption = None,
-    scale: ScaleOption = 1.0,
+    scale: ScaleOption = None,
+    units: UnitsOption = None,
     quantity: QuantityOption = None,
     config: Annotated[Path | None, typer.Option(
         "--config", "-c", help="TOML config: mill, bearing, preload, pit aspect.")] = None,
@@ -79,7 +81,8 @@ def identify(
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
     rng = parse_bounds(bounds)
-    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+    rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
+                         quantity=quantity)
     params = None
     if config is not None:
         params, _ = load(config)

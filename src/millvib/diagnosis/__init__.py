@@ -2,8 +2,9 @@
 
 Modules:
 
-- ``signals``: reading recordings (CSV/TSV, WAV, millvib NetCDF/zarr, ``.npy``) and the
-  checks on their samples, time base and sampling rate.
+- ``readers`` (and ``signals``, which re-exports them): reading recordings (CSV/TSV, WAV,
+  MATLAB ``.mat``, NetCDF/zarr, ``.npy``), their units, size limit and the checks on their
+  samples, time base and sampling rate.
 - ``kurtogram``: the fast kurtogram (spectral kurtosis over the 1/3-binary band tree) that
   chooses the demodulation band.
 - ``envelope``: band-pass filter and the squared envelope spectrum.

@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
-from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
+from millvib.diagnosis.signals import API_NAMES as READER_API_NAMES
+from millvib.diagnosis.signals import Recording, array_recording, read_recording
 from millvib.errors import MillvibError, ResolutionWarning
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
@@ -75,7 +76,7 @@ def identify(
     params: Parameters | None = None,
     quantity: str | None = None,
     column: str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
     band: tuple[float, float] | None = None,
     harmonics: int = 5,
     slip: float = 0.01,
@@ -110,10 +111,11 @@ def identify(
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
-        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale,
+                             quantity=quantity, names=READER_API_NAMES)
     else:
-        rec = Recording(check_samples(signal, "signal") * scale, check_fs(fs, nm["fs"]),
-                        "signal", "signal", nm["fs"])
+        rec = array_recording(signal, fs, scale=scale, quantity=quantity,
+                              names={"fs": nm["fs"]})
     if params is None:
         params = Parameters()
     elif not isinstance(params, Parameters):

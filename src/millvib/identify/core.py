@@ -77,6 +77,7 @@ def identify(
     quantity: str | None = None,
     column: str | None = None,
     scale: float | None = None,
+    units: str | None = None,
     band: tuple[float, float] | None = None,
     harmonics: int = 5,
     slip: float = 0.01,
@@ -90,7 +91,8 @@ def identify(
     """Fit the mill model to a recording and estimate the free parameters.
 
     ``signal`` is an array sampled at ``fs`` [Hz], a recording's path (the formats of
-    :func:`millvib.analyze`) or a :class:`~millvib.diagnosis.signals.Recording`;
+    :func:`millvib.analyze`, with its ``column``, ``scale`` and ``units``) or a
+    :class:`~millvib.diagnosis.signals.Recording`;
     ``speed_rpm`` the roll speed [r/min]. ``free`` names the parameters fitted (default
     ``outer_width_mm``, ``inner_area_mm2``; also ``preload_z0_mm``, ``preload_y0_mm``,
     ``inner_aspect``, ``contact_angle_deg``), ``bounds`` maps a free key to (lo, hi) in its
@@ -111,10 +113,10 @@ def identify(
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
-        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale,
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
                              quantity=quantity, names=READER_API_NAMES)
     else:
-        rec = array_recording(signal, fs, scale=scale, quantity=quantity,
+        rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity,
                               names={"fs": nm["fs"]})
     if params is None:
         params = Parameters()

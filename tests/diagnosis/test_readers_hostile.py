@@ -295,3 +295,33 @@ def test_output_json_carries_the_reader_notes(tmp_path, millvib_main):
     d = json.loads(r.stdout)
     assert d["quantity"] == "velocity"
     assert any("claims 50000 samples" in n for n in d["notes"])
+
+
+def test_a_runup_file_is_analysed_as_a_runup_with_its_speed(tmp_path, millvib_main):
+    p, _ = _runup_layout(tmp_path / "ru.nc")
+    r = millvib_main(["analyze", p, "--speed-column", "speed_rpm", "--json"])
+    assert r.code == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["speed_range_rpm"] == pytest.approx([600.0, 1200.0])
+    assert d["revolutions"] == pytest.approx(0.5 * (10 + 20) * 1.2, rel=1e-3)  # mean 15 Hz
+
+
+@pytest.mark.slow
+def test_a_real_runup_file(tmp_path, millvib_main):
+    p = tmp_path / "ru.nc"
+    r = millvib_main(["runup", "--from-rpm", "600", "--to-rpm", "1200", "--ramp-s", "1",
+                      "--hold-before", "0.1", "--out", p, "--json"])
+    assert r.code == 0, r.stderr
+    _one_line(millvib_main(["analyze", p]), "not a steady run")
+    r = millvib_main(["analyze", p, "--speed-column", "speed_rpm", "--json"])
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["speed_range_rpm"] == pytest.approx([600.0, 1200.0])
+
+
+def test_the_api_names_its_arguments(tmp_path):
+    p = tmp_path / "rec.npy"
+    np.save(p, _x())
+    with pytest.raises(MillvibError, match=r"give fs HZ"):
+        millvib.analyze(p, speed_rpm=SPEED)
+    with pytest.raises(MillvibError, match=r"max_samples = 10: allowed a whole number"):
+        read_recording(p, fs_hz=FS, max_samples=10, names={"max_samples": "max_samples"})

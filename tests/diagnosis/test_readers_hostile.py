@@ -197,8 +197,10 @@ def test_comment_lines_before_the_header(tmp_path):
 def test_text_size_is_estimated_before_reading(tmp_path):
     p = tmp_path / "long.csv"
     p.write_text("time_s,a\n" + "\n".join(_rows(_x(20000))))
-    with pytest.raises(MillvibError, match=r"estimated from its size\): about 2e\+04 samples"):
+    with pytest.raises(MillvibError, match=r"estimated from its size\): about \d+ samples") as e:
         read_recording(p, max_samples=5000)
+    estimate = int(str(e.value).split("about ")[1].split()[0])
+    assert estimate == pytest.approx(20000, rel=0.05)  # the rows written
 
 
 # ------------------------------------------------------------------------ dead channels

@@ -130,5 +130,5 @@ def test_v73_hdf5(userblock, tmp_path):
 
 def test_v73_size_is_checked_before_reading(tmp_path):
     p = _v73(tmp_path / "big.mat", {"x": _signal(5000)[:, None]})
-    with pytest.raises(MillvibError, match=r"about 5e\+03 samples, more than the limit"):
+    with pytest.raises(MillvibError, match=r"about 5000 samples, more than the limit"):
         read_recording(p, fs_hz=1000.0, max_samples=1000)

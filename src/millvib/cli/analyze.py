@@ -35,7 +35,7 @@ ScaleOption = Annotated[float | None, typer.Option(
 UnitsOption = Annotated[str | None, typer.Option(
     "--units", help="Unit of the (scaled) values: g, mg, m/s2, mm/s2, in/s2 (acceleration), "
                     "m/s, mm/s, um/s, in/s (velocity), m, mm, um, in, mil (displacement).")]
-MaxSamplesOption = Annotated[int | None, typer.Option(
+MaxSamplesOption = Annotated[float | None, typer.Option(
     "--max-samples", help="Largest recording read, in samples of one channel (default "
                           "50000000).")]
 QuantityOption = Annotated[str | None, typer.Option(

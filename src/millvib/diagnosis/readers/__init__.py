@@ -102,7 +102,7 @@ def _scaled(rec: Recording, raw: Array, scale: float | None, units: str | None,
 
 def _counts(p: Path, what: str, nm: dict[str, str]) -> MillvibError:
     return MillvibError(
-        f"{p}: holds {what} integer counts, not physical values; give {nm['units']} UNIT "
+        f"{p}: holds {what}, not physical values; give {nm['units']} UNIT "
         f"(what one count is, e.g. {nm['units']} g) or {nm['scale']} FACTOR (counts x "
         f"FACTOR, in m/s^2 or in the {nm['units']} given)")
 
@@ -110,7 +110,7 @@ def _counts(p: Path, what: str, nm: dict[str, str]) -> MillvibError:
 def read_recording(path: str | os.PathLike[str], column: str | None = None,
                    fs_hz: float | None = None, scale: float | None = None,
                    skip_columns: tuple[str, ...] = (), *, units: str | None = None,
-                   quantity: str | None = None, max_samples: int | None = None,
+                   quantity: str | None = None, max_samples: float | None = None,
                    names: dict[str, str] | None = None) -> Recording:
     """Read a recording of any supported format (chosen by the suffix) and check it.
 
@@ -151,11 +151,11 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
             raise MillvibError(f"{nm['fs']} = {fs_hz:g}: contradicts the WAV header of {p} "
                                f"({rec.fs_hz:g} Hz); leave {nm['fs']} out")
         if hdr.integer and s is None and units is None:
-            raise _counts(p, f"{hdr.bits}-bit", nm)
+            raise _counts(p, f"{hdr.bits}-bit integer counts", nm)
     elif suffix in MAT_SUFFIXES:
         rec, integer = read_mat(p, column, fs_hz, limit, nm)
         if integer and s is None and units is None:
-            raise _counts(p, "its variable's", nm)
+            raise _counts(p, f"integer counts in variable {rec.column!r}", nm)
     elif suffix in RESULT_SUFFIXES:
         rec = read_result(p, column, fs_hz, skip_columns, limit, nm)
         if units is not None and rec.parameters is not None:
@@ -165,7 +165,7 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     else:
         rec, integer = read_npy(p, column, fs_hz, limit, nm)
         if integer and s is None and units is None:
-            raise _counts(p, "its", nm)
+            raise _counts(p, "integer counts", nm)
     raw = check_samples(rec.values, rec.source)
     return _scaled(rec, raw, s, units, quantity, nm)
 

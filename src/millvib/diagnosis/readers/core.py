@@ -177,7 +177,8 @@ def check_file(p: Path) -> None:
 def check_count(n: float, max_samples: int, what: str, flag: str = "--max-samples") -> None:
     """Refuse, before reading it, a channel of about ``n`` samples beyond the limit."""
     if n > max_samples:
-        raise MillvibError(f"{what}: about {n:.3g} samples, more than the limit of "
+        shown = f"{n:.0f}" if n < 1e6 else f"{n:.3g}"
+        raise MillvibError(f"{what}: about {shown} samples, more than the limit of "
                            f"{max_samples:.3g} ({flag}; each sample costs tens of bytes in the "
                            f"analysis); cut the recording, or raise {flag} if the memory is "
                            f"there")

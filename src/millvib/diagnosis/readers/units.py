@@ -37,20 +37,22 @@ ALIASES = {"m/s^2": "m/s2", "m/s²": "m/s2", "m s-2": "m/s2", "mm/s^2": "mm/s2",
            "inch": "in", "in.": "in"}
 
 
+_LISTING = "; ".join(
+    f"{q} " + ", ".join(u for u, (uq, _) in UNITS.items() if uq == q)
+    for q in ("acceleration", "velocity", "displacement"))
+
+
 def resolve_units(units: object, what: str = "--units") -> tuple[str, float]:
     """(quantity, factor to SI) of a unit name (case and the spellings of :data:`ALIASES`
     aside); anything else is refused naming ``what`` and the units allowed."""
     if not isinstance(units, str):
-        raise MillvibError(f"{what} = {units!r}: allowed a unit name, one of "
-                           f"{', '.join(UNITS)}")
+        raise MillvibError(f"{what} = {units!r}: allowed a unit name: {_LISTING}")
     key = units.strip()
     key = ALIASES.get(key, ALIASES.get(key.lower(), key))
     if key not in UNITS and key.lower() in UNITS:
         key = key.lower()
     if key not in UNITS:
-        raise MillvibError(f"{what} = {units!r}: unknown unit; allowed: {', '.join(UNITS)} "
-                           f"(acceleration: g, mg, m/s2, mm/s2, in/s2; velocity: m/s, mm/s, "
-                           f"um/s, in/s; displacement: m, mm, um, in, mil)")
+        raise MillvibError(f"{what} = {units!r}: unknown unit; allowed: {_LISTING}")
     return UNITS[key]
 
 

@@ -33,7 +33,8 @@ def test_unit_table(unit, quantity, factor):
 
 
 def test_unknown_unit_is_refused_with_the_list():
-    with pytest.raises(MillvibError, match=r"--units = 'furlong': unknown unit; allowed: acceleration g, mg, m/s2, .*"
+    with pytest.raises(MillvibError, match=r"--units = 'furlong': unknown unit; allowed: "
+                                           r"acceleration g, mg, m/s2, .*"
                                            r"displacement m, mm, um, in, mil$"):
         resolve_units("furlong")
 

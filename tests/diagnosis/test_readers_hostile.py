@@ -327,3 +327,11 @@ def test_the_api_names_its_arguments(tmp_path):
         millvib.analyze(p, speed_rpm=SPEED)
     with pytest.raises(MillvibError, match=r"max_samples = 10: allowed a whole number"):
         read_recording(p, fs_hz=FS, max_samples=10, names={"max_samples": "max_samples"})
+
+
+def test_a_column_number_may_be_a_number(tmp_path):
+    p = tmp_path / "two.npy"
+    np.save(p, np.column_stack([_x(), _x(seed=1)]))
+    np.testing.assert_array_equal(read_recording(p, column=1, fs_hz=FS).values, _x(seed=1))
+    with pytest.raises(MillvibError, match=r"column = 2.5: must be a name"):
+        read_recording(p, column=2.5, fs_hz=FS, names={"column": "column"})  # type: ignore

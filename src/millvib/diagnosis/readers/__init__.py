@@ -135,8 +135,11 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     check_quantity(quantity, units, nm)
     limit = MAX_SAMPLES if max_samples is None else check_max_samples(max_samples,
                                                                         nm["max_samples"])
+    if isinstance(column, int | np.integer) and not isinstance(column, bool):
+        column = str(int(column))  # a channel or column number given as a number
     if column is not None and not isinstance(column, str):
-        raise MillvibError(f"{nm['column']} = {column!r}: must be a name (or a number as text)")
+        raise MillvibError(f"{nm['column']} = {column!r}: must be a name, or a channel or "
+                           "column number")
     suffix = p.suffix.lower()
     if suffix not in ALL_SUFFIXES:
         raise MillvibError(f"{p}: unknown format {suffix or '(no suffix)'!r}; allowed: "

@@ -38,7 +38,8 @@ from millvib.diagnosis.lines import (
 from millvib.diagnosis.prewhiten import cepstral_prewhiten
 from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.severity import severity
-from millvib.diagnosis.signals import QUANTITIES, Recording, check_fs, check_samples, read_recording
+from millvib.diagnosis.signals import API_NAMES as API_READER_NAMES
+from millvib.diagnosis.signals import QUANTITIES, Recording, array_recording, read_recording
 from millvib.diagnosis.speed import DEFAULT_SPEED_TOLERANCE, MAX_SPEED_TOLERANCE, estimate_speed
 from millvib.diagnosis.verdict import COMPONENTS, SHAFT_BINS, grade_components
 from millvib.errors import MillvibError
@@ -89,7 +90,8 @@ def analyze(
     slip: float = DEFAULT_SLIP,
     components: Sequence[str] | None = None,
     column: str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
+    units: str | None = None,
     speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
     separation: str = "auto",
 ) -> AnalysisResult:
@@ -103,7 +105,9 @@ def analyze(
     ``band`` = (lo, hi) [Hz] replaces the kurtogram's demodulation band; ``harmonics`` is
     the number K of harmonics searched, ``slip`` the half-width of the search window as a
     fraction of the line frequency (plus one bin); ``components`` a subset of "outer race",
-    "inner race", "roller", "cage"; ``speed_tolerance`` the fraction around ``speed_rpm``
+    "inner race", "roller", "cage"; ``scale`` multiplies the values (counts -> units);
+    ``units`` ("g", "m/s2", "mm/s", "in/s", "um", "mil", ...) says what they are, converted
+    to SI, and so the quantity; ``speed_tolerance`` the fraction around ``speed_rpm``
     within which the shaft speed is estimated from the recording (0: take it as stated);
     ``separation`` "cepstral" (prewhitening before the envelope), "none" (the raw signal, as
     for sizing, whose features are line amplitudes) or "auto" (the default: "none" for a
@@ -112,10 +116,10 @@ def analyze(
     Bad input raises MillvibError (a ValueError) naming the argument.
     """
     if isinstance(signal, str | os.PathLike):
-        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
+                             quantity=quantity, names=API_READER_NAMES)
     else:
-        x = check_samples(signal, "signal") * scale
-        rec = Recording(x, check_fs(fs, "fs"), "signal", "signal", "fs")
+        rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity)
     return analyze_recording(rec, speed_rpm, bearing=bearing, mill=mill,
                              natural_frequencies_hz=natural_frequencies_hz, quantity=quantity,
                              band=band, harmonics=harmonics, slip=slip, components=components,

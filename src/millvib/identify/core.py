@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
-from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
+from millvib.diagnosis.signals import API_NAMES as READER_API_NAMES
+from millvib.diagnosis.signals import Recording, array_recording, read_recording
 from millvib.errors import MillvibError, ResolutionWarning
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
@@ -75,7 +76,8 @@ def identify(
     params: Parameters | None = None,
     quantity: str | None = None,
     column: str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
+    units: str | None = None,
     band: tuple[float, float] | None = None,
     harmonics: int = 5,
     slip: float = 0.01,
@@ -89,7 +91,8 @@ def identify(
     """Fit the mill model to a recording and estimate the free parameters.
 
     ``signal`` is an array sampled at ``fs`` [Hz], a recording's path (the formats of
-    :func:`millvib.analyze`) or a :class:`~millvib.diagnosis.signals.Recording`;
+    :func:`millvib.analyze`, with its ``column``, ``scale`` and ``units``) or a
+    :class:`~millvib.diagnosis.signals.Recording`;
     ``speed_rpm`` the roll speed [r/min]. ``free`` names the parameters fitted (default
     ``outer_width_mm``, ``inner_area_mm2``; also ``preload_z0_mm``, ``preload_y0_mm``,
     ``inner_aspect``, ``contact_angle_deg``), ``bounds`` maps a free key to (lo, hi) in its
@@ -110,10 +113,11 @@ def identify(
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
-        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale)
+        rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
+                             quantity=quantity, names=READER_API_NAMES)
     else:
-        rec = Recording(check_samples(signal, "signal") * scale, check_fs(fs, nm["fs"]),
-                        "signal", "signal", nm["fs"])
+        rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity,
+                              names={"fs": nm["fs"]})
     if params is None:
         params = Parameters()
     elif not isinstance(params, Parameters):

@@ -174,6 +174,10 @@ class AnalysisResult:
             "speed_rpm": self.speed_rpm, "fs_hz": self.fs_hz, "duration_s": self.duration_s,
             "quantity": self.quantity, "band_hz": np.array(self.band_hz),
             "band_source": self.band_source, "detected": ",".join(self.detected),
+            "probable": ",".join(self.probable), "separation": self.separation,
+            "speed_rpm_estimated": (self.speed_rpm if self.speed_rpm_estimated is None
+                                    else self.speed_rpm_estimated),
+            "speed_source": self.speed_source,
             "rule": GRADE_RULE, "harmonics": self.harmonics, "slip": self.slip,
             "natural_frequencies_hz": np.array(self.natural_frequencies_hz),
             "summary_json": json.dumps({k: summary[k] for k in (

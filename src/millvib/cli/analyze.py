@@ -251,18 +251,78 @@ def _print(d: dict[str, Any]) -> None:
                   ", ".join(f"{b:g}" for b in row["boundaries_mm_s"]), row["zone"])
     out.print(z)
     out.print(s["note"], markup=False)
-    r = d["resonance"]
-    nat = ", ".join(f"{f:.1f}" for f in r["natural_frequencies_hz"])
-    near = [x for x in r["lines"] if x["near"]]
-    out.print(f"natural frequencies: {nat} Hz; detected lines within "
-              f"{100 * r['near_relative']:g} % of one: "
-              + (", ".join(f"{x['harmonic']}x{x['name']} ({x['frequency_hz']:.1f} Hz, "
-                           f"{x['mode']})" for x in near) or "none"), markup=False)
-    if r["speeds"]:
-        out.print("speeds where a detected race line meets f1/f2 [r/min]: " + ", ".join(
-            f"{x['speed_rpm']:.0f} ({x['harmonic']}x{x['source']}={x['mode']})"
-            for x in r["speeds"][:12]), markup=False)
+    _print_resonance(d["resonance"], float(d["speed_rpm"]))
     out.print(f"detected: {', '.join(d['detected']) or 'none'} (rule: {d['rule']})",
               markup=False)
     for note in d["notes"]:
         out.print(f"note: {note}", markup=False)
+
+
+#: Rows of the resonance-speed table beyond those of the harmonics found (all in --json).
+RESONANCE_ROWS = 12
+
+
+def _line_label(name: str, harmonic: int) -> str:
+    """``3xBPFO``; ``3x(2xBSF)`` for a line whose name is itself a multiple."""
+    return f"{harmonic}x({name})" if "x" in name else f"{harmonic}x{name}"
+
+
+def near_lines_text(lines: list[dict[str, Any]]) -> str:
+    """The detected harmonics near a natural frequency, each once, with the spectra that
+    show it: ``2xBPFO (394.7 Hz, f2; direct, envelope)``."""
+    grouped: dict[tuple[str, int, str], list[dict[str, Any]]] = {}
+    for x in lines:
+        if x["near"]:
+            grouped.setdefault((x["name"], x["harmonic"], x["mode"]), []).append(x)
+    parts = []
+    for (name, k, mode), xs in grouped.items():
+        spectra = ", ".join(dict.fromkeys(x["spectrum"] for x in xs))
+        parts.append(f"{_line_label(name, k)} ({xs[0]['frequency_hz']:.1f} Hz, {mode}; "
+                     f"{spectra})")
+    return ", ".join(parts) or "none"
+
+
+def resonance_rows(resonance: dict[str, Any], speed_rpm: float,
+                   limit: int = RESONANCE_ROWS) -> tuple[list[dict[str, Any]], int]:
+    """The resonance-risk speeds to print, and how many are left out: first every speed at
+    which a harmonic found in the recording (of a detected race line) meets a natural
+    frequency, nearest the running ``speed_rpm`` first, then the other harmonics' speeds,
+    nearest first, until ``limit`` rows. Each row gains ``found`` (the spectra that show the
+    harmonic, empty if none) and ``near`` (the harmonic lies near that natural frequency
+    now)."""
+    found: dict[tuple[str, int], list[str]] = {}
+    near: set[tuple[str, int, str]] = set()
+    for x in resonance["lines"]:
+        found.setdefault((x["name"], x["harmonic"]), []).append(x["spectrum"])
+        if x["near"]:
+            near.add((x["name"], x["harmonic"], x["mode"]))
+    rows = [{**x, "found": list(dict.fromkeys(found.get((x["source"], x["harmonic"]), []))),
+             "near": (x["source"], x["harmonic"], x["mode"]) in near}
+            for x in resonance["speeds"]]
+    rows.sort(key=lambda x: (not x["near"], not x["found"],
+                             abs(x["speed_rpm"] - speed_rpm)))
+    shown = max(limit, sum(1 for x in rows if x["found"]))
+    return rows[:shown], max(0, len(rows) - shown)
+
+
+def _print_resonance(r: dict[str, Any], speed_rpm: float) -> None:
+    nat = ", ".join(f"{f:.1f}" for f in r["natural_frequencies_hz"])
+    out.print(f"natural frequencies: {nat} Hz; detected lines within "
+              f"{100 * r['near_relative']:g} % of one: {near_lines_text(r['lines'])}",
+              markup=False)
+    if not r["speeds"]:
+        return
+    rows, more = resonance_rows(r, speed_rpm)
+    t = Table(title=f"Speeds where a harmonic of a detected race line meets f1 or f2: those "
+                    f"found in this recording first, then the nearest to {speed_rpm:g} r/min",
+              caption=(f"{more} more such speeds, of harmonics not found here: all in --json"
+                       if more else None))
+    for col in ("speed r/min", "line", "meets", "Hz", "vs now %", "found in"):
+        t.add_column(col, justify="left" if col in ("line", "meets", "found in") else "right")
+    for x in rows:
+        t.add_row(f"{x['speed_rpm']:.0f}", _line_label(x["source"], x["harmonic"]), x["mode"],
+                  f"{x['frequency_hz']:.1f}",
+                  f"{100 * (x['speed_rpm'] / speed_rpm - 1):+.1f}",
+                  (", ".join(x["found"]) + (" (near now)" if x["near"] else ""))
+                  if x["found"] else "-")
+    out.print(t)

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
 import typer
-from rich.console import Console
+from rich.console import Console, ConsoleDimensions
 
 from millvib.errors import MillvibError, format_validation_error
 
@@ -45,10 +45,32 @@ app = typer.Typer(
 config_app = typer.Typer(help="Write or check TOML configuration files.", no_args_is_help=True)
 app.add_typer(config_app, name="config")
 
+#: Width of the output when it is not a terminal (a file, a pipe): tables are never cut.
+UNBOUNDED_WIDTH = 10_000
+
+
+class _Console(Console):
+    """A rich console as wide as the terminal on a terminal and :data:`UNBOUNDED_WIDTH`
+    otherwise, so that a table written to a file or a pipe keeps every column name and
+    value whole (rich would squeeze it into 80 columns and cut cells to "amplitu...")."""
+
+    @property
+    def size(self) -> ConsoleDimensions:
+        dims = super().size
+        if self.is_terminal:
+            return dims
+        return ConsoleDimensions(max(dims.width, UNBOUNDED_WIDTH), dims.height)
+
+    @size.setter
+    def size(self, new_size: tuple[int, int]) -> None:
+        self._width, self._height = new_size
+
+
 # Markup and emoji codes off: messages carry brackets ("[r/min]", "[mill]") and ranges
 # such as "2300:100:10" that rich would otherwise turn into emoji.
-out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
-err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
+out = _Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
+err_console = _Console(stderr=True, highlight=False, soft_wrap=True, markup=False,
+                       emoji=False)
 
 
 #: -1 with --quiet, 0 by default, 1 or more with -v / -vv.

@@ -17,6 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from matplotlib.transforms import Bbox
 
+from millvib.plotting.labels import ordinal
+
 if TYPE_CHECKING:
     from millvib.diagnosis.lines import LineResult
     from millvib.diagnosis.result import AnalysisResult
@@ -102,7 +104,7 @@ def plot_analysis(result: AnalysisResult, max_frequency_hz: float | None = None)
     ax_t.set_xlim(0, t[-1])
     ax_t.set_xlabel("time [s]")
     ax_t.set_ylabel(f"{result.quantity} [{result.units}]")
-    ax_t.set_title("(a) signal" + (f" (every {step}th sample)" if step > 1 else ""),
+    ax_t.set_title("(a) signal" + (f" (every {ordinal(step)} sample)" if step > 1 else ""),
                    loc="left")
 
     top_line = max(ln.expected_hz for ln in result.lines) if result.lines else result.fs_hz / 2

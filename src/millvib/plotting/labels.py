@@ -35,6 +35,14 @@ _NAMES = {"f_axis": r"f_{\mathrm{axis}}", "BPFO": r"\mathrm{BPFO}", "BPFI": r"\m
 _TERM = re.compile(r"^(?:(\d+)\s*\*\s*)?([A-Za-z_]\w*)$")
 
 
+def ordinal(n: int) -> str:
+    """``1st``, ``2nd``, ``3rd``, ``4th``, ..., ``11th``, ``12th``, ``13th``, ``21st``."""
+    if 10 <= n % 100 <= 20:
+        return f"{n}th"
+    suffix = {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def _term(text: str) -> str | None:
     m = _TERM.match(text.strip())
     if m is None:

@@ -8,10 +8,10 @@ numpy, scipy and the integrators.
 
 from __future__ import annotations
 
-import sys
-import types
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+import sys as _sys
+import types as _types
+import typing as _typing
+from importlib import import_module as _import_module
 
 
 def _version() -> str:
@@ -36,7 +36,7 @@ _LAZY = {
     "identify": "millvib.identify",
 }
 
-if TYPE_CHECKING:
+if _typing.TYPE_CHECKING:
     __version__: str
 
     from millvib.diagnosis import analyze
@@ -67,32 +67,37 @@ __all__ = [
 ]
 
 
-class _Package(types.ModuleType):
+class _Package(_types.ModuleType):
     """The package module: keeps ``millvib.simulate`` the function when the submodule of the
     same name is imported (the import system then sets the package attribute to the
     module)."""
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name in _LAZY and isinstance(value, types.ModuleType):
+    def __setattr__(self, name: str, value: _typing.Any) -> None:
+        if name in _LAZY and isinstance(value, _types.ModuleType):
             value = getattr(value, name, value)
         super().__setattr__(name, value)
 
 
-sys.modules[__name__].__class__ = _Package
+_sys.modules[__name__].__class__ = _Package
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> _typing.Any:
     if name == "__version__":
-        value: Any = _version()
+        value: _typing.Any = _version()
         globals()[name] = value
         return value
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'millvib' has no attribute {name!r}")
-    value = getattr(import_module(module), name)
+    value = getattr(_import_module(module), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """The public names, the module's dunder attributes and the subpackages imported so
+    far; not the helpers this file uses (``_sys``, ``_typing``, ``annotations``, ...)."""
+    mine = {name for name, value in globals().items() if name.startswith("__")
+            or (isinstance(value, _types.ModuleType)
+                and value.__name__.startswith(f"{__name__}."))}
+    return sorted(mine | set(__all__))

@@ -60,7 +60,8 @@ def identify(
                        "inner_area_mm2; also preload_z0_mm, preload_y0_mm, inner_aspect, "
                        "contact_angle_deg).")] = None,
     bounds: Annotated[list[str] | None, typer.Option(
-        "--bounds", help="KEY=LO:HI search range of a free parameter (repeatable).")] = None,
+        "--bounds", metavar="KEY=LO:HI",
+        help="Search range of a free parameter (repeatable).")] = None,
     budget: Annotated[int, typer.Option(
         "--budget", help="Most simulations the fit may run.")] = 300,
     scheduler: Annotated[str | None, typer.Option(

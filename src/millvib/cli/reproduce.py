@@ -46,7 +46,10 @@ def reproduce(
         "--calibration-budget", help="Candidates the calibration evaluates in all (default: "
         "the profile's: 176, with --quick 96).")] = None,
 ) -> None:
-    """Regenerate the paper's Figs. 2, 5-21 and a report with one row per claim."""
+    """Regenerate the paper's figures and report.
+
+    Figures 2 and 5 to 21 of the paper and a report with one row per claim.
+    """
     if backend not in ("fast", "reference"):
         raise MillvibError(f"--backend = {backend!r}: allowed fast or reference")
     if budget is not None and not calibrate:

@@ -72,7 +72,7 @@ def waterfall(
     max_memory: MaxMemoryOption = 8.0,
     dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
-    """Spectra of the work roll displacement against roll speed (Figs. 8-19)."""
+    """Spectra of the work roll displacement against roll speed, as in figures 8 to 19."""
     from millvib.sweep import Axis, largest_near, reference_lines
 
     limits = Limits(max_points, max_steps, max_memory, dask_timeout)
@@ -142,7 +142,7 @@ def indicators(
     dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
     """Peak, RMS, crest factor and kurtosis of the work roll acceleration against fault
-    severity (Fig. 20)."""
+    severity, as in figure 20."""
     from millvib.sweep import Axis
 
     limits = Limits(max_points, max_steps, max_memory, dask_timeout)
@@ -201,8 +201,8 @@ def design(
     max_memory: MaxMemoryOption = 8.0,
     dask_timeout: DaskTimeoutOption = 120.0,
 ) -> None:
-    """Work roll displacement fluctuation (peak-to-peak) over roller count and contact angle
-    (Fig. 21)."""
+    """Work roll displacement fluctuation (peak-to-peak) over roller count and contact angle,
+    as in figure 21."""
     import numpy as np
 
     from millvib.sweep import Axis

@@ -1,9 +1,10 @@
 """Signal analysis on plain arrays: spectra, indicators, fault-line labelling.
 
-Modules: ``spectrum`` (amplitude spectra), ``indicators`` (peak, RMS, crest factor,
-kurtosis), ``peaks`` (peak picking and labelling with fault lines), ``resonance``
-(resonance-risk speeds) and ``orders`` (short-time spectrum over speed, resampling to the
-shaft angle, order spectrum and order tracking of a run-up). The names below load on
+Modules: ``spectrum`` (amplitude spectra, and a line's amplitude between bins),
+``indicators`` (peak, RMS, crest factor, kurtosis), ``peaks`` (peak picking and labelling
+with fault lines), ``resonance`` (resonance-risk speeds) and ``orders`` (short-time
+spectrum over speed, resampling to the shaft angle, order spectrum and order tracking of a
+run-up). The names below load on
 first use, so that importing one module (``millvib.analysis.resonance`` for ``millvib
 frequencies``) does not import scipy.stats.
 """
@@ -18,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from millvib.analysis.indicators import Indicators, indicators
     from millvib.analysis.peaks import Peak, fault_lines, label_frequency, labelled_peaks
-    from millvib.analysis.spectrum import amplitude_spectrum
+    from millvib.analysis.spectrum import amplitude_spectrum, interpolated_peak, peak_amplitude
 
 _LAZY = {
     "Indicators": "millvib.analysis.indicators",
@@ -28,6 +29,8 @@ _LAZY = {
     "label_frequency": "millvib.analysis.peaks",
     "labelled_peaks": "millvib.analysis.peaks",
     "amplitude_spectrum": "millvib.analysis.spectrum",
+    "interpolated_peak": "millvib.analysis.spectrum",
+    "peak_amplitude": "millvib.analysis.spectrum",
 }
 
 __all__ = [
@@ -36,8 +39,10 @@ __all__ = [
     "amplitude_spectrum",
     "fault_lines",
     "indicators",
+    "interpolated_peak",
     "label_frequency",
     "labelled_peaks",
+    "peak_amplitude",
 ]
 
 

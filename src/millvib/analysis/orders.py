@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.interpolate
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
@@ -111,9 +112,11 @@ def resample_to_angle(x: ArrayLike, t: ArrayLike, roll_angle: ArrayLike, max_ord
                       samples_per_rev: int | None = None) -> AngleSignal:
     """``x`` (at times ``t`` [s], roll angle ``roll_angle`` [rad], increasing) at equal
     angle steps. Orders up to ``max_order`` are kept: first a zero-phase low-pass (8-pole
-    Butterworth) at 1.2*max_order times the highest shaft frequency, then linear
+    Butterworth) at 1.2*max_order times the highest shaft frequency, then cubic-spline
     interpolation onto ``samples_per_rev`` points per revolution (default: the smallest
-    power of two that puts the lowest speed's angle-domain Nyquist above that cut-off)."""
+    power of two that puts the lowest speed's angle-domain Nyquist above that cut-off).
+    Linear interpolation would lose amplitude: 3 % for a line of 10 samples per period;
+    the cubic spline keeps it within 0.1 % down to 8 samples per period (0.2 % at 6)."""
     sig = np.asarray(x, dtype=float)
     tt = np.asarray(t, dtype=float)
     ang = np.asarray(roll_angle, dtype=float)
@@ -132,8 +135,10 @@ def resample_to_angle(x: ArrayLike, t: ArrayLike, roll_angle: ArrayLike, max_ord
         sos = scipy.signal.butter(8, cutoff, fs=1.0 / dt, output="sos")
         sig = scipy.signal.sosfiltfilt(sos, sig)
     grid = np.arange(int(np.floor(rev[-1] * samples_per_rev)) + 1) / samples_per_rev
+    spline = scipy.interpolate.make_interp_spline(rev, sig, k=3)
     return AngleSignal(revolution=grid, time_s=np.interp(grid, rev, tt),
-                       x=np.interp(grid, rev, sig), samples_per_rev=samples_per_rev)
+                       x=np.asarray(spline(grid), dtype=np.float64),
+                       samples_per_rev=samples_per_rev)
 
 
 def order_spectrum(sig: AngleSignal, start_rev: float = 0.0, stop_rev: float | None = None,

@@ -169,18 +169,29 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
               f"{d['band_hz'][0]:.0f}-{d['band_hz'][1]:.0f} Hz ({d['band_source']})",
               markup=False)
     t = Table(title="Characteristic orders: largest order-spectrum peak near each (SNR "
-                    "against the local median floor; fundamentals and harmonics that reach "
-                    "the threshold, all in --json)")
+                    "against the local median floor; fundamentals, harmonics that reach the "
+                    "threshold and those a shaft order explains, all in --json)",
+              caption=f"amplitude: {d['amplitude_method']}")
     for col in ("line", "k", "spectrum", "expected order", "found order", "amplitude",
                 "SNR dB", "threshold dB", ""):
-        t.add_column(col)
+        t.add_column(col, justify="left" if col in ("line", "spectrum", "") else "right")
+    shaft = []
     for o in d["orders"]:
-        if not (o["detected"] or o["harmonic"] == 1):
+        explained = o["shaft_order"] is not None and o["snr_db"] >= o["threshold_db"]
+        if explained:
+            shaft.append(o)
+        if not (o["detected"] or o["harmonic"] == 1 or explained):
             continue
+        mark = "*" if o["detected"] else (f"= shaft order {o['shaft_order']}"
+                                          if o["shaft_order"] is not None else "")
         t.add_row(o["name"], str(o["harmonic"]), o["spectrum"], f"{o['expected_order']:.3f}",
                   f"{o['order']:.3f}", f"{o['amplitude']:.3g}", f"{o['snr_db']:.1f}",
-                  f"{o['threshold_db']:.1f}", "*" if o["detected"] else "")
+                  f"{o['threshold_db']:.1f}", mark)
     out.print(t)
+    if shaft:
+        out.print("not counted, indistinguishable from a shaft order: " + ", ".join(
+            f"{_line_label(o['name'], o['harmonic'])} {o['spectrum']} ({o['shaft_order']}x "
+            "f_axis)" for o in shaft), markup=False)
     for name, tr in d["tracks"].items():
         out.print(f"{name} track: largest {tr['direct']['amplitude']:.3g} at "
                   f"{tr['direct']['speed_rpm']:.0f} r/min (signal), "

@@ -10,17 +10,28 @@ the array functions of :mod:`millvib.analysis.orders`:
   divided by f_axis) and of its squared envelope in the demodulation band (kurtogram or
   given), in which an impulse train at a fault's order makes lines at that order;
 - for FTF, BPFO, BPFI and 2xBSF, harmonics 1..``harmonics`` searched in both order spectra
-  within +/- ``slip`` of the order plus one order cell (1 / revolutions), with the SNR
-  against the local median floor and the noise-calibrated threshold, shaft and cage
-  sidebands, and the verdict per component by the rule of :mod:`millvib.diagnosis.verdict`
-  (fundamental and one more harmonic; roller and cage orders on a shaft harmonic or on a
-  detected race line's sidebands do not count);
+  within +/- ``slip`` of the order plus one order cell (1 / revolutions), at most
+  :data:`MAX_HALF_WINDOW_ORDERS` on each side (so a window never reaches half an order from
+  its line, however high the harmonic), with the SNR against the local median floor and the
+  noise-calibrated threshold, shaft and cage sidebands, and the verdict per component by the
+  rule of :mod:`millvib.diagnosis.verdict` (fundamental and one more harmonic; roller and
+  cage orders on a shaft harmonic or on a detected race line's sidebands do not count);
+- shaft orders kept apart (:func:`search_order`): a window leaves out
+  :data:`SHAFT_GUARD_CELLS` order cells around every integer order (the main lobe of a
+  shaft harmonic k x f_axis); a harmonic expected within them is indistinguishable from
+  shaft order k, and so is a peak that the leakage of the shaft line next to it can explain
+  (within :data:`SHAFT_LEAKAGE_MARGIN` of the Hann window's sidelobe envelope); neither
+  counts, and each is reported with its ``shaft_order``;
+- the amplitude of every harmonic and sideband corrected for its position between the
+  order spectrum's bins (:func:`millvib.analysis.spectrum.peak_amplitude`; the SNR keeps
+  comparing bin values, as the threshold does);
 - the BPFO and BPFI amplitudes tracked over speed, in the signal and in its envelope.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +40,7 @@ import scipy.integrate
 from numpy.typing import ArrayLike, NDArray
 
 from millvib.analysis import orders as od
+from millvib.analysis.spectrum import PEAK_AMPLITUDE_METHOD, peak_amplitude
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
@@ -53,6 +65,59 @@ ORDER_LINES = {"FTF": "FTF", "BPFO": "BPFO", "BPFI": "BPFI", "2xBSF": "2BSF"}
 TRACKED = ("BPFO", "BPFI")
 #: Revolutions per window of a track.
 TRACK_REVOLUTIONS = 6.0
+#: Widest half-width of a harmonic's search window [orders]: below half an order, so that
+#: a window holds at most the one shaft order nearest to its line.
+MAX_HALF_WINDOW_ORDERS = 0.4
+#: Order cells (1 / revolutions) on each side of an integer order that a search window
+#: leaves out: the main lobe of a shaft harmonic in the Hann-windowed order spectrum.
+SHAFT_GUARD_CELLS = 2.0
+#: A peak beside a shaft line counts only above this many times the line's leakage there
+#: (the Hann sidelobe envelope 1 / (pi d (d^2 - 1)) at d cells, times the line's peak).
+SHAFT_LEAKAGE_MARGIN = 4.0
+
+
+def _leakage(d_cells: float) -> float:
+    """Upper envelope of the Hann window's spectrum at ``d_cells`` natural bins (> 1) from
+    a line, relative to the line's peak: |sin(pi d)| / (pi d |1 - d^2|) <= 1/(pi d (d^2-1))."""
+    d = max(abs(d_cells), SHAFT_GUARD_CELLS)
+    return 1.0 / (math.pi * d * (d * d - 1.0))
+
+
+def search_order(order: Array, amp: Array, expected: float, half: float, cell: float,
+                 name: str, harmonic: int, spectrum: str
+                 ) -> tuple[LineResult | None, int | None]:
+    """Harmonic ``harmonic`` of line ``name`` expected at order ``expected``, searched in
+    ``expected`` +/- ``half`` [orders] of an order spectrum with order cell ``cell``
+    (1 / revolutions) kept apart from the shaft orders. Returns the peak found (None where
+    the window leaves the spectrum) and the shaft order it cannot be told from (None when it
+    can): the expected order lies within :data:`SHAFT_GUARD_CELLS` cells of an integer order
+    k, or the peak found is no more than :data:`SHAFT_LEAKAGE_MARGIN` times the leakage of
+    the shaft line k next to it. A window holding an integer order is cut short of its
+    guard cells on that side. Such a peak is returned with ``detected`` False."""
+    lo, hi = expected - half, expected + half
+    guard = SHAFT_GUARD_CELLS * cell
+    near = [k for k in (math.floor(expected), math.ceil(expected)) if k >= 1]
+    for k in near:
+        if abs(expected - k) <= guard:
+            hit = search_window(order, amp, lo, hi, name, harmonic, spectrum, expected)
+            return (None if hit is None else dataclasses.replace(hit, detected=False)), k
+    for k in near:
+        if lo < k + guard and k - guard < hi:  # the window reaches k's main lobe: cut it
+            if k > expected:
+                hi = min(hi, k - guard)
+            else:
+                lo = max(lo, k + guard)
+    hit = search_window(order, amp, lo, hi, name, harmonic, spectrum, expected)
+    if hit is None or not hit.detected:
+        return hit, None
+    df = float(order[1] - order[0])
+    for k in near:
+        i0, i1 = max(0, math.floor((k - cell) / df)), math.ceil((k + cell) / df) + 1
+        shaft = float(np.max(amp[i0:i1])) if i0 < amp.size else 0.0
+        leak = shaft * _leakage((hit.frequency_hz - k) / cell)
+        if hit.amplitude <= SHAFT_LEAKAGE_MARGIN * leak:
+            return dataclasses.replace(hit, detected=False), k
+    return hit, None
 
 
 def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -> Array:
@@ -136,6 +201,8 @@ class RunupAnalysis:
     natural_frequencies_hz: tuple[float, ...]
     parameters: dict[str, Any]
     revolutions: float
+    #: (spectrum, line name, harmonic) -> the shaft order it cannot be told from.
+    shaft_orders: dict[tuple[str, str, int], int] = dataclasses.field(default_factory=dict)
 
     @property
     def units(self) -> str:
@@ -161,16 +228,30 @@ class RunupAnalysis:
             "revolutions": self.revolutions, "band_hz": list(self.band_hz),
             "band_source": self.band_source,
             "line_orders": dict(self.orders),
-            "orders": [{**f.as_dict(), "expected_order": f.expected_hz,
-                        "order": f.frequency_hz} for f in self.found],
-            "sidebands": [{**f.as_dict(), "expected_order": f.expected_hz,
-                           "order": f.frequency_hz} for f in self.sidebands],
+            "amplitude_method": PEAK_AMPLITUDE_METHOD,
+            "orders": [self._order_entry(f) for f in self.found],
+            "sidebands": [self._order_entry(f) for f in self.sidebands],
             "components": [v.as_dict() for v in self.verdicts],
             "detected": self.detected, "rule": RULE,
             "tracks": {n: {"direct": peak(self.tracks[n]),
                            "envelope": peak(self.envelope_tracks[n])} for n in TRACKED},
             "natural_frequencies_hz": list(self.natural_frequencies_hz),
         }
+
+    def _order_entry(self, f: LineResult) -> dict[str, Any]:
+        """One harmonic or sideband of an order spectrum, with orders named as orders:
+        ``expected_order`` and the ``order`` found (multiples of f_axis); a sideband's
+        ``sideband`` (+/- j) and ``modulator``; ``shaft_order`` the integer order it cannot
+        be told from, or None."""
+        d: dict[str, Any] = {"name": f.name, "harmonic": f.harmonic, "spectrum": f.spectrum}
+        if f.modulator:
+            d.update(sideband=f.order, modulator=f.modulator)
+        d.update(expected_order=f.expected_hz, order=f.frequency_hz, amplitude=f.amplitude,
+                 floor=f.floor, snr_db=f.snr_db, threshold_db=f.threshold_db,
+                 detected=f.detected)
+        if not f.modulator:
+            d["shaft_order"] = self.shaft_orders.get((f.spectrum, f.name, f.harmonic))
+        return d
 
     def to_xarray(self) -> xr.Dataset:
         """Time series, speed, spectrogram over (time, frequency) with the speed as a
@@ -308,19 +389,26 @@ def analyze_runup(
     _, env_amp = od.order_spectrum(envelope, max_order=max_order, n_fft=n_fft)
 
     cell = 1.0 / n_rev  # order resolution of the whole run
+    resolution = direct.samples_per_rev / max(direct.x.size - 1, 1)  # natural bin [orders]
     found: list[LineResult] = []
+    shaft_orders: dict[tuple[str, str, int], int] = {}
     for spectrum, a in (("direct", amp), ("envelope", env_amp)):
         for name, o in orders.items():
             for k in range(1, harmonics + 1):
                 c = k * o
-                hit = search_window(ax, a, c * (1 - slip) - cell, c * (1 + slip) + cell, name,
-                                    k, spectrum, c)
+                half = min(c * slip + cell, MAX_HALF_WINDOW_ORDERS)
+                hit, shaft = search_order(ax, a, c, half, cell, name, k, spectrum)
                 if hit is not None:
                     found.append(hit)
+                    if shaft is not None:
+                        shaft_orders[(spectrum, name, k)] = shaft
     mods = {"f_axis": 1.0, "FTF": orders["FTF"]}
     side = [sb for spectrum, a in (("direct", amp), ("envelope", env_amp))
             for sb in search_sidebands(ax, a, [f for f in found if f.spectrum == spectrum],
                                        mods, slip)]
+    spectra = {"direct": amp, "envelope": env_amp}
+    found = [_corrected(f, ax, spectra[f.spectrum], resolution) for f in found]
+    side = [_corrected(f, ax, spectra[f.spectrum], resolution) for f in side]
     # The rule of the steady analysis, with orders for frequencies (f_axis is order 1) and
     # the order resolution of the whole run as the bin that decides coincidences.
     verdicts = judge(found, side, list(COMPONENTS), 1.0, {"direct": cell, "envelope": cell})
@@ -335,5 +423,16 @@ def analyze_runup(
         spectrogram=sg, order_axis=ax, order_amplitude=amp, order_halves=(first, second),
         envelope_order_amplitude=env_amp, band_hz=band_hz, band_source=band_source,
         found=found, sidebands=side, verdicts=verdicts, tracks=tracks, envelope_tracks=env_tracks,
-        natural_frequencies_hz=natural, parameters=params, revolutions=n_rev)
+        natural_frequencies_hz=natural, parameters=params, revolutions=n_rev,
+        shaft_orders=shaft_orders)
+
+
+def _corrected(line: LineResult, order: Array, amp: Array, resolution: float) -> LineResult:
+    """``line`` with its amplitude corrected for its position between bins
+    (:func:`millvib.analysis.spectrum.peak_amplitude`); a window without a peak keeps 0."""
+    if not line.amplitude > 0:
+        return line
+    df = float(order[1] - order[0])
+    i = round(line.frequency_hz / df)
+    return dataclasses.replace(line, amplitude=peak_amplitude(order, amp, i, resolution))
 

@@ -153,3 +153,28 @@ def test_amplitude_of_an_order_line_between_bins(shift):
            if f.spectrum == "direct" and f.name == "BPFO"}
     assert got[1] == pytest.approx(0.8, rel=0.01)
     assert got[2] == pytest.approx(0.3, rel=0.01)
+
+
+def test_cli_table_marks_harmonics_on_shaft_orders(shaft_only, tmp_path, millvib_main):
+    """34 rollers: BPFO 15.976 and 2xBSF 16.106 beside shaft order 16, BPFI 18.024 beside
+    18 (by hand); the table says so, and says how amplitudes were read."""
+    o = _orders(34)
+    assert round(o["BPFO"]) == 16 and round(o["2xBSF"]) == 16 and round(o["BPFI"]) == 18
+    x, rpm = shaft_only
+    t = np.arange(x.size) / FS
+    rec, cfg = tmp_path / "shaft.csv", tmp_path / "mill.toml"
+    np.savetxt(rec, np.column_stack([t, x, rpm]), delimiter=",", comments="",
+               header="time_s,acceleration,speed", fmt="%.9g")
+    cfg.write_text("[bearing]\nrollers = 34\n")
+    r = millvib_main(["analyze", rec, "--speed-column", "speed", "--config", cfg])
+    assert r.code == 0, r.stderr
+    assert "detected: none" in r.stdout
+    rows = [ln for ln in r.stdout.splitlines() if "= shaft order" in ln]
+    assert any("BPFO" in ln and "direct" in ln and "= shaft order 16" in ln for ln in rows)
+    assert "not counted, indistinguishable from a shaft order:" in r.stdout
+    assert "amplitude: Hann window" in r.stdout and "between bins" in r.stdout
+    j = millvib_main(["analyze", rec, "--speed-column", "speed", "--config", cfg, "--json"])
+    d = json.loads(j.stdout)
+    fund = {(o["name"], o["spectrum"]): o["shaft_order"] for o in d["orders"]
+            if o["harmonic"] == 1}
+    assert fund[("BPFO", "direct")] == 16 and fund[("BPFI", "direct")] == 18

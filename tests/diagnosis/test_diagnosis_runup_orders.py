@@ -178,3 +178,12 @@ def test_cli_table_marks_harmonics_on_shaft_orders(shaft_only, tmp_path, millvib
     fund = {(o["name"], o["spectrum"]): o["shaft_order"] for o in d["orders"]
             if o["harmonic"] == 1}
     assert fund[("BPFO", "direct")] == 16 and fund[("BPFI", "direct")] == 18
+
+
+def test_resampling_refuses_unequal_time_steps():
+    from millvib.analysis.orders import resample_to_angle
+    from millvib.errors import MillvibError
+
+    t = np.cumsum(np.r_[0.0, np.full(99, 1e-3), np.full(100, 2e-3)])
+    with pytest.raises(MillvibError, match="equally spaced"):
+        resample_to_angle(np.sin(t), t, 2 * np.pi * 10 * t, 5.0)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.interpolate
+import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
@@ -110,13 +110,14 @@ class AngleSignal:
 
 def resample_to_angle(x: ArrayLike, t: ArrayLike, roll_angle: ArrayLike, max_order: float,
                       samples_per_rev: int | None = None) -> AngleSignal:
-    """``x`` (at times ``t`` [s], roll angle ``roll_angle`` [rad], increasing) at equal
-    angle steps. Orders up to ``max_order`` are kept: first a zero-phase low-pass (8-pole
-    Butterworth) at 1.2*max_order times the highest shaft frequency, then cubic-spline
-    interpolation onto ``samples_per_rev`` points per revolution (default: the smallest
-    power of two that puts the lowest speed's angle-domain Nyquist above that cut-off).
-    Linear interpolation would lose amplitude: 3 % for a line of 10 samples per period;
-    the cubic spline keeps it within 0.1 % down to 8 samples per period (0.2 % at 6)."""
+    """``x`` (at equally spaced times ``t`` [s], roll angle ``roll_angle`` [rad],
+    increasing) at equal angle steps. Orders up to ``max_order`` are kept: first a
+    zero-phase low-pass (8-pole Butterworth) at 1.2*max_order times the highest shaft
+    frequency, then cubic B-spline interpolation onto ``samples_per_rev`` points per
+    revolution (default: the smallest power of two that puts the lowest speed's angle-domain
+    Nyquist above that cut-off). Linear interpolation would lose amplitude: 3 % for a line
+    of 10 samples per period; the cubic spline keeps it within 0.1 % down to 8 samples per
+    period (0.2 % at 6)."""
     sig = np.asarray(x, dtype=float)
     tt = np.asarray(t, dtype=float)
     ang = np.asarray(roll_angle, dtype=float)
@@ -126,6 +127,8 @@ def resample_to_angle(x: ArrayLike, t: ArrayLike, roll_angle: ArrayLike, max_ord
         raise MillvibError("resample_to_angle: the roll angle must increase (speed > 0)")
     rev = (ang - ang[0]) / (2 * np.pi)
     dt = float(tt[1] - tt[0])
+    if not (dt > 0 and np.allclose(np.diff(tt), dt, rtol=1e-6, atol=0.0)):
+        raise MillvibError("resample_to_angle: t must be equally spaced and increasing")
     f_rev = np.gradient(rev, tt)
     f_hi, f_lo = float(f_rev.max()), float(f_rev.min())
     cutoff = 1.2 * max_order * f_hi
@@ -135,9 +138,11 @@ def resample_to_angle(x: ArrayLike, t: ArrayLike, roll_angle: ArrayLike, max_ord
         sos = scipy.signal.butter(8, cutoff, fs=1.0 / dt, output="sos")
         sig = scipy.signal.sosfiltfilt(sos, sig)
     grid = np.arange(int(np.floor(rev[-1] * samples_per_rev)) + 1) / samples_per_rev
-    spline = scipy.interpolate.make_interp_spline(rev, sig, k=3)
-    return AngleSignal(revolution=grid, time_s=np.interp(grid, rev, tt),
-                       x=np.asarray(spline(grid), dtype=np.float64),
+    t_grid = np.interp(grid, rev, tt)
+    # Cubic B-spline through the (equally spaced) samples, read at each grid time.
+    x_grid = scipy.ndimage.map_coordinates(sig, [(t_grid - tt[0]) / dt], order=3,
+                                           mode="mirror")
+    return AngleSignal(revolution=grid, time_s=t_grid, x=np.asarray(x_grid, dtype=np.float64),
                        samples_per_rev=samples_per_rev)
 
 

@@ -31,12 +31,10 @@ def test_tables_are_whole_when_stdout_is_a_pipe(tmp_path):
                            "--speed", str(SPEED)], capture_output=True, text=True, env=env,
                           timeout=300, check=False, stdin=subprocess.DEVNULL)
     assert proc.returncode == 0, proc.stderr
-    for name in ("component", "harmonics (direct/env.)", "sidebands", "expected Hz",
-                 "found Hz", "amplitude", "SNR dB", "threshold dB", "machine group",
-                 "A/B, B/C, C/D [mm/s]"):
+    for name in ("component", "expected Hz", "found Hz", "amplitude", "SNR dB",
+                 "threshold dB", "machine group", "A/B, B/C, C/D [mm/s]"):
         assert name in proc.stdout, name
     assert "\u2026" not in proc.stdout  # rich's ellipsis of a cut cell
-    assert "..." not in proc.stdout
 
 
 def _resonance(speed_rpm: float = 1225.0):

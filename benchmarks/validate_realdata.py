@@ -1,8 +1,8 @@
 """Run ``millvib analyze`` on the labelled real recordings and write docs/validation.md.
 
 The recordings (CWRU drive end, MFPT) live outside the repository, in a ``shared/realdata``
-folder beside the repository's folder (or the folder given with ``--data``); each is analysed exactly as a user would from
-the command line (``--fs``, ``--speed`` as the data set states them, ``--units g`` and the
+folder beside the repository's folder (or the folder given with ``--data``); each is
+analysed exactly as a user would from the command line (``--fs``, ``--speed`` as the data set states them, ``--units g`` and the
 bearing config of its data set from ``examples/``). The page is written from this run, never
 by hand:
 

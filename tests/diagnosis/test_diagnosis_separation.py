@@ -96,3 +96,24 @@ def test_grades_follow_the_rule_on_hand_made_evidence():
     assert grades[0].grade == "not found"
     assert grades[0].excluded == {1: "shaft harmonic 4", 2: "shaft harmonic 8",
                                   3: "shaft harmonic 12"}
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.25, 0.5, 0.75])
+def test_a_line_between_bins_is_reported_at_its_amplitude(offset):
+    """A unit sine at BPFO placed a fraction of a bin off the grid reads 1 within 1 % in the
+    line reported (the peak bin itself reads down to 0.85); the SNR keeps the bin."""
+    import millvib
+    from millvib.bearing.kinematics import characteristic_frequencies
+    from millvib.parameters import BearingGeometry
+
+    fs, n = 12800.0, 25600
+    df = fs / n
+    f0 = (round(characteristic_frequencies(BearingGeometry(), 1800.0).bpfo / df) + offset) * df
+    t = np.arange(n) / fs
+    x = 0.01 * np.random.default_rng(0).standard_normal(n) + np.sin(2 * np.pi * f0 * t)
+    r = millvib.analyze(x, fs, 1800.0, speed_tolerance=0)
+    ln = next(v for v in r.lines if v.name == "BPFO" and v.harmonic == 1
+              and v.spectrum == "direct")
+    assert ln.amplitude == pytest.approx(1.0, rel=0.01)
+    assert ln.bin_amplitude <= ln.amplitude
+    assert ln.snr_db == pytest.approx(20 * np.log10(ln.bin_amplitude / ln.floor))

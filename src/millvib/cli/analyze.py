@@ -269,9 +269,9 @@ def _print(d: dict[str, Any]) -> None:
         v.add_row(c["component"], c["line"], f"{lf[c['line']]:.2f}", c["grade"], snr,
                   str(c["sidebands"]), ",".join(map(str, c["direct_harmonics"])) or "-", why)
     out.print(v)
-    t = Table(title=f"Fundamentals and harmonics that reach the threshold (SNR against the "
-                    f"local median floor; window +/-{100 * d['slip']:g} % + 1 bin; all in "
-                    f"--json)")
+    t = Table(title=f"Fundamentals and harmonics that reach the threshold (SNR of the peak "
+                    f"bin against the local median floor; window +/-{100 * d['slip']:g} % + 1 "
+                    f"bin; all in --json)", caption=f"amplitude: {d['amplitude_method']}")
     for col in ("line", "k", "spectrum", "expected Hz", "found Hz", "amplitude", "SNR dB",
                 "threshold dB", ""):
         t.add_column(col, justify="left" if col in ("line", "spectrum") else "right")

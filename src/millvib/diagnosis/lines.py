@@ -12,12 +12,13 @@ within :data:`SIDEBAND_BINS` bins plus the slip of the modulating frequency.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from millvib.analysis.spectrum import peak_amplitude
 from millvib.bearing.kinematics import CharacteristicFrequencies
 from millvib.diagnosis.verdict import threshold_db
 
@@ -42,7 +43,9 @@ class LineResult:
     ``expected_hz`` is where the kinematics put it, ``frequency_hz`` the peak found in the
     search window [Hz]; ``amplitude`` and ``floor`` are in the spectrum's unit; ``snr_db``
     reaches ``threshold_db`` exactly when ``detected``. For a sideband ``order`` is +/- j
-    and ``modulator`` the modulating line, else 0 and "".
+    and ``modulator`` the modulating line, else 0 and "". ``amplitude`` is the peak bin's
+    value, unless :func:`corrected` has placed the line between bins; then ``bin_amplitude``
+    keeps the bin's value, which the SNR and the threshold refer to.
     """
 
     name: str
@@ -57,9 +60,12 @@ class LineResult:
     detected: bool
     order: int = 0
     modulator: str = ""
+    bin_amplitude: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
+        if math.isnan(self.bin_amplitude):
+            d.pop("bin_amplitude")
         if not self.modulator:
             d.pop("order")
             d.pop("modulator")
@@ -153,4 +159,22 @@ def search_sidebands(freq: Array, amp: Array, found: list[LineResult],
                                    shaft_hz, shaft_bins)
                 if sb is not None:
                     out.append(sb)
+    return out
+
+
+def corrected(lines: list[LineResult], spectra: dict[str, tuple[Array, Array]]
+              ) -> list[LineResult]:
+    """The lines with ``amplitude`` corrected for their place between bins
+    (:func:`millvib.analysis.spectrum.peak_amplitude`, :data:`~millvib.analysis.spectrum.
+    PEAK_AMPLITUDE_METHOD`) and the bin's value kept in ``bin_amplitude``; ``spectra`` maps a
+    line's spectrum name to (frequency [Hz], amplitude). A window without a peak keeps 0."""
+    out = []
+    for ln in lines:
+        freq, amp = spectra[ln.spectrum]
+        if ln.amplitude > 0:
+            i = round(ln.frequency_hz / float(freq[1] - freq[0]))
+            out.append(replace(ln, amplitude=peak_amplitude(freq, amp, i),
+                               bin_amplitude=ln.amplitude))
+        else:
+            out.append(replace(ln, bin_amplitude=ln.amplitude))
     return out

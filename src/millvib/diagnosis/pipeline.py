@@ -31,6 +31,7 @@ from millvib.diagnosis.kurtogram import kurtogram
 from millvib.diagnosis.lines import (
     DEFAULT_HARMONICS,
     DEFAULT_SLIP,
+    corrected,
     line_frequencies,
     search_lines,
     search_sidebands,
@@ -234,6 +235,8 @@ def analyze_recording(
     bins = {"direct": float(f[1] - f[0]), "envelope": float(fe[1] - fe[0])}
     verdicts, grades = grade_components(found, side, comps, fr.f_axis, bins,
                                         {"direct": float(f[-1]), "envelope": float(fe[-1])})
+    spectra = {"direct": (f, a), "envelope": (fe, ae)}
+    found, side = corrected(found, spectra), corrected(side, spectra)
 
     natural = (tuple(float(v) for v in natural_frequencies_hz)
                if natural_frequencies_hz is not None else natural_frequencies(mill, bearing))

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.analysis.indicators import Indicators
+from millvib.analysis.spectrum import PEAK_AMPLITUDE_METHOD
 from millvib.bearing.kinematics import CharacteristicFrequencies
 from millvib.diagnosis.kurtogram import Kurtogram
 from millvib.diagnosis.lines import LineResult
@@ -117,6 +118,7 @@ class AnalysisResult:
             "components": [{**v.as_dict(), **g.as_dict()}
                            for v, g in zip(self.verdicts, self.grades, strict=True)],
             "rule": GRADE_RULE,
+            "amplitude_method": PEAK_AMPLITUDE_METHOD,
             "harmonics": self.harmonics,
             "slip": self.slip,
             "lines": [ln.as_dict() for ln in self.lines],

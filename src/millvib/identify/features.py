@@ -46,6 +46,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from millvib.diagnosis import AnalysisResult, analyze
+from millvib.diagnosis.lines import LineResult
 from millvib.parameters import BearingGeometry, MillStructure
 
 Array = NDArray[np.float64]
@@ -84,16 +85,22 @@ class AnalysisSettings:
                        slip=self.slip, components=list(COMPONENTS))
 
 
+def _bin(line: LineResult) -> float:
+    """The line's peak bin (what the floor and the threshold refer to), not the amplitude
+    corrected between bins."""
+    return line.amplitude if math.isnan(line.bin_amplitude) else line.bin_amplitude
+
+
 def _rows(result: AnalysisResult) -> list[tuple[str, float, float, float]]:
     """(name, amplitude, floor, threshold ratio) of every line feature, in a fixed order."""
     rows = []
     for ln in result.lines:
         if ln.name in LINES:
-            rows.append((f"{ln.spectrum}:{ln.harmonic}x{ln.name}", ln.amplitude, ln.floor,
+            rows.append((f"{ln.spectrum}:{ln.harmonic}x{ln.name}", _bin(ln), ln.floor,
                          ln.threshold_db, ln.spectrum))
     for ln in result.sidebands:
         if ln.name == "BPFI" and ln.order in SIDEBAND_ORDERS:
-            rows.append((f"{ln.spectrum}:{ln.harmonic}x{ln.name}{ln.order:+d}fr", ln.amplitude,
+            rows.append((f"{ln.spectrum}:{ln.harmonic}x{ln.name}{ln.order:+d}fr", _bin(ln),
                          ln.floor, ln.threshold_db, ln.spectrum))
     out = []
     for name, a, floor, thr_db, spectrum in rows:

@@ -2,9 +2,9 @@
 
 The recordings (CWRU drive end, MFPT) live outside the repository, in a ``shared/realdata``
 folder beside the repository's folder (or the folder given with ``--data``); each is
-analysed exactly as a user would from the command line (``--fs``, ``--speed`` as the data set states them, ``--units g`` and the
-bearing config of its data set from ``examples/``). The page is written from this run, never
-by hand:
+analysed exactly as a user would from the command line (``--fs``, ``--speed`` as the data
+set states them, ``--units g`` and the bearing config of its data set from ``examples/``).
+The page is written from this run, never by hand:
 
     python benchmarks/validate_realdata.py            # prints the table, writes the page
     python benchmarks/validate_realdata.py --check    # exit 1 when a record breaks its rule

@@ -25,6 +25,7 @@ def _load_app() -> Any:
     from millvib.cli import analyze as _analyze  # noqa: F401  (registers analyze)
     from millvib.cli import commands as _commands  # noqa: F401  (registers the commands)
     from millvib.cli import identify as _identify  # noqa: F401  (registers identify)
+    from millvib.cli import monitor as _monitor  # noqa: F401  (registers monitor)
     from millvib.cli import reproduce as _reproduce  # noqa: F401  (registers reproduce)
     from millvib.cli import runup as _runup  # noqa: F401  (registers runup)
     from millvib.cli import sweeps as _sweeps  # noqa: F401  (registers the sweep commands)

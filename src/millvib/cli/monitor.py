@@ -1,0 +1,299 @@
+"""``millvib monitor``: a history of recordings per machine and position, with baselines,
+alarms, trends and a report for the browser (the library is :mod:`millvib.monitor`)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.table import Table
+
+from millvib.cli.analyze import (
+    FLAG_NAMES,
+    BandOption,
+    ColumnOption,
+    FsOption,
+    QuantityOption,
+    ScaleOption,
+    SpeedOption,
+)
+from millvib.cli.app import app, emit_json, err_console, out, progress_display
+from millvib.cli.commands import JsonOption
+from millvib.errors import MillvibError
+
+monitor_app = typer.Typer(
+    help="Condition monitoring: store recordings per machine and position, judge them "
+         "against a baseline, show trends and write a report.", no_args_is_help=True)
+app.add_typer(monitor_app, name="monitor")
+
+DbOption = Annotated[str | None, typer.Option(
+    "--db", help="Database: an SQLite file (default millvib-monitor.db in the working "
+                 "folder) or a URL (sqlite:///PATH, postgresql://USER@HOST/DB).")]
+MachineOption = Annotated[str, typer.Option("--machine", help="Machine (e.g. stand F3).")]
+PositionOption = Annotated[str, typer.Option(
+    "--position", help="Measuring position (e.g. work roll top, drive side).")]
+
+
+def _engine(db: str | None, create: bool = True) -> Any:
+    from millvib.monitor.db import connect
+
+    return connect(db, create=create)
+
+
+@monitor_app.command()
+def ingest(
+    recordings: Annotated[list[Path], typer.Argument(
+        help="Recordings (the formats of 'millvib analyze') or folders of them.")],
+    machine: MachineOption,
+    position: PositionOption,
+    time: Annotated[str | None, typer.Option(
+        "--time", help="Time of the recording, ISO 8601 (no offset: UTC); default: the time "
+                       "the file carries, else its modification time.")] = None,
+    speed: SpeedOption = None,
+    column: ColumnOption = None,
+    fs: FsOption = None,
+    scale: ScaleOption = 1.0,
+    quantity: QuantityOption = None,
+    band: BandOption = None,
+    config: Annotated[Path | None, typer.Option(
+        "--config", "-c", help="TOML config: the bearing and mill (default: the paper's).")
+    ] = None,
+    size: Annotated[bool, typer.Option(
+        "--size", help="Also fit the fault sizes ('millvib identify'; slow).")] = False,
+    budget: Annotated[int, typer.Option(
+        "--budget", help="With --size: most simulations per fit.")] = 300,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Analyses at once (default: every core).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="Address of a dask scheduler to analyse on.")] = None,
+    max_recordings: Annotated[int, typer.Option(
+        "--max-recordings", help="Refuse to ingest more files than this in one call.")
+    ] = 10_000,
+    db: DbOption = None,
+    json: JsonOption = False,
+) -> None:
+    """Analyse recordings and store them with their verdicts for one machine position."""
+    from millvib.diagnosis.signals import ALL_SUFFIXES
+    from millvib.monitor import ingest as ing
+
+    machine = ing.check_name(machine, "--machine")
+    position = ing.check_name(position, "--position")
+    if max_recordings < 1:
+        raise MillvibError(f"--max-recordings = {max_recordings}: allowed a whole number >= 1")
+    if workers is not None and workers < 1:
+        raise MillvibError(f"--workers = {workers}: allowed a whole number >= 1")
+    if band is not None and band[0] >= band[1]:
+        raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
+    suffixes = (*ALL_SUFFIXES, ".mat")
+    paths = ing.expand(recordings, suffixes, max_recordings)
+    when = ing.parse_time(time) if time is not None else None
+    if when is not None and len(paths) > 1:
+        raise MillvibError(f"--time = {time!r}: allowed only with one recording "
+                           f"({len(paths)} given)")
+    bearing = mill = None
+    if config is not None:
+        import dataclasses
+
+        from millvib.cli.commands import load
+
+        params, _ = load(config)
+        bearing, mill = dataclasses.asdict(params.bearing), dataclasses.asdict(params.mill)
+    options = ing.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale,
+                          quantity=quantity, band=band, bearing=bearing, mill=mill, size=size,
+                          size_budget=budget, time=when, names=dict(FLAG_NAMES))
+    engine = _engine(db)
+    client = None
+    if scheduler is not None:
+        from millvib.sweep import connect_dask
+
+        client = connect_dask(scheduler)
+    results: list[Any] = []
+    try:
+        with progress_display() as shown:
+            update = shown.task("analysing")
+
+            def done(item: Any) -> None:
+                results.append(item)
+                if isinstance(item, ing.Refused):
+                    shown.note(f"error: {item.error}", level=-1)
+                elif item.duplicate:
+                    shown.note(f"{item.path}: already stored (SHA-256 {item.sha256[:12]}..., "
+                               f"{item.machine}/{item.position}, {item.time.isoformat()}); "
+                               "nothing stored")
+                else:
+                    shown.note(f"{item.path}: stored for {machine}/{position} at "
+                               f"{item.time.isoformat()}; state {item.state}", level=1)
+
+            ing.ingest_files(engine, paths, machine, position, options,
+                       workers=workers or os.cpu_count() or 1, client=client,
+                       progress=update, on_done=done)
+    finally:
+        if client is not None:
+            client.close()
+        engine.dispose()
+    stored = [r for r in results if isinstance(r, ing.Stored) and not r.duplicate]
+    dups = [r for r in results if isinstance(r, ing.Stored) and r.duplicate]
+    refused = [r for r in results if isinstance(r, ing.Refused)]
+    if json:
+        emit_json({
+            "stored": [{"path": r.path, "sha256": r.sha256, "machine": r.machine,
+                        "position": r.position, "time": r.time.isoformat(),
+                        "state": r.state} for r in stored],
+            "duplicates": [{"path": r.path, "sha256": r.sha256, "machine": r.machine,
+                            "position": r.position, "time": r.time.isoformat()} for r in dups],
+            "refused": [{"path": r.path, "error": r.error} for r in refused]})
+    else:
+        state = stored[-1].state if stored else None
+        out.print(f"{machine}/{position}: {len(stored)} stored, {len(dups)} already stored, "
+                  f"{len(refused)} refused" + (f"; state {state}" if state else ""),
+                  markup=False)
+    if refused:
+        raise typer.Exit(2)
+
+
+@monitor_app.command()
+def status(
+    machine: Annotated[str | None, typer.Option("--machine", help="Only this machine.")
+                       ] = None,
+    db: DbOption = None,
+    json: JsonOption = False,
+) -> None:
+    """State of every position: recordings, state and since when, grades, features."""
+    from millvib.monitor.queries import status as read
+
+    engine = _engine(db, create=False)
+    try:
+        d = read(engine, machine)
+    finally:
+        engine.dispose()
+    if json:
+        emit_json(d)
+        return
+    if not d["positions"]:
+        out.print("no positions stored" + (f" for machine {machine!r}" if machine else ""),
+                  markup=False)
+        return
+    t = Table(title="Positions")
+    for col in ("machine", "position", "recordings", "state", "since", "components",
+                "features over a limit"):
+        t.add_column(col)
+    for p in d["positions"]:
+        comps = ", ".join(f"{c}: {v['grade']}" for c, v in p["components"].items()
+                          if v["grade"] not in (None, "not found")) or "-"
+        over = ", ".join(f"{k} {v['value']:.3g} ({v['state']})" for k, v in
+                         p["features"].items() if v.get("state") in ("watch", "alarm")) or "-"
+        t.add_row(p["machine"], p["position"], str(p["recordings"]), str(p["state"]),
+                  str(p["since"]), comps, over)
+    out.print(t)
+
+
+@monitor_app.command()
+def trend(
+    machine: MachineOption,
+    position: PositionOption,
+    feature: Annotated[str | None, typer.Option(
+        "--feature", help="Only this series (rms, peak, crest, kurtosis, velocity_rms_mm_s, "
+                          "speed_rpm, speed_rpm_estimated, size).")] = None,
+    db: DbOption = None,
+    json: JsonOption = False,
+) -> None:
+    """Time series of a position's features, verdicts and size estimates, with the limits."""
+    from millvib.monitor.queries import trend as read
+
+    engine = _engine(db, create=False)
+    try:
+        d = read(engine, machine, position, feature)
+    finally:
+        engine.dispose()
+    if json:
+        emit_json(d)
+        return
+    names = [n for n in d["features"] if n != "size"]
+    t = Table(title=f"{machine}/{position}: {len(d['recordings'])} recordings")
+    for col in ("time", *names, "verdict", "baseline"):
+        t.add_column(col)
+    for r in d["recordings"]:
+        t.add_row(r["time"], *[("-" if r[n] is None else f"{r[n]:.4g}") for n in names],
+                  str(r["verdict"]), "yes" if r["baseline"] else "")
+    out.print(t)
+    for name, lim in d["limits"].items():
+        out.print(f"{name}: watch above {lim['watch']:.4g}, alarm above {lim['alarm']:.4g}",
+                  markup=False)
+    for e in d["events"]:
+        out.print(f"{e['time']}: {e['subject']} {e['old']} -> {e['new']} ({e['reason']})",
+                  markup=False)
+
+
+@monitor_app.command()
+def baseline(
+    machine: MachineOption,
+    position: PositionOption,
+    start: Annotated[str | None, typer.Option(
+        "--from", help="First time of the normal period, ISO 8601.")] = None,
+    end: Annotated[str | None, typer.Option(
+        "--to", help="Last time of the normal period, ISO 8601.")] = None,
+    db: DbOption = None,
+    json: JsonOption = False,
+) -> None:
+    """Mark the recordings of --from..--to as normal (neither: the first 5 recordings)."""
+    from millvib.monitor.ingest import parse_time
+    from millvib.monitor.queries import set_baseline
+
+    lo = None if start is None else parse_time(start, "--from")
+    hi = None if end is None else parse_time(end, "--to")
+    engine = _engine(db, create=False)
+    try:
+        d = set_baseline(engine, machine, position, lo, hi)
+    finally:
+        engine.dispose()
+    if json:
+        emit_json(d)
+        return
+    out.print(f"{machine}/{position}: baseline of {d['recordings']} recordings; state "
+              f"{d['state']}", markup=False)
+    for name, lim in (d["limits"] or {}).items():
+        out.print(f"{name}: watch above {lim['watch']:.4g}, alarm above {lim['alarm']:.4g}",
+                  markup=False)
+
+
+@monitor_app.command()
+def report(
+    out_file: Annotated[Path, typer.Option("--out", help="The page to write (.html).")],
+    machine: Annotated[str | None, typer.Option("--machine", help="Only this machine.")
+                       ] = None,
+    db: DbOption = None,
+    json: JsonOption = False,
+) -> None:
+    """One self-contained HTML page: states, trend charts with limits and events, and the
+    latest envelope spectrum of every position (interactive, works offline)."""
+    from millvib.monitor.report import write_report
+
+    if out_file.suffix.lower() not in (".html", ".htm"):
+        raise MillvibError(f"--out = {str(out_file)!r}: allowed a .html file")
+    if not out_file.parent.resolve().is_dir():
+        raise MillvibError(f"--out = {str(out_file)!r}: folder {out_file.parent} does not "
+                           "exist")
+    engine = _engine(db, create=False)
+    try:
+        d = write_report(engine, out_file, machine)
+    finally:
+        engine.dispose()
+    if json:
+        emit_json(d)
+        return
+    out.print(f"wrote {out_file} ({d['positions']} positions, {d['charts']} charts)",
+              markup=False)
+
+
+@monitor_app.command()
+def migrate(db: DbOption = None, json: JsonOption = False) -> None:
+    """Bring a database made by an older millvib to this version's schema."""
+    from millvib.monitor.db import migrate as run
+
+    before, after = run(db)
+    if json:
+        emit_json({"from_version": before, "to_version": after})
+        return
+    err_console.print(f"schema version {before} -> {after}", markup=False)

@@ -68,3 +68,56 @@ def in_tmp(tmp_path, monkeypatch):
     """Run in an empty working folder (the default database lands there)."""
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+def _postgres_url() -> tuple[str | None, str]:
+    """A PostgreSQL URL for the tests and, without one, why."""
+    url = os.environ.get("MILLVIB_TEST_PG_URL")
+    if url:
+        return url, ""
+    script = HERE.parents[1] / ".ci" / "start-postgres"
+    import shutil
+    import subprocess
+
+    if shutil.which("pg_ctlcluster") is None or os.geteuid() != 0:
+        return None, ("no PostgreSQL server: MILLVIB_TEST_PG_URL is not set and none can be "
+                      "started here (.ci/start-postgres needs root and Debian's postgresql)")
+    found = subprocess.run([str(script)], capture_output=True, text=True).stdout.strip()
+    if not found:
+        return None, "no PostgreSQL server: .ci/start-postgres could not start one"
+    return found, ""
+
+
+@pytest.fixture(scope="session")
+def postgres_url():
+    """A PostgreSQL database emptied of the monitoring tables (skips, saying why, when no
+    server can be had)."""
+    url, why = _postgres_url()
+    if url is None:
+        pytest.skip(why)
+    import sqlalchemy as sa
+
+    from millvib.monitor import db
+
+    engine = sa.create_engine(db.normalise_url(url))
+    try:
+        with engine.begin() as conn:
+            db.metadata.drop_all(conn)
+    except sa.exc.OperationalError as exc:
+        pytest.skip(f"no PostgreSQL server at {url}: {str(exc.orig).strip()}")
+    finally:
+        engine.dispose()
+    return url
+
+
+@pytest.fixture
+def empty_postgres(postgres_url):
+    import sqlalchemy as sa
+
+    from millvib.monitor import db
+
+    engine = sa.create_engine(db.normalise_url(postgres_url))
+    with engine.begin() as conn:
+        db.metadata.drop_all(conn)
+    engine.dispose()
+    return postgres_url

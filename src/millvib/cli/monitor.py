@@ -127,8 +127,8 @@ def ingest(
                                f"{item.time.isoformat()}; state {item.state}", level=1)
 
             ing.ingest_files(engine, paths, machine, position, options,
-                       workers=workers or os.cpu_count() or 1, client=client,
-                       progress=update, on_done=done)
+                             workers=workers or os.cpu_count() or 1, client=client,
+                             progress=update if len(paths) > 1 else None, on_done=done)
     finally:
         if client is not None:
             client.close()

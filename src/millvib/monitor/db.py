@@ -174,7 +174,9 @@ def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
 
 
 def _sqlite_begin(conn: Connection) -> None:
-    conn.exec_driver_sql("BEGIN IMMEDIATE")
+    # A writer takes the write lock at BEGIN; a reader's BEGIN takes none (WAL snapshot).
+    write = conn.get_execution_options().get("millvib_write", False)
+    conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
 
 def connect(url: str | None, *, flag: str = "--db", create: bool = True) -> Engine:
@@ -217,17 +219,24 @@ def connect(url: str | None, *, flag: str = "--db", create: bool = True) -> Engi
 
 
 def ensure_schema(engine: Engine, *, flag: str = "--db", given: str = "") -> None:
-    """Create the schema in an empty database; refuse one of another version."""
-    with engine.begin() as conn:
+    """Create the schema in an empty database; refuse one of another version. Reads first,
+    so that opening a database another process is writing to does not wait for it."""
+    with engine.connect() as conn:
         names = set(sa.inspect(conn).get_table_names())
-        if "schema_version" not in names:
-            if names & set(metadata.tables):
-                raise MillvibError(f"{flag} = {given!r}: holds tables of a monitoring database "
-                                   "but no schema_version; not a millvib database")
-            metadata.create_all(conn)
-            conn.execute(schema_version.insert().values(version=SCHEMA_VERSION))
-            return
-        version = conn.execute(sa.select(schema_version.c.version)).scalar()
+        version = (conn.execute(sa.select(schema_version.c.version)).scalar()
+                   if "schema_version" in names else None)
+    if "schema_version" not in names:
+        with write(engine) as conn:
+            names = set(sa.inspect(conn).get_table_names())
+            if "schema_version" not in names:
+                if names & set(metadata.tables):
+                    raise MillvibError(f"{flag} = {given!r}: holds tables of a monitoring "
+                                       "database but no schema_version; not a millvib "
+                                       "database")
+                metadata.create_all(conn)
+                conn.execute(schema_version.insert().values(version=SCHEMA_VERSION))
+                return
+            version = conn.execute(sa.select(schema_version.c.version)).scalar()
     if version is None or version > SCHEMA_VERSION:
         raise MillvibError(f"{flag} = {given!r}: schema version {version}, this millvib reads "
                            f"version {SCHEMA_VERSION}; use a newer millvib")
@@ -252,7 +261,7 @@ def migrate(url: str | None, *, flag: str = "--db") -> tuple[int, int]:
         sa.event.listen(engine, "connect", _sqlite_pragmas)
         sa.event.listen(engine, "begin", _sqlite_begin)
     try:
-        with engine.begin() as conn:
+        with write(engine) as conn:
             if "schema_version" not in sa.inspect(conn).get_table_names():
                 raise MillvibError(f"{flag} = {given!r}: not a millvib monitoring database")
             before = int(conn.execute(sa.select(schema_version.c.version)).scalar_one())
@@ -276,5 +285,7 @@ def migrate(url: str | None, *, flag: str = "--db") -> tuple[int, int]:
 @contextmanager
 def write(engine: Engine) -> Iterator[Connection]:
     """One write transaction (committed at the end, rolled back on any exception)."""
-    with engine.begin() as conn:
-        yield conn
+    with engine.connect() as conn:
+        conn.execution_options(millvib_write=True)
+        with conn.begin():
+            yield conn

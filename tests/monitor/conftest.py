@@ -37,22 +37,26 @@ NOMINAL_RPM = 1200.0
 START = datetime(2026, 1, 5, 6, 0, 0)
 
 
-def week_signal(week: int, snr_db: float | None, speed_rpm: float) -> np.ndarray:
+def week_signal(week: int, snr_db: float | None, speed_rpm: float, seed: int = 0
+                ) -> np.ndarray:
     """One weekly recording: shaft harmonics and unit white noise (the generator's healthy
     signal at 0 dB), plus, for a fault, the generator's outer-race part (unit RMS, noise
     removed) scaled to ``snr_db`` against that noise."""
-    base = bearing_signal("healthy", fs=FS, speed_rpm=speed_rpm, snr_db=0.0, seed=100 + week)
+    base = bearing_signal("healthy", fs=FS, speed_rpm=speed_rpm, snr_db=0.0, seed=100 + week + 1000 * seed)
     if snr_db is None:
         return base
     fault = bearing_signal("outer", fs=FS, speed_rpm=speed_rpm, snr_db=300.0,
-                           shaft_amplitude=0.0, seed=200 + week)
+                           shaft_amplitude=0.0, seed=200 + week + 1000 * seed)
     return base + 10.0 ** (snr_db / 20.0) * fault
 
 
-def write_week(folder: Path, week: int, snr_db: float | None, speed_rpm: float) -> Path:
-    """The recording of ``week`` as .npy, its modification time that week's Monday."""
+def write_week(folder: Path, week: int, snr_db: float | None, speed_rpm: float,
+               seed: int = 0) -> Path:
+    """The recording of ``week`` as .npy, its modification time that week's Monday;
+    ``seed`` tells apart the recordings of different positions."""
+    folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"week{week:02d}.npy"
-    np.save(path, week_signal(week, snr_db, speed_rpm))
+    np.save(path, week_signal(week, snr_db, speed_rpm, seed))
     t = (START + timedelta(weeks=week)).replace(tzinfo=UTC).timestamp()
     os.utime(path, (t, t))
     return path

@@ -7,9 +7,9 @@ import json
 import sqlite3
 
 import pytest
-from conftest import write_week
 from test_monitor_transactions import Stop, snapshot
 
+from conftest import write_week
 from millvib.monitor import db, ingest
 
 

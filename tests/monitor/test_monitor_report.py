@@ -10,8 +10,8 @@ import os
 import shutil
 
 import pytest
-from conftest import write_week
 
+from conftest import write_week
 from millvib.monitor import alarms
 
 CHROMIUM = os.environ.get("MILLVIB_TEST_CHROMIUM", "/usr/bin/chromium")

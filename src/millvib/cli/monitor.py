@@ -169,7 +169,12 @@ def status(
     finally:
         engine.dispose()
     if json:
-        emit_json(d)
+        # One line through the C encoder: indenting 1000 positions' JSON in pure Python
+        # would take longer than reading them (every value stored is finite or null).
+        import json as json_module
+        import sys
+
+        sys.stdout.write(json_module.dumps(d, allow_nan=False) + "\n")
         return
     if not d["positions"]:
         out.print("no positions stored" + (f" for machine {machine!r}" if machine else ""),

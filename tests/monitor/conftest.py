@@ -42,7 +42,8 @@ def week_signal(week: int, snr_db: float | None, speed_rpm: float, seed: int = 0
     """One weekly recording: shaft harmonics and unit white noise (the generator's healthy
     signal at 0 dB), plus, for a fault, the generator's outer-race part (unit RMS, noise
     removed) scaled to ``snr_db`` against that noise."""
-    base = bearing_signal("healthy", fs=FS, speed_rpm=speed_rpm, snr_db=0.0, seed=100 + week + 1000 * seed)
+    base = bearing_signal("healthy", fs=FS, speed_rpm=speed_rpm, snr_db=0.0,
+                          seed=100 + week + 1000 * seed)
     if snr_db is None:
         return base
     fault = bearing_signal("outer", fs=FS, speed_rpm=speed_rpm, snr_db=300.0,

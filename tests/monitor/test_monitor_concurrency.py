@@ -1,7 +1,7 @@
-"""Two processes ingesting into the same database (SQLite, and PostgreSQL) at once lose nothing: the second
-one's transaction starts while the first one's is open (the first waits at a checkpoint
-until the second reports it is about to begin), waits for it, and both recordings end up
-stored whole, with the position's summary counting both."""
+"""Two processes ingesting into the same database (SQLite, PostgreSQL) at once lose
+nothing: the second one's transaction starts while the first one's is open (the first
+waits at a checkpoint until the second reports it is about to begin), waits for it, and
+both recordings end up stored whole, with the position's summary counting both."""
 
 from __future__ import annotations
 

@@ -7,7 +7,7 @@ import json
 import sqlite3
 
 import pytest
-from test_monitor_transactions import Stop, snapshot
+from test_monitor_transactions import StopError, snapshot
 
 from conftest import write_week
 from millvib.monitor import db, ingest
@@ -49,10 +49,10 @@ def test_a_failure_inside_the_transaction_leaves_postgresql_as_it_was(empty_post
 
     def fail(at):
         if at == label:
-            raise Stop(at)
+            raise StopError(at)
     ingest.CHECKPOINT = fail
     try:
-        with pytest.raises(Stop):
+        with pytest.raises(StopError):
             ingest.store(engine, record, "F1", "A")
     finally:
         ingest.CHECKPOINT = None

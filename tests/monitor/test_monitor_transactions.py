@@ -26,7 +26,7 @@ def snapshot(engine):
                 for name, t in db.metadata.tables.items()}
 
 
-class Stop(Exception):
+class StopError(Exception):
     pass
 
 
@@ -70,10 +70,10 @@ def test_an_exception_at_any_step_leaves_the_database_as_it_was(history, tmp_pat
     for label in labels:
         def fail(at, label=label):
             if at == label:
-                raise Stop(label)
+                raise StopError(label)
         ingest.CHECKPOINT = fail
         try:
-            with pytest.raises(Stop):
+            with pytest.raises(StopError):
                 ingest.store(engine, record, "F1", "A")
         finally:
             ingest.CHECKPOINT = None

@@ -280,7 +280,7 @@ def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -
         _checkpoint("position")
         f = record["features"]
         g = record["grades"]
-        rid = conn.execute(schema.recordings.insert().values(
+        inserted = conn.execute(schema.recordings.insert().values(
             position_id=pid, sha256=record["sha256"], path=record["path"],
             time=record["time"], time_source=record["time_source"],
             ingested_at=datetime.now(UTC).replace(tzinfo=None),
@@ -294,7 +294,9 @@ def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -
             baseline=False,
             size_json=None if record["size"] is None else json.dumps(record["size"]),
             analysis_json=json.dumps(record["analysis"], default=float),
-        )).inserted_primary_key[0]
+        )).inserted_primary_key
+        assert inserted is not None
+        rid = inserted[0]
         _checkpoint("recording")
         for i, ln in enumerate(record["lines"]):
             conn.execute(schema.lines.insert().values(
@@ -454,24 +456,24 @@ def ingest_files(engine: Engine, paths: Sequence[Path], machine: str, position: 
     if client is not None:
         from distributed import as_completed as dask_completed
 
-        futures = {client.submit(analyse_file, p, options, pure=False): p for p in todo}
+        futures = {client.submit(analyse_file, q, options, pure=False): q for q in todo}
         for fut in dask_completed(futures):
             err = fut.exception()
             keep(futures[fut], None if err else fut.result(), err)
     elif workers <= 1 or len(todo) <= 1:
-        for p in todo:
+        for q in todo:
             try:
-                record = analyse_file(p, options)
+                record = analyse_file(q, options)
             except MillvibError as exc:
-                keep(p, None, exc)
+                keep(q, None, exc)
                 continue
-            keep(p, record, None)
+            keep(q, record, None)
     else:
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futs = {pool.submit(analyse_file, p, options): p for p in todo}
+            futs = {pool.submit(analyse_file, q, options): q for q in todo}
             for fut in as_completed(futs):
                 err = fut.exception()
                 keep(futs[fut], None if err else fut.result(), err)

@@ -130,7 +130,7 @@ def set_baseline(engine: Engine, machine: str, position: str, start: datetime | 
     with schema.write(engine) as conn:
         _position(conn, machine, position)
         pid = position_id(conn, machine, position, create=False)
-        if start is not None:
+        if start is not None and end is not None:
             count = conn.execute(sa.select(sa.func.count()).select_from(r).where(
                 r.c.position_id == pid, r.c.time >= start, r.c.time <= end)).scalar_one()
             if count < alarms.MIN_BASELINE:

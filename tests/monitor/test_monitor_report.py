@@ -52,13 +52,14 @@ def test_the_page_is_one_file_with_plotly_embedded(report):
 
 @pytest.fixture(scope="module")
 def browser():
-    if not os.path.exists(CHROMIUM) and shutil.which("chromium") is None:
+    exe = CHROMIUM if os.path.exists(CHROMIUM) else shutil.which("chromium")
+    if exe is None:
         pytest.skip(f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium; "
                     "MILLVIB_TEST_CHROMIUM names another)")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
+    playwright = pytest.importorskip("playwright.sync_api",
+                                     reason="the playwright package is not installed")
+    with playwright.sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=exe, args=ARGS, headless=True)
         yield b
         b.close()
 

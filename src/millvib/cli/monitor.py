@@ -180,18 +180,17 @@ def status(
         out.print("no positions stored" + (f" for machine {machine!r}" if machine else ""),
                   markup=False)
         return
-    t = Table(title="Positions")
-    for col in ("machine", "position", "recordings", "state", "since", "components",
-                "features over a limit"):
-        t.add_column(col)
     for p in d["positions"]:
-        comps = ", ".join(f"{c}: {v['grade']}" for c, v in p["components"].items()
-                          if v["grade"] not in (None, "not found")) or "-"
-        over = ", ".join(f"{k} {v['value']:.3g} ({v['state']})" for k, v in
-                         p["features"].items() if v.get("state") in ("watch", "alarm")) or "-"
-        t.add_row(p["machine"], p["position"], str(p["recordings"]), str(p["state"]),
-                  str(p["since"]), comps, over)
-    out.print(t)
+        comps = "; ".join(f"{c} {v['grade']} since {v['since']}"
+                          for c, v in p["components"].items()
+                          if v["grade"] not in (None, "not found")) or "no component graded"
+        over = ", ".join(f"{k} {v['value']:.4g} over its {v['state']} limit" for k, v in
+                         p["features"].items() if v.get("state") in ("watch", "alarm"))
+        limits = "limits set" if any(v.get("watch") is not None
+                                     for v in p["features"].values()) else "no baseline yet"
+        out.print(f"{p['machine']}/{p['position']}: {p['state']} since {p['since']} "
+                  f"({p['recordings']} recordings; {limits}); {comps}"
+                  + (f"; {over}" if over else ""), markup=False)
 
 
 @monitor_app.command()
@@ -227,8 +226,9 @@ def trend(
         out.print(f"{name}: watch above {lim['watch']:.4g}, alarm above {lim['alarm']:.4g}",
                   markup=False)
     for e in d["events"]:
-        out.print(f"{e['time']}: {e['subject']} {e['old']} -> {e['new']} ({e['reason']})",
-                  markup=False)
+        change = f"{e['old']} -> {e['new']}" if e["old"] is not None else \
+            f"{e['new']} (first recording)"
+        out.print(f"{e['time']}: {e['subject']} {change}: {e['reason']}", markup=False)
 
 
 @monitor_app.command()

@@ -76,7 +76,7 @@ def fill(engine: sa.Engine, recordings: int, positions: int, seed: int = 0) -> N
             pid = k % positions + 1
             t = start + timedelta(hours=k // positions)
             batch.append({
-                "position_id": pid, "sha256": f"{k:064x}", "path": f"/data/rec{k:07d}.wav",
+                "position_id": pid, "sha256": f"{k:064x}", "path": f"rec{k:07d}.wav",
                 "time": t, "time_source": "given", "ingested_at": t, "speed_rpm": 600.0,
                 "speed_rpm_given": 600.0, "speed_rpm_estimated": None, "fs_hz": 25600.0,
                 "duration_s": 10.0, "quantity": "acceleration",

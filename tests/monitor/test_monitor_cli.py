@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 import sqlalchemy as sa
-from conftest import write_week
+from monitor_history import write_week
 
 from millvib.monitor import alarms, db
 

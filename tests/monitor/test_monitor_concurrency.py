@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 import sqlalchemy as sa
+from monitor_history import write_week
 
-from conftest import write_week
 from millvib.monitor import db, queries
 
 WORKER = Path(__file__).with_name("ingest_worker.py")

@@ -7,9 +7,9 @@ import json
 import sqlite3
 
 import pytest
+from monitor_history import write_week
 from test_monitor_transactions import StopError, snapshot
 
-from conftest import write_week
 from millvib.monitor import db, ingest
 
 

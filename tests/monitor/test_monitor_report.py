@@ -10,8 +10,8 @@ import os
 import shutil
 
 import pytest
+from monitor_history import write_week
 
-from conftest import write_week
 from millvib.monitor import alarms
 
 CHROMIUM = os.environ.get("MILLVIB_TEST_CHROMIUM", "/usr/bin/chromium")
@@ -22,7 +22,7 @@ WEEKS = 7
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    from conftest import run_main
+    from monitor_history import run_main
 
     folder = tmp_path_factory.mktemp("report")
     dbfile = folder / "m.db"

@@ -8,9 +8,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from monitor_history import FS, NOMINAL_RPM, START, week_signal, write_week
 
 import millvib
-from conftest import FS, NOMINAL_RPM, START, week_signal, write_week
 
 HEALTHY_WEEKS = 8
 #: SNR of the fault part against the noise in the fault weeks [dB].

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "identify"))
 
-from identify_recordings import DAQ_HZ, recording  # noqa: E402
+from identify_recordings import DAQ_HZ, recording
 
 
 @pytest.mark.slow

@@ -12,7 +12,7 @@ from monitor_history import write_week
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from dask_cluster import local_cluster  # noqa: E402
+from dask_cluster import local_cluster
 
 
 def _trend(main, dbfile):

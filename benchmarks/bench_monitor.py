@@ -1,7 +1,7 @@
 """Monitoring benchmark: ``millvib monitor status`` on a database of 100 000 recordings.
 
     python benchmarks/bench_monitor.py [--recordings 100000] [--positions 1000]
-                                       [--db URL] [--repeat 7]
+                                       [--db URL] [--repeat 7] [--history 10000]
 
 Fills a fresh database (an SQLite file in a temporary folder, or the PostgreSQL URL of
 ``--db``, whose monitoring tables are dropped first) by bulk inserts: ``--positions``
@@ -23,7 +23,10 @@ state events. No analysis runs: the figure is the read side. Then times, best of
 It prints absolute times, the ratio of ``status`` to the scan and (SQLite) the ratio of
 ``status`` on this database to ``status`` on one with a tenth of the recordings over the
 same positions (about 1: the summary rows make it independent of the history's length);
-the goal is ``status`` within 100 ms at 100 000 recordings.
+the goal is ``status`` within 100 ms at 100 000 recordings. Last (SQLite), the cost of
+storing one recording (no analysis) into a position of 1000 and of ``--history``
+recordings: the latest one, judged alone from the position's stored confirmation state,
+and one older than all, which judges the whole history again.
 """
 
 from __future__ import annotations
@@ -98,12 +101,56 @@ def fill(engine: sa.Engine, recordings: int, positions: int, seed: int = 0) -> N
         conn.execute(db.events.insert(), events)
 
 
+def synthetic_record(k: int, t: datetime) -> dict[str, Any]:
+    """What :func:`millvib.monitor.ingest.analyse_file` returns, without an analysis: 50
+    lines and a 4000-point spectrum."""
+    import numpy as np
+
+    f = np.linspace(0, 2000, 4000, dtype="<f4")
+    return {
+        "sha256": f"new{k:061x}", "path": f"new{k}.wav", "time": t, "time_source": "given",
+        "speed_rpm": 600.0, "speed_rpm_given": 600.0, "speed_rpm_estimated": None,
+        "fs_hz": 25600.0, "duration_s": 10.0, "quantity": "acceleration", "units": "m/s^2",
+        "features": {"rms": 1.0, "peak": 4.0, "crest": 4.0, "kurtosis": 3.0,
+                     "velocity_rms_mm_s": 1.0},
+        "grades": {c: "not found" for c in COMPONENTS},
+        "lines": [{"name": "BPFO", "harmonic": h % 5 + 1, "spectrum": "envelope",
+                   "expected_hz": 100.0, "frequency_hz": 100.0, "amplitude": 1.0,
+                   "snr_db": 3.0, "threshold_db": 12.0, "detected": False}
+                  for h in range(50)],
+        "spectrum": (f.tobytes(), f.tobytes()), "size": None,
+        "analysis": {"line_frequencies_hz": {}, "components": []}, "notes": []}
+
+
+def store_costs(url: str, history: int, repeat: int) -> tuple[float, float]:
+    """Seconds to store one recording into a position holding ``history`` recordings: the
+    latest (judged alone) and one older than all (the whole history judged again)."""
+    from millvib.monitor import ingest
+
+    engine = db.connect(url)
+    fill(engine, history, 1)
+    first = datetime(2025, 1, 1)
+    ingest.store(engine, synthetic_record(0, first + timedelta(hours=history)), "stand-000",
+                 "chock-0")  # the summary's confirmation state, as an ingest leaves it
+    late = [first + timedelta(hours=history + 1 + k) for k in range(repeat)]
+    t_latest = min(_timed(lambda t=t, k=k: ingest.store(
+        engine, synthetic_record(1 + k, t), "stand-000", "chock-0"), 1)[0]
+        for k, t in enumerate(late))
+    t_old = min(_timed(lambda k=k: ingest.store(
+        engine, synthetic_record(100 + k, first - timedelta(hours=1 + k)), "stand-000",
+        "chock-0"), 1)[0] for k in range(repeat))
+    engine.dispose()
+    return t_latest, t_old
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--recordings", type=int, default=100_000)
     ap.add_argument("--positions", type=int, default=1000)
     ap.add_argument("--db", default=None, help="PostgreSQL URL (default: a temporary SQLite)")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--history", type=int, default=10_000,
+                    help="recordings of the one position the store cost is measured on")
     args = ap.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
     with tempfile.TemporaryDirectory() as tmp:
@@ -169,6 +216,12 @@ def main() -> None:
                   f"{1e3 * t_small:.1f} ms; ratio {args.recordings} / "
                   f"{args.recordings // 10} recordings: {t_status / t_small:.2f} "
                   "(1: independent of the history's length)")
+            for n in (1000, args.history):
+                t_latest, t_old = store_costs(os.path.join(tmp, f"history{n}.db"), n,
+                                              min(args.repeat, 3))
+                print(f"store into a position of {n} recordings: the latest {1e3 * t_latest:.1f}"
+                      f" ms (judged alone), an older one {1e3 * t_old:.1f} ms (the history "
+                      "judged again)")
 
 
 if __name__ == "__main__":

@@ -79,3 +79,31 @@ def find_postgres() -> tuple[str | None, str]:
     if not found:
         return None, "no PostgreSQL server: .ci/start-postgres could not start one"
     return found, ""
+
+
+def make_history(folder: Path, weeks: int):
+    """A database in ``folder`` with ``weeks`` healthy weeks stored for F1/A, and the
+    analysed record (an outer-race fault at -4 dB) and path of the next week."""
+    from millvib.monitor import db, ingest
+
+    url = str(folder / "m.db")
+    engine = db.connect(url)
+    opts = ingest.Options(fs_hz=25600.0, speed_rpm=1200.0)
+    for w in range(weeks):
+        rec = ingest.analyse_file(str(write_week(folder, w, None, 1200.0)), opts)
+        ingest.store(engine, rec, "F1", "A")
+    path = write_week(folder, weeks, -4.0, 1200.0)
+    return url, engine, ingest.analyse_file(str(path), opts), path
+
+
+def snapshot(engine):
+    import sqlalchemy as sa
+
+    from millvib.monitor import db
+
+    """Every row of every table, sorted: equal snapshots are equal databases."""
+    with engine.connect() as conn:
+        return {name: sorted(map(tuple, conn.execute(sa.select(t)).all()), key=repr)
+                for name, t in db.metadata.tables.items()}
+
+

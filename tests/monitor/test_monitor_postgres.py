@@ -7,8 +7,8 @@ import json
 import sqlite3
 
 import pytest
-from monitor_history import write_week
-from test_monitor_transactions import StopError, snapshot
+from monitor_history import snapshot, write_week
+from test_monitor_transactions import StopError
 
 from millvib.monitor import db, ingest
 

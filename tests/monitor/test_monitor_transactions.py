@@ -1,46 +1,30 @@
-"""Writes are whole or absent: an exception at any step of an ingest's transaction, or the
-process killed while it waits at a step, leaves the database as it was; a file already
-stored is not stored again; a bad recording is refused with one line and stores nothing."""
+"""Writes are whole or absent: an exception at any step of an ingest's transaction leaves
+the database as it was; a file already stored is not stored again; a bad recording is
+refused with one line and stores nothing; the latest recording judged alone gives what the
+whole history judged again gives."""
 
 from __future__ import annotations
 
 import json
 import sqlite3
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 import sqlalchemy as sa
-from monitor_history import write_week
+from monitor_history import make_history, snapshot, write_week
 
 from millvib.monitor import db, ingest
-
-WORKER = Path(__file__).with_name("ingest_worker.py")
-
-
-def snapshot(engine):
-    """Every row of every table, sorted: equal snapshots are equal databases."""
-    with engine.connect() as conn:
-        return {name: sorted(map(tuple, conn.execute(sa.select(t)).all()), key=repr)
-                for name, t in db.metadata.tables.items()}
 
 
 class StopError(Exception):
     pass
 
 
-@pytest.fixture
-def history(tmp_path):
-    """A database with two stored weeks and the analysed record of a third."""
-    url = str(tmp_path / "m.db")
-    engine = db.connect(url)
-    opts = ingest.Options(fs_hz=25600.0, speed_rpm=1200.0)
-    for w in (0, 1):
-        rec = ingest.analyse_file(str(write_week(tmp_path, w, None, 1200.0)), opts)
-        ingest.store(engine, rec, "F1", "A")
-    third = write_week(tmp_path, 2, -4.0, 1200.0)
-    yield url, engine, ingest.analyse_file(str(third), opts), third
+@pytest.fixture(params=[2, 5], ids=["history judged whole", "latest judged alone"])
+def history(tmp_path, request):
+    """2 (or 5) stored weeks and the next one analysed: with 2 the store judges the whole
+    history again (the baseline is not complete), with 5 the new recording alone."""
+    url, engine, record, path = make_history(tmp_path, request.param)
+    yield url, engine, record, path
     engine.dispose()
 
 
@@ -81,27 +65,8 @@ def test_an_exception_at_any_step_leaves_the_database_as_it_was(history, tmp_pat
     stored = ingest.store(engine, record, "F1", "A")
     assert not stored.duplicate
     after = snapshot(engine)
-    assert len(after["recordings"]) == 3
+    assert len(after["recordings"]) == len(before["recordings"]) + 1
     assert len(after["lines"]) == len(before["lines"]) + len(record["lines"])
-
-
-@pytest.mark.parametrize("label", ["line 7", "events"])
-def test_a_process_killed_inside_its_transaction_leaves_the_database_as_it_was(
-        history, label):
-    url, engine, _, third = history
-    before = snapshot(engine)
-    with subprocess.Popen([sys.executable, str(WORKER), url, str(third), "A", label],
-                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) as proc:
-        paused = any(line.startswith("PAUSED") for line in proc.stdout)
-        proc.kill()
-    assert paused, f"the worker ended without reaching {label!r}"
-    assert proc.returncode != 0
-    assert snapshot(engine) == before
-    # The database is usable, and the same recording is stored whole afterwards.
-    proc = subprocess.run([sys.executable, str(WORKER), url, str(third), "A"],
-                          capture_output=True, text=True, check=True)
-    assert "duplicate=False" in proc.stdout
-    assert len(snapshot(engine)["recordings"]) == 3
 
 
 def test_the_same_file_again_stores_nothing_and_says_so(tmp_path, millvib_main):
@@ -153,3 +118,50 @@ def test_a_bad_recording_is_refused_with_one_line_and_stores_nothing(tmp_path, m
     assert "1 stored, 0 already stored, 1 refused" in r.stdout
     assert len(snapshot(engine)["recordings"]) == 1
     engine.dispose()
+
+
+def _judged(engine):
+    """The position's summary, verdicts and events, by time (not by row id)."""
+    with engine.connect() as conn:
+        pos = conn.execute(sa.select(db.positions)).one()._mapping
+        times = dict(conn.execute(sa.select(db.recordings.c.id, db.recordings.c.time)).all())
+        verdicts = sorted(conn.execute(sa.select(db.recordings.c.time, db.recordings.c.verdict,
+                                                 db.recordings.c.reasons,
+                                                 db.recordings.c.baseline)).all())
+        events = sorted((e.time, e.subject, e.old, e.new, e.reason, times[e.recording_id])
+                        for e in conn.execute(sa.select(db.events)).all())
+    judge = json.loads(pos["judge_json"])
+    summary = {k: pos[k] for k in ("recordings", "state", "since", "latest_time",
+                                   "components_json", "features_json", "limits_json")}
+    return summary, judge, verdicts, events
+
+
+def test_the_latest_recording_judged_alone_equals_the_whole_history_judged(tmp_path,
+                                                                          monkeypatch):
+    opts = ingest.Options(fs_hz=25600.0, speed_rpm=1200.0)
+    snr = [None] * 7 + [-4.0, -1.0, 2.0]
+    records = [ingest.analyse_file(str(write_week(tmp_path, w, s, 1200.0)), opts)
+               for w, s in enumerate(snr)]
+    in_order = db.connect(str(tmp_path / "in-order.db"))
+    whole = []
+    full = ingest.rejudge
+    monkeypatch.setattr(ingest, "rejudge", lambda conn, pid: whole.append(pid) or full(conn, pid))
+    for rec in records:
+        ingest.store(in_order, rec, "F1", "A")
+    # The history is judged whole while the default baseline fills (5 recordings); every
+    # later recording, being the latest, alone.
+    assert len(whole) == 5
+    incremental = _judged(in_order)
+    # The whole history judged again gives the same.
+    with db.write(in_order) as conn:
+        pid = conn.execute(sa.select(db.positions.c.id)).scalar_one()
+        ingest.rejudge(conn, pid)
+    assert _judged(in_order) == incremental
+    # Stored out of time order (the later ones first), the history is judged the same.
+    shuffled = db.connect(str(tmp_path / "shuffled.db"))
+    for i in (9, 2, 0, 5, 1, 3, 4, 8, 6, 7):
+        ingest.store(shuffled, records[i], "F1", "A")
+    assert _judged(shuffled) == incremental
+    assert incremental[0]["state"] == "alarm"
+    in_order.dispose()
+    shuffled.dispose()

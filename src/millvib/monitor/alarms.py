@@ -153,14 +153,81 @@ class Tracker:
                 "reason": f"{reason} ({self.confirm} consecutive recordings)"}
 
 
+    def to_json(self) -> dict[str, Any]:
+        """The tracker's whole state, for the position's summary row."""
+        return {"value": self.value, "since": _iso(self.since), "run_value": self._run_value,
+                "run": [[t.isoformat(), i] for t, i in self._run]}
+
+    @classmethod
+    def from_json(cls, subject: str, d: Mapping[str, Any], confirm: int = CONFIRM
+                  ) -> Tracker:
+        t = cls(subject, confirm, d["value"],
+                None if d["since"] is None else datetime.fromisoformat(d["since"]))
+        t._run_value = d["run_value"]
+        t._run = [(datetime.fromisoformat(a), int(b)) for a, b in d["run"]]
+        return t
+
+
+def _iso(t: datetime | None) -> str | None:
+    return None if t is None else t.isoformat()
+
+
+@dataclass
+class Judge:
+    """A position's confirmed state and grades, fed one recording at a time in time order."""
+
+    state: Tracker
+    components: dict[str, Tracker]
+
+    @classmethod
+    def new(cls, confirm: int = CONFIRM) -> Judge:
+        return cls(Tracker("state", confirm), {c: Tracker(c, confirm) for c in COMPONENT_COLUMNS})
+
+    def feed(self, row: Mapping[str, Any], limits: Mapping[str, Mapping[str, float]] | None
+             ) -> tuple[str, list[str], list[dict[str, Any]]]:
+        """One recording (its "id", "time", features and grade columns): its verdict, the
+        reasons, and the events it confirms."""
+        grades = {c: row[col] for c, col in COMPONENT_COLUMNS.items()}
+        v, reasons = verdict({f: row[f] for f in FEATURES}, grades, limits)
+        events = []
+        for c, tracker in self.components.items():
+            g = grades[c]
+            if g is None:
+                continue
+            ev = tracker.feed(g, row["time"], row["id"], f"graded {g}")
+            if ev is not None:
+                events.append(ev)
+        ev = self.state.feed(v, row["time"], row["id"], "; ".join(reasons) or "nothing raised")
+        if ev is not None:
+            events.append(ev)
+        return v, reasons, events
+
+    def to_json(self) -> dict[str, Any]:
+        return {"state": self.state.to_json(),
+                "components": {c: t.to_json() for c, t in self.components.items()}}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any], confirm: int = CONFIRM) -> Judge:
+        return cls(Tracker.from_json("state", d["state"], confirm),
+                   {c: Tracker.from_json(c, d["components"][c], confirm)
+                    for c in COMPONENT_COLUMNS})
+
+
 @dataclass(frozen=True)
 class Replay:
     """A position's history judged in time order."""
 
     verdicts: list[tuple[str, list[str]]]
-    state: Tracker
-    components: dict[str, Tracker]
+    judge: Judge
     events: list[dict[str, Any]]
+
+    @property
+    def state(self) -> Tracker:
+        return self.judge.state
+
+    @property
+    def components(self) -> dict[str, Tracker]:
+        return self.judge.components
 
 
 def replay(rows: Sequence[Mapping[str, Any]],
@@ -169,22 +236,11 @@ def replay(rows: Sequence[Mapping[str, Any]],
     """Judge ``rows`` (each with "id", "time", the :data:`FEATURES` and the grade columns,
     sorted by time) against ``limits``: every recording's verdict, the confirmed state and
     grades, and the events in order."""
-    state = Tracker("state", confirm)
-    comps = {c: Tracker(c, confirm) for c in COMPONENT_COLUMNS}
+    judge = Judge.new(confirm)
     verdicts: list[tuple[str, list[str]]] = []
     events: list[dict[str, Any]] = []
     for row in rows:
-        grades = {c: row[col] for c, col in COMPONENT_COLUMNS.items()}
-        v, reasons = verdict({f: row[f] for f in FEATURES}, grades, limits)
+        v, reasons, evs = judge.feed(row, limits)
         verdicts.append((v, reasons))
-        for c, tracker in comps.items():
-            g = grades[c]
-            if g is None:
-                continue
-            ev = tracker.feed(g, row["time"], row["id"], f"graded {g}")
-            if ev is not None:
-                events.append(ev)
-        ev = state.feed(v, row["time"], row["id"], "; ".join(reasons) or "nothing raised")
-        if ev is not None:
-            events.append(ev)
-    return Replay(verdicts, state, comps, events)
+        events.extend(evs)
+    return Replay(verdicts, judge, events)

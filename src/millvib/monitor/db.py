@@ -64,6 +64,9 @@ positions = sa.Table(
     sa.Column("limits_json", sa.Text, nullable=False, default="null"),
     sa.Column("baseline_from", sa.DateTime),
     sa.Column("baseline_to", sa.DateTime),
+    #: JSON of the confirmation's state (:class:`millvib.monitor.alarms.Judge`), so that a
+    #: recording later than all others is judged without reading the history again
+    sa.Column("judge_json", sa.Text),
     sa.UniqueConstraint("machine", "position", name="uq_positions_machine_position"),
 )
 

@@ -298,14 +298,16 @@ def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -
         assert inserted is not None
         rid = inserted[0]
         _checkpoint("recording")
+        insert_line = schema.lines.insert()  # one compiled statement for every row
         for i, ln in enumerate(record["lines"]):
-            conn.execute(schema.lines.insert().values(
-                recording_id=rid, name=ln["name"], harmonic=ln["harmonic"],
-                sideband=int(ln.get("order", 0)), spectrum=ln["spectrum"],
-                expected_hz=_finite(ln.get("expected_hz")),
-                frequency_hz=_finite(ln.get("frequency_hz")),
-                amplitude=_finite(ln.get("amplitude")), snr_db=_finite(ln.get("snr_db")),
-                threshold_db=_finite(ln.get("threshold_db")), detected=bool(ln["detected"])))
+            conn.execute(insert_line, {
+                "recording_id": rid, "name": ln["name"], "harmonic": ln["harmonic"],
+                "sideband": int(ln.get("order", 0)), "spectrum": ln["spectrum"],
+                "expected_hz": _finite(ln.get("expected_hz")),
+                "frequency_hz": _finite(ln.get("frequency_hz")),
+                "amplitude": _finite(ln.get("amplitude")), "snr_db": _finite(ln.get("snr_db")),
+                "threshold_db": _finite(ln.get("threshold_db")),
+                "detected": bool(ln["detected"])})
             _checkpoint(f"line {i + 1}")
         spec_f, spec_a = record["spectrum"]
         latest = conn.execute(sa.select(sa.func.max(schema.recordings.c.time))
@@ -316,7 +318,9 @@ def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -
                 recording_id=rid, position_id=pid, frequency=spec_f, amplitude=spec_a,
                 units=f"({record['units']})^2"))
             _checkpoint("spectrum")
-        state = rejudge(conn, int(pid))  # type: ignore[arg-type]
+        state = judge_latest(conn, int(pid), int(rid))  # type: ignore[arg-type]
+        if state is None:
+            state = rejudge(conn, int(pid))  # type: ignore[arg-type]
         _checkpoint("commit")
     return Stored(record["path"], record["sha256"], False, int(rid), machine, position,
                   record["time"], state)
@@ -324,6 +328,15 @@ def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -
 
 _JUDGED = ["id", "time", "baseline", "verdict", "reasons", *alarms.FEATURES,
            *alarms.COMPONENT_COLUMNS.values()]
+
+
+def _limits_members(pos: Any, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    lo, hi = pos["baseline_from"], pos["baseline_to"]
+    if lo is not None and hi is not None:
+        return [x for x in rows if lo <= x["time"] <= hi]
+    if len(rows) >= alarms.DEFAULT_BASELINE:
+        return rows[:alarms.DEFAULT_BASELINE]
+    return []
 
 
 def rejudge(conn: Connection, pid: int) -> str | None:
@@ -334,12 +347,7 @@ def rejudge(conn: Connection, pid: int) -> str | None:
     rows = [dict(x._mapping) for x in conn.execute(
         sa.select(*[r.c[c] for c in _JUDGED]).where(r.c.position_id == pid)
         .order_by(r.c.time, r.c.id))]
-    lo, hi = pos["baseline_from"], pos["baseline_to"]
-    if lo is not None and hi is not None:
-        members = [x for x in rows if lo <= x["time"] <= hi]
-    else:
-        members = rows[:alarms.DEFAULT_BASELINE] if len(rows) >= alarms.DEFAULT_BASELINE \
-            else []
+    members = _limits_members(pos, rows)
     ids = {x["id"] for x in members}
     limits = alarms.limits_from({f: [x[f] for x in members] for f in alarms.FEATURES}) \
         if members else None
@@ -357,7 +365,44 @@ def rejudge(conn: Connection, pid: int) -> str | None:
         conn.execute(schema.events.insert(), [{**e, "position_id": pid}
                                               for e in result.events])
     _checkpoint("events")
-    last = rows[-1] if rows else None
+    _summarise(conn, pid, len(rows), rows[-1] if rows else None, limits or None,
+               result.judge)
+    return result.judge.state.value
+
+
+def judge_latest(conn: Connection, pid: int, rid: int) -> str | None:
+    """Judge recording ``rid`` alone when it is the latest of its position and changes
+    neither the baseline nor the limits (the common case of an ingest): continue the stored
+    confirmation with it. None when that does not apply (then :func:`rejudge`)."""
+    r, p = schema.recordings, schema.positions
+    pos = conn.execute(sa.select(p).where(p.c.id == pid)).one()._mapping
+    if pos["judge_json"] is None or pos["latest_time"] is None:
+        return None
+    row = dict(conn.execute(sa.select(*[r.c[c] for c in _JUDGED])
+                            .where(r.c.id == rid)).one()._mapping)
+    if row["time"] < pos["latest_time"]:
+        return None
+    lo, hi = pos["baseline_from"], pos["baseline_to"]
+    if lo is not None and hi is not None:
+        if lo <= row["time"] <= hi:
+            return None
+    elif pos["recordings"] < alarms.DEFAULT_BASELINE:
+        return None  # the default baseline is still filling
+    limits = json.loads(pos["limits_json"])
+    judge = alarms.Judge.from_json(json.loads(pos["judge_json"]))
+    v, why, events = judge.feed(row, limits or None)
+    conn.execute(r.update().where(r.c.id == rid).values(verdict=v, reasons="; ".join(why)))
+    _checkpoint("verdicts")
+    if events:
+        conn.execute(schema.events.insert(), [{**e, "position_id": pid} for e in events])
+    _checkpoint("events")
+    _summarise(conn, pid, pos["recordings"] + 1, row, limits or None, judge)
+    return judge.state.value
+
+
+def _summarise(conn: Connection, pid: int, count: int, last: dict[str, Any] | None,
+               limits: dict[str, Any] | None, judge: alarms.Judge) -> None:
+    """Write the position's summary row: what ``status`` prints."""
     features: dict[str, Any] = {}
     if last is not None:
         for name in alarms.FEATURES:
@@ -369,16 +414,15 @@ def rejudge(conn: Connection, pid: int) -> str | None:
                 "state": alarms.feature_level(last[name], lim)}
         features["velocity_rms_mm_s"]["iso_zone"] = alarms.iso_zone(last["velocity_rms_mm_s"])
     comps = {c: {"grade": t.value, "since": None if t.since is None else t.since.isoformat()}
-             for c, t in result.components.items()}
-    st = result.state
-    conn.execute(p.update().where(p.c.id == pid).values(
-        recordings=len(rows), state=st.value, since=st.since,
+             for c, t in judge.components.items()}
+    st = judge.state
+    conn.execute(schema.positions.update().where(schema.positions.c.id == pid).values(
+        recordings=count, state=st.value, since=st.since,
         latest_time=None if last is None else last["time"],
         latest_recording_id=None if last is None else last["id"],
         components_json=json.dumps(comps), features_json=json.dumps(features),
-        limits_json=json.dumps(limits)))
+        limits_json=json.dumps(limits), judge_json=json.dumps(judge.to_json())))
     _checkpoint("position summary")
-    return st.value
 
 
 # --- many files --------------------------------------------------------------------------

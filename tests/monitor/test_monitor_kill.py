@@ -10,13 +10,15 @@ from pathlib import Path
 import pytest
 from monitor_history import make_history, snapshot
 
+from millvib.monitor import ingest
+
 WORKER = Path(__file__).with_name("ingest_worker.py")
 
 
 @pytest.mark.parametrize(("label", "weeks"), [("line 7", 2), ("events", 5)])
 def test_a_process_killed_inside_its_transaction_leaves_the_database_as_it_was(
         tmp_path, label, weeks):
-    url, engine, _, third = make_history(tmp_path, weeks)
+    url, engine, record, third = make_history(tmp_path, weeks)
     before = snapshot(engine)
     with subprocess.Popen([sys.executable, str(WORKER), url, str(third), "A", label],
                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) as proc:
@@ -26,8 +28,8 @@ def test_a_process_killed_inside_its_transaction_leaves_the_database_as_it_was(
     assert proc.returncode != 0
     assert snapshot(engine) == before
     # The database is usable, and the same recording is stored whole afterwards.
-    proc = subprocess.run([sys.executable, str(WORKER), url, str(third), "A"],
-                          capture_output=True, text=True, check=True)
-    assert "duplicate=False" in proc.stdout
-    assert len(snapshot(engine)["recordings"]) == len(before["recordings"]) + 1
+    assert not ingest.store(engine, record, "F1", "A").duplicate
+    after = snapshot(engine)
+    assert len(after["recordings"]) == len(before["recordings"]) + 1
+    assert len(after["lines"]) == len(before["lines"]) + len(record["lines"])
     engine.dispose()

@@ -52,6 +52,7 @@ def test_healthy_weeks_ok_then_alarm_within_three_recordings(in_tmp, millvib_mai
         assert len(stored) == 1
         if w < HEALTHY_WEEKS:
             assert stored[0]["state"] == "ok", f"week {w}"
+    assert (in_tmp / "millvib-monitor.db").is_file()  # the default database
     detectable = _first_detectable(weeks)
     assert detectable >= HEALTHY_WEEKS
 

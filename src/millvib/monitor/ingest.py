@@ -516,9 +516,13 @@ def ingest_files(engine: Engine, paths: Sequence[Path], machine: str, position: 
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx)
+        try:
             futs = {pool.submit(analyse_file, q, options): q for q in todo}
             for fut in as_completed(futs):
                 err = fut.exception()
                 keep(futs[fut], None if err else fut.result(), err)
+        finally:
+            # On Ctrl-C or an error: what is stored stays; the analyses not begun are dropped.
+            pool.shutdown(wait=True, cancel_futures=True)
     return done

@@ -177,3 +177,20 @@ def test_features_and_zones_raise_their_levels():
     assert alarms.verdict({**base, "velocity_rms_mm_s": 7.2}, grades, lim)[0] == "alarm"
     assert alarms.verdict(base, {**grades, "inner race": "probable"}, lim) == (
         "watch", ["inner race probable"])
+
+
+def test_the_time_a_file_carries(tmp_path):
+    from datetime import datetime
+
+    from millvib.monitor.ingest import file_time
+
+    mat = tmp_path / "rec.mat"
+    header = b"MATLAB 5.0 MAT-file, Platform: GLNXA64, Created on: Mon Mar  2 06:00:00 2026"
+    mat.write_bytes(header.ljust(116, b" ") + b"\0" * 12)
+    assert file_time(mat) == (datetime(2026, 3, 2, 6, 0, 0), "file")
+    other = tmp_path / "rec.npy"
+    other.write_bytes(b"x")
+    import os
+
+    os.utime(other, (1767225600, 1767225600))  # 2026-01-01T00:00:00Z
+    assert file_time(other) == (datetime(2026, 1, 1), "mtime")

@@ -51,3 +51,11 @@ def empty_postgres(postgres_url):
         db.metadata.drop_all(conn)
     engine.dispose()
     return postgres_url
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database(request, tmp_path):
+    """An empty database URL: an SQLite file, then the PostgreSQL server."""
+    if request.param == "sqlite":
+        return str(tmp_path / "m.db")
+    return request.getfixturevalue("empty_postgres")

@@ -107,3 +107,9 @@ def snapshot(engine):
                 for name, t in db.metadata.tables.items()}
 
 
+def until(proc, prefix):
+    """Read the process's stdout up to the first line starting with ``prefix``."""
+    for line in proc.stdout:
+        if line.startswith(prefix):
+            return line
+    raise AssertionError(f"process ended before printing {prefix!r}")

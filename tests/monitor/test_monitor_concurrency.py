@@ -9,27 +9,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 import sqlalchemy as sa
-from monitor_history import write_week
+from monitor_history import until, write_week
 
 from millvib.monitor import db, queries
 
 WORKER = Path(__file__).with_name("ingest_worker.py")
-
-
-def _until(proc, prefix):
-    for line in proc.stdout:
-        if line.startswith(prefix):
-            return line
-    raise AssertionError(f"process ended before printing {prefix!r}")
-
-
-@pytest.fixture(params=["sqlite", "postgresql"])
-def database(request, tmp_path):
-    if request.param == "sqlite":
-        return str(tmp_path / "m.db")
-    return request.getfixturevalue("empty_postgres")
 
 
 def test_two_writers_at_once_lose_nothing(tmp_path, database):
@@ -40,14 +25,14 @@ def test_two_writers_at_once_lose_nothing(tmp_path, database):
     cmd = [sys.executable, str(WORKER), url]
     with subprocess.Popen([*cmd, str(a_file), "A", "line 3"], stdin=subprocess.PIPE,
                           stdout=subprocess.PIPE, text=True) as a:
-        _until(a, "PAUSED")            # A holds the write transaction
+        until(a, "PAUSED")            # A holds the write transaction
         with subprocess.Popen([*cmd, str(b_file), "A"], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True) as b:
-            _until(b, "CHECK begin")   # B is about to open its own
+            until(b, "CHECK begin")   # B is about to open its own
             a.stdin.write("\n")
             a.stdin.flush()
-            done_a = _until(a, "DONE")
-            done_b = _until(b, "DONE")
+            done_a = until(a, "DONE")
+            done_b = until(b, "DONE")
     assert a.returncode == 0 and b.returncode == 0
     assert "duplicate=False" in done_a and "duplicate=False" in done_b
     engine = db.connect(url)

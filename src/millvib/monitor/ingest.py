@@ -268,8 +268,21 @@ class Stored:
 
 
 def store(engine: Engine, record: dict[str, Any], machine: str, position: str) -> Stored:
-    """Write ``record`` for (machine, position) and re-judge the position, in one
-    transaction; a file already stored (same SHA-256) stores nothing."""
+    """Write ``record`` for (machine, position) and judge it, in one transaction; a file
+    already stored (same SHA-256) stores nothing, also when another process stores it at
+    the same moment (on PostgreSQL the unique SHA-256 then refuses the second)."""
+    try:
+        return _store(engine, record, machine, position)
+    except sa.exc.IntegrityError:
+        with engine.connect() as conn:
+            old = find(conn, record["sha256"])
+        if old is None:
+            raise
+        return Stored(record["path"], record["sha256"], True, old["id"], old["machine"],
+                      old["position"], old["time"])
+
+
+def _store(engine: Engine, record: dict[str, Any], machine: str, position: str) -> Stored:
     _checkpoint("begin")
     with schema.write(engine) as conn:
         old = find(conn, record["sha256"])

@@ -95,6 +95,10 @@ def test_errors_are_one_line(tmp_path, millvib_main):
         ("ingest", tmp_path / "week00.npy", "--machine", " ", "--position", "A"):
             "--machine = ' ': allowed a non-empty name",
         ("report", "--out", tmp_path / "r.pdf"): "--out = ",
+        ("ingest", tmp_path / "week00.npy", "--machine", "F1", "--position", "A",
+         "--budget", "20"): "--budget = 20: allowed only with --size",
+        ("ingest", tmp_path / "week00.npy", "--machine", "F1", "--position", "A",
+         "--size", "--budget", "2"): "--budget = 2: allowed an integer 8..100000",
         ("ingest", tmp_path / "nothing.npy", "--machine", "F1", "--position", "A",
          "--fs", "25600", "--speed", "1200"): "does not exist",
     }

@@ -31,6 +31,8 @@ app.add_typer(monitor_app, name="monitor")
 DbOption = Annotated[str | None, typer.Option(
     "--db", help="Database: an SQLite file (default millvib-monitor.db in the working "
                  "folder) or a URL (sqlite:///PATH, postgresql://USER@HOST/DB).")]
+#: Simulations of one fit with --size (as 'millvib identify').
+DEFAULT_BUDGET = 300
 MachineOption = Annotated[str, typer.Option("--machine", help="Machine (e.g. stand F3).")]
 PositionOption = Annotated[str, typer.Option(
     "--position", help="Measuring position (e.g. work roll top, drive side).")]
@@ -63,7 +65,7 @@ def ingest(
     size: Annotated[bool, typer.Option(
         "--size", help="Also fit the fault sizes ('millvib identify'; slow).")] = False,
     budget: Annotated[int, typer.Option(
-        "--budget", help="With --size: most simulations per fit.")] = 300,
+        "--budget", help="With --size: most simulations per fit.")] = DEFAULT_BUDGET,
     workers: Annotated[int | None, typer.Option(
         "--workers", help="Analyses at once (default: every core).")] = None,
     scheduler: Annotated[str | None, typer.Option(
@@ -86,6 +88,14 @@ def ingest(
         raise MillvibError(f"--workers = {workers}: allowed a whole number >= 1")
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
+    if size:
+        from millvib.identify.core import MAX_BUDGET, MIN_BUDGET
+
+        if not MIN_BUDGET <= budget <= MAX_BUDGET:
+            raise MillvibError(f"--budget = {budget}: allowed an integer "
+                               f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
+    elif budget != DEFAULT_BUDGET:
+        raise MillvibError(f"--budget = {budget}: allowed only with --size")
     suffixes = (*ALL_SUFFIXES, ".mat")
     paths = ing.expand(recordings, suffixes, max_recordings)
     when = ing.parse_time(time) if time is not None else None
@@ -102,7 +112,8 @@ def ingest(
         bearing, mill = dataclasses.asdict(params.bearing), dataclasses.asdict(params.mill)
     options = ing.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale,
                           quantity=quantity, band=band, bearing=bearing, mill=mill, size=size,
-                          size_budget=budget, time=when, names=dict(FLAG_NAMES))
+                          size_budget=budget, time=when,
+                          names={**FLAG_NAMES, "budget": "--budget"})
     engine = _engine(db)
     client = None
     if scheduler is not None:

@@ -13,7 +13,6 @@ import pytest
 
 REAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "realdata"
 BEARING = Path(__file__).with_name("data") / "cwru-drive-end.toml"
-G = 9.80665  # the records are in g
 POSITIONS = {"A": ["cwru_097_normal.npy", "cwru_130_outer.npy", "cwru_234_outer.npy"],
              "B": ["cwru_105_inner.npy", "cwru_209_inner.npy"]}
 
@@ -21,7 +20,6 @@ pytestmark = pytest.mark.skipif(not (REAL / "manifest.json").exists(),
                                 reason=f"no labelled real recordings at {REAL}")
 
 
-@pytest.mark.xfail(strict=False, reason="needs the real-data diagnosis")
 def test_real_recordings_give_the_states_their_labels_imply(tmp_path, millvib_main):
     manifest = {r["file"]: r for r in json.loads((REAL / "manifest.json").read_text())
                 ["records"]}
@@ -31,7 +29,7 @@ def test_real_recordings_give_the_states_their_labels_imply(tmp_path, millvib_ma
             rec = manifest[name]
             r = millvib_main(["monitor", "ingest", REAL / name, "--machine", "CWRU",
                               "--position", position, "--fs", rec["fs_hz"], "--speed",
-                              rec["shaft_speed_rpm"], "--scale", G, "--config", BEARING,
+                              rec["shaft_speed_rpm"], "--units", "g", "--config", BEARING,
                               "--time", f"2026-02-0{day + 1}T08:00:00", "--db", dbfile])
             assert r.code == 0, r.stderr
     trends = {}

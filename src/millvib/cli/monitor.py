@@ -15,9 +15,11 @@ from millvib.cli.analyze import (
     BandOption,
     ColumnOption,
     FsOption,
+    MaxSamplesOption,
     QuantityOption,
     ScaleOption,
     SpeedOption,
+    UnitsOption,
 )
 from millvib.cli.app import app, emit_json, err_console, out, progress_display
 from millvib.cli.commands import JsonOption
@@ -56,8 +58,10 @@ def ingest(
     speed: SpeedOption = None,
     column: ColumnOption = None,
     fs: FsOption = None,
-    scale: ScaleOption = 1.0,
+    scale: ScaleOption = None,
+    units: UnitsOption = None,
     quantity: QuantityOption = None,
+    max_samples: MaxSamplesOption = None,
     band: BandOption = None,
     config: Annotated[Path | None, typer.Option(
         "--config", "-c", help="TOML config: the bearing and mill (default: the paper's).")
@@ -110,7 +114,8 @@ def ingest(
 
         params, _ = load(config)
         bearing, mill = dataclasses.asdict(params.bearing), dataclasses.asdict(params.mill)
-    options = ing.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale,
+    options = ing.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale, units=units,
+                          max_samples=max_samples,
                           quantity=quantity, band=band, bearing=bearing, mill=mill, size=size,
                           size_budget=budget, time=when,
                           names={**FLAG_NAMES, "budget": "--budget"})

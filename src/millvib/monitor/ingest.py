@@ -115,7 +115,9 @@ class Options:
     speed_rpm: float | None = None
     column: str | None = None
     fs_hz: float | None = None
-    scale: float = 1.0
+    scale: float | None = None
+    units: str | None = None
+    max_samples: float | None = None
     quantity: str | None = None
     band: tuple[float, float] | None = None
     bearing: dict[str, Any] | None = None
@@ -164,7 +166,8 @@ def analyse_file(path: str, options: Options) -> dict[str, Any]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         rec = read_recording(p, column=options.column, fs_hz=options.fs_hz,
-                             scale=options.scale)
+                             scale=options.scale, units=options.units,
+                             quantity=options.quantity, max_samples=options.max_samples)
         result = analyze_recording(rec, options.speed_rpm, bearing=bearing, mill=mill,
                                    quantity=options.quantity, band=options.band,
                                    names=options.names or None)

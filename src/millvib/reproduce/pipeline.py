@@ -73,21 +73,27 @@ class Reproducer:
 
     def __init__(self, out_dir: Path, profile: Profile, backend: str = "fast",
                  notify: Notify | None = None, progress: ProgressFactory | None = None,
-                 base: Parameters | None = None) -> None:
+                 base: Parameters | None = None, settings: SolverSettings | None = None,
+                 draw: bool = True) -> None:
         self.out = Path(out_dir)
         self.profile = profile
         self.notify = notify or (lambda message: None)
         self.progress = progress
+        #: whether the steps draw and save their figures (the f2 study runs them without)
+        self.draw = draw
         base = Parameters() if base is None else base
-        settings = SolverSettings(backend=backend)  # type: ignore[arg-type]
+        if settings is None:
+            settings = SolverSettings(backend=backend)  # type: ignore[arg-type]
         self.r = Reproduction(out_dir=self.out, profile=profile, base=base, settings=settings)
         (self.out / "data").mkdir(parents=True, exist_ok=True)
         (self.out / "figures").mkdir(parents=True, exist_ok=True)
 
     # -- helpers ----------------------------------------------------------------------
 
-    def _save(self, fig: Any, name: str, caption: str) -> None:
-        save_figure(fig, self.out / "figures" / name)
+    def _save(self, make: Callable[[], Any], name: str, caption: str) -> None:
+        if not self.draw:
+            return
+        save_figure(make(), self.out / "figures" / name)
         self.r.figures.append((f"figures/{name}", caption))
 
     def _run(self, key: str, params: Parameters) -> SimulationResult:
@@ -131,8 +137,8 @@ class Reproducer:
 
     def fig02(self) -> None:
         c = release_curve(self.r.base.bearing, width_mm=2.0, speed_rpm=3.0)
-        self._save(plot_release(c.time_s, c.release_mm, c.sine_mm, c.width_mm, c.speed_rpm),
-                   "fig02_release.png",
+        self._save(lambda: plot_release(c.time_s, c.release_mm, c.sine_mm, c.width_mm,
+                                        c.speed_rpm), "fig02_release.png",
                    "Fig. 2: deformation release over the outer pit (b = 2 mm, n = 3 r/min)")
 
     def single_runs(self) -> None:
@@ -145,8 +151,8 @@ class Reproducer:
             self.notify(f"{key}: {preset} at {speed:g} r/min")
             params = self.r.base.with_fault(CompoundFault.preset(preset)).with_speed(speed)
             result = self._run(key, params)
-            self._save(result.plot(max_frequency_hz=1000.0), f"{key}_{preset}_{speed:g}rpm.png",
-                       caption)
+            self._save(lambda: result.plot(max_frequency_hz=1000.0),  # noqa: B023 (called now)
+                       f"{key}_{preset}_{speed:g}rpm.png", caption)
 
     def waterfalls(self) -> None:
         lines = reference_lines(self.r.base)
@@ -159,16 +165,17 @@ class Reproducer:
             self.notify(f"{key}: waterfall {preset}, {len(speeds)} speeds")
             ds = self._sweep(f"waterfall_{preset}", self._spec(
                 base, {"speed_rpm": speeds}, kind="waterfall"))
-            fig = plot_waterfall(ds, lines["slopes_hz_per_rpm"], lines["natural_frequencies_hz"])
             caption = (f"Fig. {int(key[3:])}: waterfall, {preset} (outer {fault.outer_width_mm:g}"
                        f" mm, S = {fault.inner_area_mm2 / np.pi:g} pi mm^2)")
-            self._save(fig, f"{key}_waterfall_{preset}.png", caption)
+            self._save(lambda: plot_waterfall(ds, lines["slopes_hz_per_rpm"],  # noqa: B023
+                                              lines["natural_frequencies_hz"]),
+                       f"{key}_waterfall_{preset}.png", caption)
 
     def indicators(self) -> None:
         faults = [CompoundFault.preset(f"de{i}") for i in range(1, 7)]
         base = self.r.base.with_speed(100.0)
         ds = self._sweep("indicators", self._indicator_spec(base, faults))
-        self._save(plot_indicators(ds), "fig20_indicators.png",
+        self._save(lambda: plot_indicators(ds), "fig20_indicators.png",
                    "Fig. 20: acceleration indicators against severity (100 r/min)")
 
     def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
@@ -188,7 +195,7 @@ class Reproducer:
                          WATERFALL_MAX_HZ, kind="design", duration_s=settle + 1.2,
                          settle_s=settle)
         ds = self._sweep("design", spec)
-        self._save(plot_design(ds), "fig21_design.png",
+        self._save(lambda: plot_design(ds), "fig21_design.png",
                    "Fig. 21: x2 peak-to-peak over roller count and contact angle (de1, 100 r/min)")
 
     def preloads(self) -> None:
@@ -204,7 +211,7 @@ class Reproducer:
             de3 = base.with_fault(CompoundFault.preset("de3"))
             self._sweep(f"preload_{tag}_de3", self._spec(
                 de3, {"speed_rpm": crossing_speeds(de3)}, kind="waterfall"))
-        self._save(plot_preload(self.preload_table()), "preload_sensitivity.png",
+        self._save(lambda: plot_preload(self.preload_table()), "preload_sensitivity.png",
                    "Preload sensitivity: Fig. 20 indicators for several (y0, z0)")
 
     def preload_table(self) -> list[tuple[float, float, xr.Dataset]]:

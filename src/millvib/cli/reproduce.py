@@ -45,6 +45,11 @@ def reproduce(
     budget: Annotated[int | None, typer.Option(
         "--calibration-budget", help="Candidates the calibration evaluates in all (default: "
         "the profile's: 176, with --quick 96).")] = None,
+    f2_study: Annotated[bool, typer.Option(
+        "--f2-study", help="Also measure which single input or reading of Table 1, eqs. (9), "
+        "(21), the time step or the plotted spectrum brings the f2/f1 resonance ratios of "
+        "Figs. 11-19 to the paper's (about 1 minute with --quick) and add an f2 study "
+        "section.")] = False,
 ) -> None:
     """Regenerate the paper's Figs. 2, 5-21 and a report with one row per claim."""
     if backend not in ("fast", "reference"):
@@ -76,7 +81,8 @@ def reproduce(
         with one_line_warnings():
             rep, md, page = run_reproduction(out_dir, quick=quick, backend=backend,
                                              notify=display.note, progress=progress,
-                                             calibrate=calibrate, calibration_budget=budget)
+                                             calibrate=calibrate, calibration_budget=budget,
+                                             f2=f2_study)
     if json:
         summary: dict[str, object] = {
             "report_md": str(md), "report_html": str(page), "figures": len(rep.figures),
@@ -87,6 +93,12 @@ def reproduce(
         }
         if rep.calibration is not None:
             summary["calibration"] = calibration_summary(rep.calibration)
+        if rep.f2_study is not None:
+            summary["f2_study"] = [
+                {"change": r.name, "f1_hz": r.f1_hz, "f2_hz": r.f2_hz,
+                 "ratios": dict(zip(("fig11", "fig16", "fig19"), r.ratios, strict=True)),
+                 "agree": r.agree, "judged": r.judged, "full_agree": r.full_agree,
+                 "full_claims": r.full_claims} for r in rep.f2_study.rows]
         emit_json(summary)
         return
     out.print(f"wrote {md} and {page} ({len(rep.figures)} figures) in "

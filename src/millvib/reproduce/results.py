@@ -82,3 +82,5 @@ class Reproduction:
     #: the calibration's result (:class:`millvib.reproduce.calibrate.CalibrationResult`),
     #: None unless it ran
     calibration: Any = None
+    #: the f2 study (:class:`millvib.reproduce.f2_study.F2Study`), None unless it ran
+    f2_study: Any = None

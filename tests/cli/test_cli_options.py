@@ -130,10 +130,10 @@ def test_reproduce_json(tmp_path, monkeypatch, capsys):
     claims = [SimpleNamespace(verdict=v) for v in ("agree", "agree", "partly", "differ")]
 
     def fake(out_dir, quick, backend, notify, progress, calibrate=False,
-             calibration_budget=None):
-        assert (calibrate, calibration_budget) == (False, None)
+             calibration_budget=None, f2=False):
+        assert (calibrate, calibration_budget, f2) == (False, None, False)
         return (SimpleNamespace(figures=[("a.png", "a")] * 3, timings={"total": 2.0},
-                                claims=claims, calibration=None),
+                                claims=claims, calibration=None, f2_study=None),
                 out_dir / "report.md", out_dir / "report.html")
 
     monkeypatch.setattr(pipeline, "reproduce", fake)
@@ -141,7 +141,7 @@ def test_reproduce_json(tmp_path, monkeypatch, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["verdicts"] == {"agree": 2, "partly": 1, "differ": 1}
     assert data["claims"] == 4 and data["figures"] == 3 and data["profile"] == "quick"
-    assert "calibration" not in data
+    assert "calibration" not in data and "f2_study" not in data
 
 
 # --------------------------------------------------------------------------- --severity

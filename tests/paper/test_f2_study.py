@@ -142,7 +142,7 @@ def test_section_renders_the_rows_and_names_the_change_that_reaches_the_paper() 
     rows = (_row("defaults", "-", (2.31, 2.5, 2.25), full_agree=16, full_claims=54),
             _row("c2 x2", "damping", (1.23, 1.33, 1.2)),
             _row("fixed step 0.5 ms", "time step", (0.778, 0.823, 0.732), full_agree=15,
-                 full_claims=54),
+                 full_claims=54, gained=("fig19-f2",), lost=("fig14-inner", "fig20-rms")),
             _row("line peak-to-peak 2A", "reading", (2.31, 2.5, 2.25), full_agree=12,
                  full_claims=54))
     study = fs.F2Study(rows, wall_s=42.0, table_ratio=2.3)
@@ -155,6 +155,8 @@ def test_section_renders_the_rows_and_names_the_change_that_reaches_the_paper() 
     text = fs.findings(study)
     assert text.startswith("Single changes that bring the Fig. 11 ratio within 25 % of the "
                            "paper's: fixed step 0.5 ms (Fig. 11 0.78")
+    assert "15 of 54 of the report's claims agree; newly agree: fig19-f2; no longer agree: " \
+           "fig14-inner, fig20-rms)" in text
     assert "c2 x2" not in text and "16 of 54 agree" in text
     assert "line peak-to-peak 2A: 12 of 54" in text
     page = render_html("t", "i", [], [], sections=[section])
@@ -184,5 +186,33 @@ def test_default_variants_cover_the_inputs_the_issue_names() -> None:
     for key in ("c1", "c2", "c3", "k1", "k2", "k3", "m1", "m2", "m3"):
         assert f"{key} x0.5" in names and f"{key} x2" in names
     assert {"contact coefficient x0.5", "2 rows", "16 rows", "fixed step 0.5 ms",
-            "x2 relative to x1", "x2 relative to x3", "line peak-to-peak 2A"} <= set(names)
+            "x2 relative to x1", "x2 relative to x3", "line peak-to-peak 2A",
+            "fixed step 0.5 ms and z0 0.007 mm"} <= set(names)
     assert "8 rows" not in names and names[0] == "defaults"
+
+
+def test_cli_flag_runs_the_study_and_summarises_it(tmp_path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``reproduce --f2-study --json`` (the pipeline replaced by a stand-in)."""
+    import json
+    from types import SimpleNamespace
+
+    import millvib.reproduce.pipeline as pipeline
+    from millvib.cli import main
+
+    study = fs.F2Study((_row("defaults", "-", (2.31, 2.5, float("nan")), full_agree=16,
+                             full_claims=54),), wall_s=1.0)
+
+    def fake(out_dir, quick, backend, notify, progress, calibrate=False,  # type: ignore[no-untyped-def]
+             calibration_budget=None, f2=False):
+        assert f2 is True
+        return (SimpleNamespace(figures=[], timings={"total": 2.0}, claims=[],
+                                calibration=None, f2_study=study),
+                out_dir / "report.md", out_dir / "report.html")
+
+    monkeypatch.setattr(pipeline, "reproduce", fake)
+    assert main(["reproduce", "--quick", "--f2-study", "--out", str(tmp_path / "q"),
+                 "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["f2_study"]
+    assert rows == [{"change": "defaults", "f1_hz": 122.7, "f2_hz": 388.2,
+                     "ratios": {"fig11": 2.31, "fig16": 2.5, "fig19": None}, "agree": 3,
+                     "judged": 27, "full_agree": 16, "full_claims": 54}]

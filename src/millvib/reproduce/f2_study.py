@@ -6,7 +6,8 @@ ratio of 0.77), of Fig. 16 (de3, BPFO: 0.73) and of Fig. 19 (de6, BPFO: 0.73). A
 scales both alike (the calibration's z0 line leaves the ratios where they are), so the study
 changes, one at a time, what could move them: each damping, stiffness and mass of Table 1
 (x0.5 and x2), the contact coefficient of eq. (9) (x0.5, x2), the row factor of eq. (21)
-(2, 4, 16 rows for the printed 8), a fixed time step (the paper names none), and the readings
+(2, 4, 16 rows for the printed 8), a fixed time step (the paper names none; the coarsest also
+together with the calibration's z0), and the readings
 of what the waterfalls plot: x2 relative to x1 or x3, and a line's peak-to-peak, RMS or
 two-sided amplitude instead of its peak amplitude. No default changes.
 
@@ -72,6 +73,9 @@ SCALINGS = (("line peak-to-peak 2A", 2.0), ("line RMS A/sqrt(2)", 1.0 / math.sqr
             ("two-sided spectrum A/2", 0.5))
 #: Readings of the plotted displacement: the work roll relative to the back-up roll or chock.
 SIGNALS = ("x2", "x2-x1", "x2-x3")
+#: The z0 [mm] at which the calibration's z0 line brings the amplitudes nearest the paper's
+#: (docs/theory.md, calibration): the coarsest fixed step is also tried together with it.
+COMBINED_Z0_MM = 0.007
 #: At most this many variants are reproduced in full (the closest Fig. 11 ratios first).
 MAX_FULL = 3
 
@@ -123,6 +127,11 @@ def default_variants(base: Parameters, settings: SolverSettings) -> list[Variant
     out += [bearing(f"{r} rows", "rows", rows=r) for r in ROWS if r != base.bearing.rows]
     out += [Variant(f"fixed step {dt * 1e3:g} ms", "time step", base,
                     dataclasses.replace(settings, dt_s=dt)) for dt in FIXED_STEPS_S]
+    dt = max(FIXED_STEPS_S)
+    op = dataclasses.replace(base.operation, preload_z0_mm=COMBINED_Z0_MM)
+    out.append(Variant(f"fixed step {dt * 1e3:g} ms and z0 {COMBINED_Z0_MM:g} mm", "combined",
+                       dataclasses.replace(base, operation=op),
+                       dataclasses.replace(settings, dt_s=dt)))
     out += [Variant(f"x2 relative to {s[-2:]}", "reading", base, settings, signal=s)
             for s in SIGNALS[1:]]
     out += [Variant(name, "reading", base, settings, scale=f) for name, f in SCALINGS]
@@ -146,6 +155,8 @@ class StudyRow:
     misfit: float  #: rms ln(model / paper) over the printed amplitudes
     full_agree: int | None = None  #: of the report's claims, where reproduced in full
     full_claims: int | None = None
+    gained: tuple[str, ...] = ()  #: claims that agree there but not at the defaults
+    lost: tuple[str, ...] = ()  #: claims that agree at the defaults but not there
     note: str = ""  #: why a measurement is missing
 
     def within(self, k: int = 0) -> bool:
@@ -352,6 +363,8 @@ def f2_study(rep: Reproduction, variants: Sequence[Variant] | None = None,
                    if not v.relative and v.scale == 1.0 and v.group != "-" and r.within(0)),
                   key=lambda i: abs(math.log(measured[i].ratios[0] / p11)))[:max_full]
     full = set(near) | {i for i, v in enumerate(vs) if v.scale != 1.0 and not v.relative}
+    keys = [c.key for c in rep.claims]
+    agree0 = {c.key for c in rep.claims if c.verdict == "agree"}
     rows = []
     for i, (v, row) in enumerate(zip(vs, measured, strict=True)):
         claims: list[Claim] | None = None
@@ -363,8 +376,11 @@ def f2_study(rep: Reproduction, variants: Sequence[Variant] | None = None,
             claims = full_claims(v, rep, rep.out_dir / "data" / "f2_study" / slug(v.name),
                                  notify)
         if claims is not None:
+            now = {c.key for c in claims if c.verdict == "agree"}
             row = dataclasses.replace(row, full_agree=sum(c.verdict == "agree" for c in claims),
-                                      full_claims=len(claims))
+                                      full_claims=len(claims),
+                                      gained=tuple(k for k in keys if k in now - agree0),
+                                      lost=tuple(k for k in keys if k in agree0 - now))
         rows.append(row)
     return F2Study(tuple(rows), time.perf_counter() - start, table_ratio(rep.claims),
                    profile.name)
@@ -419,7 +435,8 @@ def f2_section(study: F2Study, base: Parameters | None = None) -> Section:
         "time, within what its text allows (each damping, stiffness and mass of Table 1 "
         f"x{' and x'.join(f'{f:g}' for f in FACTORS)}; the contact coefficient of eq. (9) "
         f"likewise; {', '.join(str(r) for r in ROWS)} roller rows for the printed 8 of eq. "
-        "(21); a fixed RK4 step, the paper naming none), and reads what the waterfalls plot "
+        "(21); a fixed RK4 step, the paper naming none; the coarsest step also together with "
+        f"the calibration's z0 = {COMBINED_Z0_MM:g} mm), and reads what the waterfalls plot "
         "in other ways (x2 relative to x1 or x3; a line's peak-to-peak, RMS or two-sided "
         "amplitude). Each variant is run and measured as a calibration candidate "
         f"({study.profile} profile: the series in4, in6, de1, de3, de6 at the crossings "
@@ -449,8 +466,8 @@ def findings(study: F2Study, base: Parameters | None = None) -> str:
     base = Parameters() if base is None else base
     d, rest = study.rows[0], study.rows[1:]
     p11 = paper_ratio(*RATIOS[0][1:])
-    hits = [r for r in rest if r.within(0)]
-    finite = [r for r in rest if math.isfinite(r.ratios[0])]
+    hits = [r for r in rest if r.within(0) and r.group != "combined"]
+    finite = [r for r in rest if math.isfinite(r.ratios[0]) and r.group != "combined"]
     if not hits:
         best = min(finite, key=lambda r: abs(math.log(r.ratios[0] / p11)), default=None)
         text = ("No single change or reading brings the Fig. 11 ratio within 25 % of the "
@@ -463,13 +480,20 @@ def findings(study: F2Study, base: Parameters | None = None) -> str:
                                 zip(RATIOS, r.ratios, strict=True))
             parts.append(f"{r.name} ({both}; {r.agree} of {r.judged} claims on the "
                          f"calibration runs, {_count(r.full_agree, r.full_claims)} of the "
-                         "report's claims agree)")
+                         "report's claims agree" + _changes(r) + ")")
         text = ("Single changes that bring the Fig. 11 ratio within 25 % of the paper's: "
                 + "; ".join(parts) + f". At the defaults {d.agree} of {d.judged} and "
                 f"{_count(d.full_agree, d.full_claims)} agree.")
         steps = [r for r in hits if r.group == "time step"]
         if steps:
             text += " " + _rk4_note(base, steps[0].name)
+    for r in (r for r in rest if r.group == "combined"):
+        text += (f" Together, {r.name} (the amplitude scale the calibration fits) gives "
+                 + " and ".join(f"{fig} {q:.2f}" for (fig, _, _), q in
+                                zip(RATIOS, r.ratios, strict=True))
+                 + f", a misfit of {r.misfit:.2f} (defaults {d.misfit:.2f}), {r.agree} of "
+                 f"{r.judged} claims on the calibration runs and "
+                 f"{_count(r.full_agree, r.full_claims)} of the report's" + _changes(r) + ".")
     scalings = [r for r in rest if r.group == "reading" and r.name in dict(SCALINGS)]
     if scalings:
         text += (" A uniform scaling of the spectrum leaves every ratio where it is and "
@@ -477,6 +501,15 @@ def findings(study: F2Study, base: Parameters | None = None) -> str:
                  + ", ".join(f"{r.name}: {_count(r.full_agree, r.full_claims)}"
                              for r in scalings) + ").")
     return text
+
+
+def _changes(r: StudyRow) -> str:
+    if r.full_agree is None:
+        return ""
+    if not r.gained and not r.lost:
+        return ", the same claims as at the defaults"
+    return "".join(f"; {what} {', '.join(keys)}" for what, keys in
+                   (("newly agree:", r.gained), ("no longer agree:", r.lost)) if keys)
 
 
 def _rk4_note(base: Parameters, name: str) -> str:

@@ -18,4 +18,7 @@ Modules, from the bottom up (each imports only those above it):
   :func:`~millvib.reproduce.claims.evaluate_claims`, which iterates over the table of claims,
   measures each on a reproduction and judges it.
 - ``pipeline``: runs the simulations and sweeps, draws the figures, and writes the report.
+- ``f2_study`` (on demand, ``reproduce --f2-study``): one input or reading of the plotted
+  spectrum changed at a time, against the paper's f2/f1 resonance ratios of Figs. 11-19, and
+  the claims that then agree.
 """

@@ -243,12 +243,13 @@ def signal_sweeps(specs: Mapping[str, SweepSpec], signals: Sequence[str] = SIGNA
             w = slice(rp.n_settle, rp.n_settle + rp.n_window)
             x = states[w, :3]
             _, a2, _ = model.accelerations(x.T, states[w, 3:].T, force[w], c)
+            ind = indicators(a2)
             for s in signals:
                 sig = x[:, 1] - (x[:, 0] if s == "x2-x1" else x[:, 2] if s == "x2-x3" else 0.0)
                 f, amp = amplitude_spectrum(sig, rp.dt_s, plan.request_max_hz)
                 r = PointResult(frequency_hz=f, amplitude=amp, x2_mean_m=float(np.mean(sig)),
                                 x2_p2p_m=float(np.max(sig) - np.min(sig)),
-                                indicators=indicators(a2), dt_s=rp.dt_s, n_steps=rp.n_steps)
+                                indicators=ind, dt_s=rp.dt_s, n_steps=rp.n_steps)
                 done[s].append(conform(r, plan, i))
         for s in signals:
             out[s][name] = assemble(plan, done[s])
@@ -290,7 +291,8 @@ def measure_variants(variants: Sequence[Variant],
         need = sorted({variants[i].signal for i in idx}
                       - ({"x2"} if plain_ctx is not None else set()), key=SIGNALS.index)
         try:
-            read = signal_sweeps(cr.candidate_specs(cand, v0.settings, profile), need)
+            read = (signal_sweeps(cr.candidate_specs(cand, v0.settings, profile), need)
+                    if need else {})
         except IntegrationError:
             for i in idx:
                 out[i] = (row_of(variants[i], None), None)

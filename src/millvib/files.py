@@ -16,7 +16,7 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -44,6 +44,87 @@ def fsync_tree(root: Path) -> None:
             finally:
                 os.close(fd)
         fsync_dir(Path(here))
+
+
+def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
+    """Whether ``a`` and ``b`` name the same file or folder: the same inode where both exist
+    (so a symlink or a hard link to the other counts), else the same resolved path."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def refuse_input_as_output(target: str | os.PathLike[str], option: str,
+                           inputs: Mapping[str, str | os.PathLike[str] | None]) -> None:
+    """Refuse to write ``target`` (given as ``option``) when it is one of ``inputs`` (what
+    the user named -> path; ``None`` entries are skipped) by path, symlink or hard link: an
+    output never replaces a command's input."""
+    for name, path in inputs.items():
+        if path is not None and same_file(target, path):
+            raise MillvibError(f"{option} = {str(target)!r}: the same file as {name} "
+                               f"({str(path)!r}); an output never replaces an input, which is "
+                               "left untouched; choose another name")
+
+
+#: Name of the file in which a folder millvib fills (``reproduce --out DIR``) lists the
+#: files millvib wrote there, one path relative to the folder a line.
+MANIFEST_NAME = ".millvib-written"
+
+
+class FolderManifest:
+    """The files millvib wrote in a folder it fills, kept in :data:`MANIFEST_NAME`: a file
+    there that millvib did not write (a user's ``report.md``) is never overwritten."""
+
+    def __init__(self, folder: str | os.PathLike[str], option: str = "--out",
+                 adopt_if: Callable[[Path], bool] | None = None) -> None:
+        self.folder = Path(folder)
+        self.option = option
+        self.path = self.folder / MANIFEST_NAME
+        self.names: set[str] = set()
+        if self.path.is_file():
+            try:
+                text = self.path.read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as exc:
+                raise MillvibError(f"{option} = {str(self.folder)!r}: its list of the files "
+                                   f"millvib wrote ({MANIFEST_NAME}) cannot be read ({exc}); "
+                                   "choose another folder") from None
+            self.names = {line for line in text.splitlines() if line.strip()}
+        self._adopt = adopt_if
+
+    def _key(self, path: str | os.PathLike[str]) -> str:
+        p = Path(path)
+        return (p.relative_to(self.folder) if p.is_relative_to(self.folder) else p).as_posix()
+
+    def owns(self, path: str | os.PathLike[str]) -> bool:
+        """Whether millvib may write ``path`` (relative to the folder, or inside it): it does
+        not exist, or millvib wrote it (listed, or recognised by ``adopt_if`` in a folder an
+        earlier millvib filled without a list)."""
+        target = self.folder / self._key(path)
+        if not (target.exists() or target.is_symlink()):
+            return True
+        if self._key(path) in self.names:
+            return not target.is_symlink()
+        return self._adopt is not None and not self.path.exists() and self._adopt(target)
+
+    def check(self, paths: list[str | os.PathLike[str]]) -> None:
+        """Refuse, naming the first, when any of ``paths`` exists and millvib did not write it."""
+        for path in paths:
+            if not self.owns(path):
+                target = self.folder / self._key(path)
+                raise MillvibError(f"{self.option} = {str(self.folder)!r}: {str(target)!r} "
+                                   "exists and millvib did not write it; it is left "
+                                   "untouched; choose another folder or move it away")
+
+    def record(self, path: str | os.PathLike[str]) -> None:
+        """Add ``path`` to the list (written atomically before the file itself is)."""
+        key = self._key(path)
+        if key in self.names and self.path.exists():
+            return
+        self.names.add(key)
+        text = "".join(f"{n}\n" for n in sorted(self.names))
+        with atomic_path(self.path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
 
 
 def _parent(path: Path) -> Path:

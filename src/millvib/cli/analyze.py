@@ -74,8 +74,9 @@ def analyze(
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
     from millvib.diagnosis.signals import read_recording
 
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
+    inputs = {"the recording": signal, "--config": config}
+    check_writable(out_file, "--out", inputs=inputs)
+    check_writable(plot, "--plot", figure=True, inputs={**inputs, "--out": out_file})
     if speed_column is not None or tacho_column is not None:
         _check_runup_flags(speed, speed_column, tacho_column, pulses_per_rev)
     elif pulses_per_rev != 1:

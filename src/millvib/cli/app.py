@@ -261,11 +261,16 @@ def one_line_warnings() -> Iterator[None]:
         err_console.print(f"warning: {w.message}")
 
 
-def check_writable(path: Path | None, option: str, figure: bool = False) -> None:
-    """Refuse an unwritable output path, or one of the wrong format, before computing."""
+def check_writable(path: Path | None, option: str, figure: bool = False,
+                   inputs: dict[str, Path | None] | None = None) -> None:
+    """Refuse, before computing, an unwritable output path, one of the wrong format, or one
+    that is any of the command's ``inputs`` (what the user named -> path: the recording, the
+    config, the speed table, another output) by path, symlink or hard link."""
+    from millvib.files import refuse_input_as_output
     from millvib.io import FIGURE_SUFFIXES, SUFFIXES, check_output_path
 
     if path is not None:
+        refuse_input_as_output(path, option, inputs or {})
         check_output_path(path, option, FIGURE_SUFFIXES if figure else SUFFIXES)
 
 

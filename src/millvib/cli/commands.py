@@ -218,10 +218,8 @@ def simulate(
     settings = replace(settings, {"dt_s": "--dt", "duration_s": "--duration",
                                   "settle_s": "--settle", "backend": "--backend"},
                        dt_s=dt, duration_s=duration, settle_s=settle, backend=backend)
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
-    if plot is not None and out_file is not None and plot.resolve() == out_file.resolve():
-        raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
+    check_writable(out_file, "--out", inputs={"--config": config})
+    check_writable(plot, "--plot", figure=True, inputs={"--config": config, "--out": out_file})
     with one_line_warnings():
         if verbosity() > 0:
             from millvib.simulate import plan_run
@@ -293,7 +291,7 @@ def plot_file(
     from millvib.io import read_dataset, save_figure
     from millvib.plotting.dataset import dataset_kind, figure_of_dataset
 
-    check_writable(figure, flag, figure=True)
+    check_writable(figure, flag, figure=True, inputs={"the result file": file})
     ds = read_dataset(file)
     try:
         kind = dataset_kind(ds)

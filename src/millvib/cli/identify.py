@@ -74,8 +74,9 @@ def identify(
     from millvib.diagnosis.signals import read_recording
     from millvib.identify import identify as fit
 
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
+    inputs = {"the recording": signal, "--config": config}
+    check_writable(out_file, "--out", inputs=inputs)
+    check_writable(plot, "--plot", figure=True, inputs={**inputs, "--out": out_file})
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
     rng = parse_bounds(bounds)

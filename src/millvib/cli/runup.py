@@ -89,8 +89,9 @@ def runup(
     params = replace(params, {}, fault=fault)
     settings = replace(settings, {"dt_s": "--dt", "backend": "--backend"}, dt_s=dt,
                        backend=backend)
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
+    inputs = {"--speed-table": speed_table, "--config": config}
+    check_writable(out_file, "--out", inputs=inputs)
+    check_writable(plot, "--plot", figure=True, inputs={**inputs, "--out": out_file})
     with one_line_warnings():
         with Progress(TextColumn("simulating"), BarColumn(),
                       TextColumn("{task.completed:.2f} of {task.total:.2f} s"),

@@ -156,9 +156,7 @@ def _check_paths(out_file: Path, plot: Path | None) -> None:
         raise MillvibError(f"--out = {str(out_file)!r}: {str(parts)!r} (where finished runs "
                            "are kept) exists and is not a folder")
     if plot is not None:
-        check_writable(plot, "--plot", figure=True)
-        if plot.resolve() == out_file.resolve():
-            raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
+        check_writable(plot, "--plot", figure=True, inputs={"--out": out_file})
 
 
 def _positive_int(value: int | None, flag: str) -> None:

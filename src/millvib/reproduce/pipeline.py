@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from millvib.analysis.resonance import resonance_speeds
+from millvib.files import FolderManifest
 from millvib.io import read_dataset, save_figure
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.plotting.design import plot_design
@@ -68,6 +69,30 @@ Notify = Callable[[str], None]
 ProgressFactory = Callable[[str], Callable[["SweepProgress"], None]]
 
 
+#: The report files a reproduction writes at the top of its folder.
+REPORT_FILES = ("report.md", "report.html")
+#: First line of the report millvib writes (how a folder an earlier version filled without a
+#: manifest is recognised).
+REPORT_TITLE = "millvib reproduction of Hou et al. (2022)"
+
+
+def reproduction_manifest(out_dir: Path) -> FolderManifest:
+    """The list of files millvib wrote in a reproduction folder: a file there that millvib
+    did not write (a user's ``report.md``, a figure of theirs in ``figures/``) is refused
+    before any work, never overwritten. A folder an earlier millvib filled without the list
+    is recognised by its ``report.md``'s title."""
+    report = out_dir / "report.md"
+
+    def earlier_millvib(_: Path) -> bool:
+        try:
+            with open(report, encoding="utf-8") as fh:
+                return fh.readline().strip() == f"# {REPORT_TITLE}"
+        except (OSError, UnicodeDecodeError):
+            return False
+
+    return FolderManifest(out_dir, "--out", adopt_if=earlier_millvib)
+
+
 class Reproducer:
     """Runs the reproduction step by step; see :func:`reproduce`."""
 
@@ -81,12 +106,18 @@ class Reproducer:
         base = Parameters() if base is None else base
         settings = SolverSettings(backend=backend)  # type: ignore[arg-type]
         self.r = Reproduction(out_dir=self.out, profile=profile, base=base, settings=settings)
+        self.manifest = reproduction_manifest(self.out)
+        figures = self.out / "figures"
+        self.manifest.check([*REPORT_FILES, *(sorted(figures.iterdir()) if figures.is_dir()
+                                              else [])])
         (self.out / "data").mkdir(parents=True, exist_ok=True)
-        (self.out / "figures").mkdir(parents=True, exist_ok=True)
+        figures.mkdir(parents=True, exist_ok=True)
 
     # -- helpers ----------------------------------------------------------------------
 
     def _save(self, fig: Any, name: str, caption: str) -> None:
+        self.manifest.check([f"figures/{name}"])
+        self.manifest.record(f"figures/{name}")
         save_figure(fig, self.out / "figures" / name)
         self.r.figures.append((f"figures/{name}", caption))
 
@@ -269,7 +300,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     figures = [FigureEntry(path, caption) for path, caption in rep.r.figures]
     recorded = {**flat_parameters(profile, "profile"), **flat_parameters(rep.r.base),
                 **flat_parameters(rep.r.settings, "settings")}
-    md, page = write_report(rep.out, "millvib reproduction of Hou et al. (2022)", intro,
+    rep.manifest.check(list(REPORT_FILES))
+    for name in REPORT_FILES:
+        rep.manifest.record(name)
+    md, page = write_report(rep.out, REPORT_TITLE, intro,
                             claims, figures, version=__version__, parameters=recorded,
                             sections=sections)
     rep.r.timings["total"] = elapsed

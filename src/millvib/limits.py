@@ -52,15 +52,30 @@ def format_bytes(n: float) -> str:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+#: Bytes a run-up holds per sample at its peak: the stored time series and the analyses made
+#: from them (the shaft-angle resampling, the order spectra, the file's variables), counted
+#: as twice a steady run's. Measured (peak resident memory of ``run_up`` then
+#: ``to_xarray``, de3 ramps 600-1800 r/min): 386 MB at 0.54 M samples, 520 MB at 1.53 M,
+#: i.e. 140 bytes a sample beyond a fixed 310 MB.
+RUNUP_BYTES_PER_SAMPLE = 2.0 * BYTES_PER_SAMPLE
+#: What the messages of :func:`check_run` advise by default (the Python arguments).
+RUN_ADVICE = "choose a larger dt_s, a shorter duration_s or a lower speed_rpm, or raise"
+
+
 def check_run(n_steps: int, dt_s: float, duration_s: float, max_steps: int,
-              max_memory_mb: float) -> RunEstimate:
+              max_memory_mb: float, advice: str = RUN_ADVICE,
+              bytes_per_sample: float = BYTES_PER_SAMPLE, what_run: str = "the run"
+              ) -> RunEstimate:
     """Refuse a run of ``n_steps`` steps of ``dt_s`` [s] (``duration_s`` [s] in all) beyond
-    ``max_steps`` or ``max_memory_mb`` [MiB]; returns the estimate otherwise."""
-    est = estimate(n_steps)
-    what = (f"the run needs {est.n_steps:.3g} RK4 steps (dt_s = {dt_s:.3g} s over "
-            f"duration_s = {duration_s:.3g} s) and about {format_bytes(est.memory_bytes)} for its "
-            "time series")
-    advice = "choose a larger dt_s, a shorter duration_s or a lower speed_rpm, or raise"
+    ``max_steps`` or ``max_memory_mb`` [MiB]; returns the estimate otherwise. ``advice``
+    (ending in "raise") names what the caller can change: the Python arguments by default,
+    a command's flags in a command."""
+    est = RunEstimate(n_steps=int(n_steps),
+                      memory_bytes=float(n_steps + 1) * float(bytes_per_sample))
+    span = (f"dt_s = {dt_s:.3g} s over duration_s = {duration_s:.3g} s" if what_run == "the run"
+            else f"steps of {dt_s:.3g} s over {duration_s:.3g} s")
+    what = (f"{what_run} needs {est.n_steps:.3g} RK4 steps ({span}) and about "
+            f"{format_bytes(est.memory_bytes)} for its time series")
     if est.n_steps > max_steps:
         raise MillvibError(f"{what}; allowed: max_steps = {max_steps:.3g}; {advice} max_steps")
     if est.memory_mb > max_memory_mb:

@@ -291,6 +291,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
+#: What each command can shrink when memory runs out (its own flags).
+MEMORY_ADVICE = {
+    "simulate": "a shorter --duration or a larger --dt",
+    "runup": "a shorter --ramp-s/--hold-before/--hold-after or --speed-table, a lower top "
+             "speed or a larger --dt",
+    "waterfall": "fewer --speeds, a shorter --duration or a larger --dt",
+    "indicators": "fewer --severities, a shorter --duration or a larger --dt",
+    "design": "fewer --rollers/--angles, a shorter --duration or a larger --dt",
+    "analyze": "a shorter recording (cut the file)",
+    "identify": "a shorter recording (cut the file) or a smaller --budget",
+    "reproduce": "--quick or a smaller --calibration-budget",
+    "plot": "a smaller result file",
+}
+
 #: Exit status after Ctrl-C (128 + SIGINT).
 INTERRUPTED = 130
 
@@ -330,8 +344,9 @@ def _run(argv: Sequence[str] | None) -> int:
         err_console.print(f"error: {name_flags(str(exc))}")
         return 2
     except MemoryError:
-        err_console.print("error: not enough memory for this request; ask for fewer points, "
-                          "a shorter --duration or a larger --dt")
+        command = next((a for a in args if not a.startswith("-")), "")
+        err_console.print("error: not enough memory for this request; ask for less: "
+                          f"{MEMORY_ADVICE.get(command, 'a smaller request')}")
         return 2
     except OSError as exc:
         if isinstance(exc, BrokenPipeError):

@@ -7,16 +7,15 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
 from millvib.cli.app import (
     app,
     check_writable,
     emit_json,
-    err_console,
     one_line_warnings,
     out,
+    progress_display,
     replace,
 )
 from millvib.cli.commands import ConfigOption, JsonOption, fault_from_flags, load
@@ -62,7 +61,8 @@ def runup(
     hold_after: Annotated[float, typer.Option(
         "--hold-after", help="Time at the last speed after the ramp [s].")] = 0.0,
     speed_table: Annotated[Path | None, typer.Option(
-        "--speed-table", help="CSV with columns time_s,speed_rpm (instead of a ramp).")] = None,
+        "--speed-table", help="CSV with columns time_s,speed_rpm (or time_ms; speed_hz) "
+                         "instead of a ramp.")] = None,
     severity: Annotated[str | None, typer.Option(
         "--severity", help="Fault preset: de1..de6, in1..in6 or healthy.")] = None,
     outer_width: Annotated[float | None, typer.Option(
@@ -82,6 +82,7 @@ def runup(
 ) -> None:
     """Simulate a run-up or coast-down from rest and report where the bearing lines peak."""
     from millvib.runup import run_up
+    from millvib.runup.engine import check_runup
 
     profile = _profile(from_rpm, to_rpm, ramp_s, hold_before, hold_after, speed_table)
     params, settings = load(config)
@@ -92,17 +93,14 @@ def runup(
     inputs = {"--speed-table": speed_table, "--config": config}
     check_writable(out_file, "--out", inputs=inputs)
     check_writable(plot, "--plot", figure=True, inputs={**inputs, "--out": out_file})
+    ramp = ("--ramp-s, --hold-before or --hold-after" if speed_table is None
+            else "the times of --speed-table (in s; a table in ms names its column time_ms)")
+    check_runup(params, profile, settings,
+                advice=f"give a shorter run-up ({ramp}), a lower top speed or a larger --dt, "
+                "or raise, in the [run] section of a --config file,")
     with one_line_warnings():
-        with Progress(TextColumn("simulating"), BarColumn(),
-                      TextColumn("{task.completed:.2f} of {task.total:.2f} s"),
-                      TimeElapsedColumn(), TimeRemainingColumn(), console=err_console,
-                      transient=True) as bar:
-            task = bar.add_task("run-up", total=profile.duration_s)
-
-            def progress(done: float, total: float) -> None:
-                bar.update(task, completed=done, total=total)
-
-            result = run_up(params, profile, settings, progress=progress)
+        with progress_display() as display:
+            result = run_up(params, profile, settings, progress=display.task("simulating"))
         summary = result.summary()
         if out_file is not None or plot is not None:
             ds = result.to_xarray()

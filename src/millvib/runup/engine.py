@@ -20,6 +20,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from millvib import limits
+from millvib.errors import MillvibError
 from millvib.integrate import kernels, rk4
 from millvib.mill import model
 from millvib.parameters import Parameters, SolverSettings
@@ -37,6 +39,24 @@ def plan_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettin
     flat = dataclasses.replace(settings, duration_s=profile.duration_s, settle_s=0.0)
     constant = bool(np.all(np.asarray(profile.speed_rpm) == profile.max_rpm))
     return plan_run(top, flat, fixed_step=not constant)
+
+
+#: What a refused run-up advises by default (the Python arguments of :func:`run_up`).
+RUNUP_ADVICE = ("give a shorter profile (its duration), a lower top speed or a larger "
+                "settings.dt_s, or raise")
+
+
+def check_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettings,
+                advice: str = RUNUP_ADVICE) -> RunPlan:
+    """Plan a run-up and refuse it, before anything is integrated, beyond the run limits of
+    ``settings`` (``max_steps``, ``max_memory_mb``, as for :func:`millvib.simulate.simulate`;
+    the memory counted with :data:`millvib.limits.RUNUP_BYTES_PER_SAMPLE`, the run-up's
+    analyses included). ``advice`` names what to change (ending in "raise")."""
+    plan = plan_runup(params, profile, settings)
+    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+                     settings.max_memory_mb, advice=advice,
+                     bytes_per_sample=limits.RUNUP_BYTES_PER_SAMPLE, what_run="the run-up")
+    return plan
 
 
 def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, plan: RunPlan,
@@ -69,16 +89,22 @@ def run_up(params: Parameters | None, profile: SpeedProfile,
     """
     params = Parameters() if params is None else params
     settings = SolverSettings() if settings is None else settings
-    plan = plan_runup(params, profile, settings)
+    plan = check_runup(params, profile, settings)
     c = model.prepare(params.with_speed(float(profile.speed_rpm[0])))
     schedule = profile.schedule(params.bearing)
     total = plan.duration_s
     cb = None if progress is None else (lambda k: progress(k * plan.dt_s, total))
     start = _time.perf_counter()
-    if settings.backend == "reference":
-        states, force = integrate_reference(c, schedule, plan, cb)
-    else:
-        states, force = kernels.integrate_one(c, plan, schedule, progress=cb)
+    try:
+        if settings.backend == "reference":
+            states, force = integrate_reference(c, schedule, plan, cb)
+        else:
+            states, force = kernels.integrate_one(c, plan, schedule, progress=cb)
+    except MemoryError:
+        raise MillvibError(f"the run-up ({plan.n_steps:.3g} steps of {plan.dt_s:.3g} s) does "
+                           "not fit in memory; give a shorter profile, a lower top speed or a larger "
+                           "settings.dt_s (settings.max_memory_mb is the limit checked before "
+                           "starting)") from None
     elapsed = _time.perf_counter() - start
     if progress is not None:
         progress(total, total)

@@ -22,6 +22,34 @@ from millvib.parameters import BearingGeometry
 
 Array = NDArray[np.float64]
 
+#: Time columns a speed table may have, with their factor to seconds.
+TIME_UNITS = {"time_s": 1.0, "time_ms": 1e-3}
+#: Speed columns a speed table may have, with their factor to r/min.
+SPEED_UNITS = {"speed_rpm": 1.0, "speed_hz": 60.0, "speed_rps": 60.0}
+#: Fewest roll revolutions a speed table must give (as a recording to ``analyze``).
+MIN_TABLE_REVOLUTIONS = 5.0
+
+
+def _decode(p: Path) -> str:
+    """The text of a table: UTF-16 by its byte-order mark, else UTF-8 (its mark dropped),
+    else cp1252 or latin-1 (which read every byte)."""
+    raw = p.read_bytes()
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError:
+            raise MillvibError(f"speed table {str(p)!r}: a UTF-16 mark but not UTF-16 text"
+                               ) from None
+    if b"\x00" in raw:
+        raise MillvibError(f"speed table {str(p)!r}: not a text file (it holds NUL bytes); "
+                           "give a CSV table time_s,speed_rpm")
+    for encoding in ("utf-8-sig", "cp1252"):
+        try:
+            return raw.decode(encoding)
+        except UnicodeDecodeError:
+            continue
+    return raw.decode("latin-1")
+
 
 @dataclass(frozen=True, eq=False)
 class SpeedProfile:
@@ -87,32 +115,60 @@ class SpeedProfile:
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike[str]) -> SpeedProfile:
-        """Read a table with columns ``time_s`` and ``speed_rpm`` (a header line names them;
-        comma separated; lines starting with # are comments)."""
+        """Read a table of times and roll speeds: a header line names a time column
+        (``time_s`` [s] or ``time_ms`` [ms]) and a speed column (``speed_rpm`` [r/min], or
+        ``speed_hz`` / ``speed_rps`` [rev/s]); comma, semicolon or tab separated; lines
+        starting with # are comments. UTF-8 (with or without the byte-order mark
+        spreadsheets write), UTF-16 with its mark, or latin-1/cp1252 text. A table whose
+        speeds give fewer than :data:`MIN_TABLE_REVOLUTIONS` roll revolutions over its
+        duration is refused (speeds in rev/s under a ``speed_rpm`` header give sixty times
+        too few)."""
         p = Path(path)
         if not p.is_file():
             raise MillvibError(f"speed table {str(p)!r}: no such file")
-        with p.open(newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-        if not rows:
+        text = _decode(p)
+        lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+        if not lines:
             raise MillvibError(f"speed table {str(p)!r}: empty; needs a header time_s,speed_rpm")
-        header = [h.strip() for h in rows[0]]
-        if "time_s" not in header or "speed_rpm" not in header:
-            raise MillvibError(f"speed table {str(p)!r}: header {','.join(header)!r}; it must "
-                               "name the columns time_s and speed_rpm")
-        it, isp = header.index("time_s"), header.index("speed_rpm")
+        sep = next((c for c in (",", ";", "\t") if c in lines[0]), ",")
+        rows = list(csv.reader(lines, delimiter=sep))
+        header = [h.strip().lower() for h in rows[0]]
+        time_col = next((h for h in TIME_UNITS if h in header), None)
+        speed_col = next((h for h in SPEED_UNITS if h in header), None)
+        if time_col is None or speed_col is None:
+            raise MillvibError(f"speed table {str(p)!r}: header {sep.join(rows[0])!r}; it must "
+                               "name the columns time_s and speed_rpm (or time_ms [ms]; "
+                               "speed_hz or speed_rps [rev/s])")
+        it, isp = header.index(time_col), header.index(speed_col)
         times, speeds = [], []
         for line, row in enumerate(rows[1:], start=2):
             try:
-                times.append(float(row[it]))
-                speeds.append(float(row[isp]))
+                times.append(float(row[it]) * TIME_UNITS[time_col])
+                speeds.append(float(row[isp]) * SPEED_UNITS[speed_col])
             except (ValueError, IndexError):
-                raise MillvibError(f"speed table {str(p)!r}, row {line}: {','.join(row)!r} is "
-                                   "not two numbers time_s, speed_rpm") from None
+                raise MillvibError(f"speed table {str(p)!r}, row {line}: {sep.join(row)!r} is "
+                                   f"not two numbers {time_col}, {speed_col}") from None
         try:
-            return cls(np.array(times), np.array(speeds))
+            prof = cls(np.array(times), np.array(speeds))
         except MillvibError as exc:
             raise MillvibError(f"speed table {str(p)!r}: {exc}") from None
+        revs = prof.revolutions
+        if revs < MIN_TABLE_REVOLUTIONS:
+            hint = (" are the speeds in rev/s? then name the column speed_hz;"
+                    if speed_col == "speed_rpm" else "")
+            raise MillvibError(
+                f"speed table {str(p)!r}: its speeds ({prof.min_rpm:g}-{prof.max_rpm:g} "
+                f"r/min) turn the roll {revs:.3g} times in its {prof.duration_s:g} s;{hint} "
+                f"allowed: at least {MIN_TABLE_REVOLUTIONS:g} revolutions (the run-up's order "
+                "analysis needs them)")
+        return prof
+
+    @property
+    def revolutions(self) -> float:
+        """Roll revolutions over the profile (the integral of the speed, linear between
+        points)."""
+        return float(np.sum(np.diff(self.time_s) * 0.5 * (self.speed_rpm[1:]
+                                                           + self.speed_rpm[:-1])) / 60.0)
 
     @property
     def duration_s(self) -> float:

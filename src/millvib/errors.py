@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import math
+import numbers
+import operator
 import re
+import sys
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # only for annotations: importing errors stays cheap
@@ -51,9 +54,46 @@ def require_type(value: object, cls: type, name: str, what: str) -> None:
         raise TypeError(f"{name}: expected {what}, got {shown}")
 
 
+def is_int(value: object) -> bool:
+    """Whether ``value`` is an integer: a Python int or a numpy integer scalar, not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np_bool())
+
+
+def is_real(value: object) -> bool:
+    """Whether ``value`` is a real number: an int, a float or a numpy integer or floating
+    scalar (``np.float32(5)``), not a bool, a string or an array."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np_bool())
+
+
+def np_bool() -> type:
+    """numpy's bool scalar type (or bool when numpy is not imported: nothing else is one)."""
+    np = sys.modules.get("numpy")
+    return bool if np is None else np.bool_  # type: ignore[no-any-return]
+
+
+def as_int(value: object, name: str, what: str = "an integer") -> int:
+    """``value`` as a Python int (numpy integer scalars accepted); a TypeError naming
+    ``name`` for anything else (a bool, a float, a string)."""
+    if not is_int(value):
+        raise TypeError(f"{name}: expected {what}, got {_shown(value)}")
+    return operator.index(value)  # type: ignore[call-overload, no-any-return]
+
+
+def as_real(value: object, name: str, what: str = "a number") -> float:
+    """``value`` as a Python float (numpy scalars accepted); a TypeError naming ``name`` for
+    anything else (a bool, a string, an array, None)."""
+    if not is_real(value):
+        raise TypeError(f"{name}: expected {what}, got {_shown(value)}")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _shown(value: object) -> str:
+    return (repr(value) if isinstance(value, str | int | float | bool) and len(repr(value)) < 60
+            else type(value).__name__)
+
+
 def require_count(count: object, name: str) -> int:
-    if isinstance(count, bool) or not isinstance(count, int):
-        raise TypeError(f"{name}: expected an integer >= 0, got {count!r}")
+    count = as_int(count, name, "an integer >= 0")
     if count < 0:
         raise ValueError(f"{name} = {count}: must be an integer >= 0")
     return count
@@ -62,10 +102,9 @@ def require_count(count: object, name: str) -> int:
 def require_frequency(value: object, name: str, optional: bool = True) -> None:
     if value is None and optional:
         return
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise TypeError(f"{name}: expected a frequency [Hz] (a number > 0), got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r}: must be a finite frequency > 0 [Hz]")
+    v = as_real(value, name, "a frequency [Hz] (a number > 0)")
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} = {v!r}: must be a finite frequency > 0 [Hz]")
 
 
 def _describe_input(value: Any) -> str:

@@ -16,7 +16,7 @@ from typing import Annotated, Literal
 from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
-from millvib.errors import MillvibError, require_type
+from millvib.errors import MillvibError, as_real, require_type
 from millvib.limits import (
     DEFAULT_MAX_MEMORY_MB,
     DEFAULT_MAX_STEPS,
@@ -344,9 +344,10 @@ class Parameters:
         return self
 
     def with_speed(self, speed_rpm: float) -> Parameters:
-        """A copy at another roll speed [r/min]."""
+        """A copy at another roll speed [r/min] (a number; numpy scalars accepted)."""
+        speed = as_real(speed_rpm, "speed_rpm", "a roll speed [r/min] (a number)")
         return dataclasses.replace(
-            self, operation=dataclasses.replace(self.operation, speed_rpm=speed_rpm)
+            self, operation=dataclasses.replace(self.operation, speed_rpm=speed)
         )
 
     def with_fault(self, fault: CompoundFault) -> Parameters:

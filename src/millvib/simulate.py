@@ -381,6 +381,10 @@ def run_many(
     the thread that ran it); once ``cancel`` is set, runs not yet started are skipped (fast
     backend; their entries are None). A run that diverges raises
     :class:`~millvib.errors.IntegrationError` with ``run_index``, its place in ``points``."""
+    if isinstance(points, Parameters | str | bytes) or not isinstance(points, Sequence):
+        raise TypeError(f"points: expected a list of millvib.Parameters, got "
+                        f"{type(points).__name__}")
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
     for i, p in enumerate(points):
         _require_params(p, f"points[{i}]")
     if plans is not None:

@@ -20,12 +20,19 @@ from millvib.cli.analyze import (
     SignalArgument,
     SpeedOption,
 )
-from millvib.cli.app import app, check_writable, deliver, one_line_warnings, out
+from millvib.cli.app import (
+    app,
+    check_writable,
+    deliver,
+    one_line_warnings,
+    out,
+    progress_display,
+)
 from millvib.cli.commands import JsonOption, load
 from millvib.errors import MillvibError
 
 NAMES = {**FLAG_NAMES, "free": "--free", "bounds": "--bounds", "budget": "--budget",
-         "window": "--window"}
+         "window": "--window", "max_budget": "--max-budget"}
 
 
 def parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
@@ -63,6 +70,9 @@ def identify(
         "--bounds", help="KEY=LO:HI search range of a free parameter (repeatable).")] = None,
     budget: Annotated[int, typer.Option(
         "--budget", help="Most simulations the fit may run.")] = 300,
+    max_budget: Annotated[int, typer.Option(
+        "--max-budget", help="Largest --budget allowed without a word (its work is "
+                             "estimated and printed before the fit starts).")] = 2000,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="Address of a dask scheduler to evaluate on.")] = None,
     out_file: Annotated[Path | None, typer.Option(
@@ -89,24 +99,13 @@ def identify(
         from millvib.sweep import connect_dask
 
         client = connect_dask(scheduler)
-    progress = None
-    if not json:
-        from rich.progress import Progress
-
-        bar = Progress(transient=True, console=out)
-        task = bar.add_task("simulations", total=budget)
-        bar.start()
-
-        def progress(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
     try:
-        with one_line_warnings():
+        with one_line_warnings(), progress_display() as display:
             result = fit(rec, speed_rpm=speed, free=free, bounds=rng, budget=budget,
                          params=params, quantity=quantity, band=band, client=client,
-                         progress=progress, names=NAMES)
+                         progress=display.task("simulations"), names=NAMES,
+                         max_budget=max_budget, notify=display.note)
     finally:
-        if not json:
-            bar.stop()
         if client is not None:
             client.close()
     deliver(result, out_file, plot, json, _print)

@@ -31,16 +31,23 @@ from numpy.typing import ArrayLike
 from millvib.diagnosis import analyze_recording
 from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
 from millvib.errors import MillvibError, ResolutionWarning
+from millvib.errors import as_int, as_real, is_real
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
-from millvib.identify.space import apply, make_space
+from millvib.identify.space import apply, base_aspect, make_space
 from millvib.identify.uncertainty import POOR_FIT_PFA, assess, feature_noise, poor_fit_limit
 from millvib.parameters import Parameters, SolverSettings
 
 DEFAULT_BUDGET = 300
 MIN_BUDGET = 8
 MAX_BUDGET = 100_000
+#: Default most simulations a fit may run (``max_budget``, ``--max-budget``): a few minutes
+#: on a small machine; a larger ``budget`` needs ``max_budget`` raised as well.
+DEFAULT_MAX_BUDGET = 2000
+#: RK4 steps of the compiled engine per second on one core, for the estimate of a fit's work
+#: (a fit's batches run some 1e6 steps a second on one core of a 2-core machine).
+STEPS_PER_CORE_S = 1.0e6
 #: Fit window: this many times the shortest window the analysis accepts.
 WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
@@ -56,6 +63,9 @@ RESOLVED_OUTER_MM = 0.5
 RESOLVED_AREA_MM2 = 8.75 * math.pi * 0.2 ** 2
 #: Share of the budget of the global design.
 GLOBAL_SHARE = 0.6
+#: The pit aspect a/b held fixed (not free) is known only to within this factor either way:
+#: the ranges of the free parameters include where the estimate moves over that range.
+NUISANCE_ASPECT_FACTOR = 1.25
 #: Window phases tried at the best candidate (:func:`millvib.identify.uncertainty.assess`).
 PHASES = 6
 
@@ -85,6 +95,8 @@ def identify(
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
     names: Mapping[str, str] | None = None,
+    max_budget: int = DEFAULT_MAX_BUDGET,
+    notify: Callable[[str], None] | None = None,
 ) -> IdentifyResult:
     """Fit the mill model to a recording and estimate the free parameters.
 
@@ -98,15 +110,43 @@ def identify(
     dask.distributed Client to evaluate on (default: the local cores, ``threads``);
     ``progress(done, budget)`` is called after each batch. Bad input raises MillvibError
     naming the argument (``names`` renames them, e.g. to CLI flags).
+
+    Work is bounded: before the first simulation the fit's work is estimated (``budget``
+    simulations of the fit window's RK4 steps) and handed to ``notify`` (one line), and a
+    ``budget`` above ``max_budget`` (default :data:`DEFAULT_MAX_BUDGET`) is refused with
+    that estimate.
     """
-    nm = {**API_NAMES, **(names or {})}
-    if isinstance(budget, bool) or not isinstance(budget, int) or not (
-            MIN_BUDGET <= budget <= MAX_BUDGET):
+    nm = {**API_NAMES, "max_budget": "max_budget", **(names or {})}
+    budget = as_int(budget, nm["budget"])
+    max_budget = as_int(max_budget, nm["max_budget"])
+    if not MIN_BUDGET <= budget <= MAX_BUDGET:
         raise MillvibError(f"{nm['budget']} = {budget!r}: allowed an integer "
+                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
+    if not MIN_BUDGET <= max_budget <= MAX_BUDGET:
+        raise MillvibError(f"{nm['max_budget']} = {max_budget!r}: allowed an integer "
                            f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got "
                         f"{type(progress).__name__}")
+    if notify is not None and not callable(notify):
+        raise TypeError(f"notify: expected a callable notify(line), got "
+                        f"{type(notify).__name__}")
+    if client is not None and not (callable(getattr(client, "submit", None))
+                                   and callable(getattr(client, "gather", None))):
+        raise TypeError(f"client: expected a dask.distributed Client (or None), got "
+                        f"{type(client).__name__}; connect one with "
+                        "millvib.sweep.connect_dask(address)")
+    if free is not None and not isinstance(free, str) and not (
+            isinstance(free, Sequence) and all(isinstance(k, str) for k in free)):
+        raise TypeError(f"{nm['free']}: expected parameter names (a list of str, or one "
+                        f"comma-separated str), got {type(free).__name__}")
+    if bounds is not None and not isinstance(bounds, Mapping):
+        raise TypeError(f"{nm['bounds']}: expected a mapping {{key: (lo, hi)}}, got "
+                        f"{type(bounds).__name__}")
+    if speed_rpm is not None:
+        speed_rpm = as_real(speed_rpm, nm["speed"], "a roll speed [r/min] (a number)")
+    if fs is not None and is_real(fs):
+        fs = float(fs)
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
@@ -161,6 +201,13 @@ def identify(
                          min_window_revolutions=0.0, backend="fast")
     problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
                       n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
+    work = _work_estimate(params, sim, budget)
+    if budget > max_budget:
+        raise MillvibError(f"{nm['budget']} = {budget}: more simulations than "
+                           f"{nm['max_budget']} = {max_budget} allows ({work}); give a smaller "
+                           f"{nm['budget']} or raise {nm['max_budget']}")
+    if notify is not None:
+        notify(f"fit: {work}")
     ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
                    progress=progress)
     global_search(ev, int(budget * GLOBAL_SHARE), seed)
@@ -182,8 +229,22 @@ def identify(
         sigma = new
     unc = assess(ev, jac, phases, wf)
     best_theta = ev.thetas[unc.best]
-    estimate = {k: {"value": float(best_theta[i]), "low": float(unc.low[i]),
-                    "high": float(unc.high[i])} for i, k in enumerate(space.keys)}
+    low, high = np.array(unc.low), np.array(unc.high)
+    nuisance = _nuisance_ranges(ev, problem, jac, unc.best)
+    for shifted in nuisance:
+        low, high = np.minimum(low, shifted), np.maximum(high, shifted)
+    if nuisance:
+        a0 = base_aspect(params)
+        notes_nuisance = (f"the ranges include what the pit aspect a/b, held at "
+                          f"{a0:.3g}, allows over {a0 / NUISANCE_ASPECT_FACTOR:.3g}.."
+                          f"{a0 * NUISANCE_ASPECT_FACTOR:.3g} (free inner_aspect to fit it)")
+        statements = (*unc.statements, notes_nuisance)
+    else:
+        statements = unc.statements
+    if progress is not None:
+        progress(ev.count, ev.count)
+    estimate = {k: {"value": float(best_theta[i]), "low": float(low[i]),
+                    "high": float(high[i])} for i, k in enumerate(space.keys)}
     limit = poor_fit_limit(expected, ev.sigma, unc.dof)
     if unc.misfit > limit:
         notes.append(f"the best fit misses the recording: misfit {unc.misfit:.3g}, above the "
@@ -203,7 +264,7 @@ def identify(
     return IdentifyResult(
         keys=space.keys, bounds=tuple(zip(space.lo, space.hi, strict=True)),
         estimate=estimate, identifiable=dict(zip(space.keys, unc.identifiable, strict=True)),
-        statements=unc.statements, misfit=unc.misfit, threshold=unc.threshold,
+        statements=statements, misfit=unc.misfit, threshold=unc.threshold,
         misfit_limit=limit,
         evaluations=ev.count, budget=budget, feature_names=names_f, target=target,
         sigma=sigma, best_features=ev.feats[unc.best], candidates=np.array(ev.thetas),
@@ -212,6 +273,52 @@ def identify(
         noise_std=noise, recording=full, recording_window=window_results[0],
         best_fit=best_fit, base_parameters=dataclasses.asdict(params),
         warnings=tuple(notes))
+
+
+def _nuisance_ranges(ev: Evaluator, problem: Problem, jac: np.ndarray | None, best: int
+                     ) -> list[np.ndarray]:
+    """Where the estimate moves when a parameter held fixed but not known is elsewhere in
+    its plausible range: the pit aspect a/b (when the inner area is free and the aspect is
+    not) at the config's value divided and multiplied by :data:`NUISANCE_ASPECT_FACTOR`.
+    The best candidate is simulated at each (two simulations beyond the budget) and the
+    change of its residuals projected through the Jacobian, du = -pinv(J) dr, as for the
+    window phases; returns the shifted estimates (physical units), empty without a usable
+    Jacobian or when the aspect is free."""
+    keys = problem.keys
+    if "inner_area_mm2" not in keys or "inner_aspect" in keys or jac is None or not np.all(
+            np.isfinite(jac)):
+        return []
+    theta = ev.thetas[best]
+    a0 = base_aspect(problem.base)
+    r0 = ev.residuals(ev.feats[best])
+    pinv = np.linalg.pinv(jac)
+    out = []
+    for aspect in (a0 / NUISANCE_ASPECT_FACTOR, a0 * NUISANCE_ASPECT_FACTOR):
+        try:
+            base = apply(problem.base, ("inner_aspect",), (aspect,))
+        except (MillvibError, ValueError):  # a pit longer than the roller
+            continue
+        f = evaluate_points(dataclasses.replace(problem, base=base), [theta], ev.threads)[0]
+        if not np.all(np.isfinite(f)):
+            continue
+        du = -pinv @ (ev.residuals(f) - r0)
+        out.append(ev.space.from_unit(np.clip(ev.units[best] + du, 0.0, 1.0))[0])
+    return out
+
+
+def _work_estimate(params: Parameters, sim: SolverSettings, budget: int) -> str:
+    """The fit's work in words: ``budget`` simulations of the fit window, their RK4 steps
+    and the time one core takes for them at :data:`STEPS_PER_CORE_S`."""
+    from millvib.simulate import plan_run
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the plan only counts steps (see _fit_step)
+        steps = plan_run(params, sim).integration_steps
+    core_s = budget * steps / STEPS_PER_CORE_S
+    t = (f"{core_s:.0f} s" if core_s < 120 else f"{core_s / 60:.0f} min" if core_s < 7200
+         else f"{core_s / 3600:.1f} h")
+    return (f"up to {budget} simulations of {steps:,} RK4 steps each, about {t} of one core "
+            "(estimated)")
 
 
 def _fit_band(band_hz: tuple[float, float], fs_hz: float, given: bool

@@ -17,7 +17,9 @@ being short of the recording), joined with the linearised interval of the same l
 Jacobian at the best point. Two parameters trade off when the correlation of their estimates
 (from the linearised covariance, or from the accepted candidates) exceeds
 :data:`TRADE_OFF_CORRELATION`; a parameter whose range covers more than
-:data:`UNIDENTIFIED_SHARE` of its bounds is not identifiable from this recording.
+:data:`UNIDENTIFIED_SHARE` of its bounds is not identifiable from this recording, nor is one
+whose range could not be measured (zero width: no usable Jacobian and fewer accepted
+candidates than free parameters plus one).
 """
 
 from __future__ import annotations
@@ -155,7 +157,14 @@ def assess(ev: Evaluator, jac: Array | None, phases: Array | None = None,
             c2 = np.corrcoef(units.T)
         corr = np.where(np.isfinite(corr), corr, c2)
     span = np.array(sp.hi) - np.array(sp.lo)
-    ident = tuple(bool((high[i] - low[i]) <= UNIDENTIFIED_SHARE * span[i]) for i in range(p))
+    # a range is measured by the linearised interval or by candidates on both sides of the
+    # best; one of zero width (low = value = high: one accepted candidate and no usable
+    # Jacobian) says nothing of the precision and is never called identifiable
+    measured = jac is not None and bool(np.all(np.isfinite(jac)))
+    unmeasured = tuple(bool(not (high[i] > low[i]) or (not measured and int(accepted.sum())
+                                                         < p + 1)) for i in range(p))
+    ident = tuple(bool((high[i] - low[i]) <= UNIDENTIFIED_SHARE * span[i]) and not unmeasured[i]
+                  for i in range(p))
     notes = []
     for i in range(p):
         for j in range(i + 1, p):
@@ -167,7 +176,12 @@ def assess(ev: Evaluator, jac: Array | None, phases: Array | None = None,
                              f"{r:+.2f}): {way} fits this recording as well; they are not "
                              f"identifiable from it separately")
     for i in range(p):
-        if not ident[i]:
+        if unmeasured[i]:
+            notes.append(f"{sp.keys[i]} is not identifiable from this fit: its range could not "
+                         f"be measured ({int(accepted.sum())} candidate(s) within the noise of "
+                         f"the best for {p} free parameters, and no linearised interval); a "
+                         f"larger budget or fewer free parameters give one")
+        elif not ident[i]:
             notes.append(f"{sp.keys[i]} is not identifiable from this recording: every value "
                          f"in {low[i]:.4g}..{high[i]:.4g} fits within the noise")
     return Uncertainty(best, s_min, dof, scale, thr, accepted, low, high, ident, corr,

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib import limits
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, require_type
 from millvib.integrate import kernels, rk4
 from millvib.mill import model
 from millvib.parameters import Parameters, SolverSettings
@@ -89,6 +89,13 @@ def run_up(params: Parameters | None, profile: SpeedProfile,
     """
     params = Parameters() if params is None else params
     settings = SolverSettings() if settings is None else settings
+    require_type(params, Parameters, "params", "a millvib.Parameters (or None)")
+    require_type(profile, SpeedProfile, "profile", "a millvib.runup.SpeedProfile (e.g. "
+                 "SpeedProfile.ramp(100.0, 2300.0, ramp_s=30.0))")
+    require_type(settings, SolverSettings, "settings", "a millvib.SolverSettings (or None)")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable progress(simulated_s, total_s), got "
+                        f"{type(progress).__name__}")
     plan = check_runup(params, profile, settings)
     c = model.prepare(params.with_speed(float(profile.speed_rpm[0])))
     schedule = profile.schedule(params.bearing)

@@ -10,13 +10,14 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, is_real
 from millvib.mill.model import SpeedSchedule
 from millvib.parameters import BearingGeometry
 
@@ -60,8 +61,17 @@ class SpeedProfile:
     speed_rpm: Array
 
     def __post_init__(self) -> None:
-        t = np.array(self.time_s, dtype=float, ndmin=1)
-        n = np.array(self.speed_rpm, dtype=float, ndmin=1)
+        for name in ("time_s", "speed_rpm"):
+            value = getattr(self, name)
+            if isinstance(value, str | bytes) or (not isinstance(value, np.ndarray | Sequence)
+                                                  and not is_real(value)):
+                raise TypeError(f"speed profile: {name} expected numbers (an array or a list), "
+                                f"got {type(value).__name__}")
+        try:
+            t = np.array(self.time_s, dtype=float, ndmin=1)
+            n = np.array(self.speed_rpm, dtype=float, ndmin=1)
+        except (TypeError, ValueError):
+            raise MillvibError("speed profile: time_s and speed_rpm must be numbers") from None
         if t.ndim != 1 or n.shape != t.shape:
             raise MillvibError(f"speed profile: {t.size} times but {n.size} speeds; they must "
                                "pair up")
@@ -92,10 +102,12 @@ class SpeedProfile:
                                       ("ramp_s", ramp_s, True),
                                       ("hold_before_s", hold_before_s, False),
                                       ("hold_after_s", hold_after_s, False)):
-            if not isinstance(value, int | float) or not math.isfinite(value) or (
+            if not is_real(value) or not math.isfinite(value) or (
                     value <= 0.0 if positive else value < 0.0):
                 allowed = "positive" if positive else "zero or positive"
                 raise MillvibError(f"{name} = {value!r}: allowed: {allowed} finite numbers")
+        from_rpm, to_rpm, ramp_s = float(from_rpm), float(to_rpm), float(ramp_s)
+        hold_before_s, hold_after_s = float(hold_before_s), float(hold_after_s)
         times = [0.0]
         speeds = [float(from_rpm)]
         if hold_before_s > 0.0:

@@ -76,6 +76,9 @@ def run_sweep(
     A KeyboardInterrupt ends as :class:`SweepInterrupted` with the count of kept runs; a
     diverged run as :class:`SweepDivergedError` naming the point's coordinates.
     """
+    if not isinstance(spec, SweepSpec):
+        raise TypeError(f"spec: expected a millvib.sweep.SweepSpec (from make_spec), got "
+                        f"{type(spec).__name__}")
     plan = plan_sweep(spec) if plan is None else plan
     n = spec.size
     steps = plan.steps

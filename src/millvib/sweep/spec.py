@@ -20,7 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import ValidationError
 
-from millvib.errors import MillvibError, format_validation_error
+from millvib.errors import MillvibError, format_validation_error, require_type
 from millvib.integrate.plan import NUMERICS_REVISION
 from millvib.parameters import (
     INNER_SERIES,
@@ -322,6 +322,13 @@ def make_spec(base: Parameters, settings: SolverSettings,
     """A spec from a grid ``{name: values}`` (or :class:`Axis` objects), forcing one
     duration and settling time on the settings (see :func:`sweep_settings`); without a given
     or configured settling time, the longest over the grid (:func:`grid_settling_time`)."""
+    require_type(base, Parameters, "base", "a millvib.Parameters")
+    require_type(settings, SolverSettings, "settings", "a millvib.SolverSettings")
+    if not isinstance(grid, Mapping) and not (
+            isinstance(grid, Sequence) and not isinstance(grid, str)
+            and all(isinstance(a, Axis) for a in grid)):
+        raise TypeError(f"grid: expected {{name: values}} (e.g. {{'speed_rpm': [500.0, "
+                        f"1000.0]}}) or a list of Axis, got {type(grid).__name__}")
     axes = (tuple(grid) if not isinstance(grid, Mapping)
             else tuple(Axis(name, tuple(values)) for name, values in grid.items()))
     if settle_s is None and settings.settle_s is None:

@@ -141,8 +141,9 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
     else:
         flag = "--tacho-column"
         raw = read_text_column(signal, str(tacho_column), flag)
-        speed_rpm = speed_from_tacho(raw, rec.fs_hz, pulses_per_rev,
-                                     f"{flag} = {tacho_column!r}")
+        with one_line_warnings():
+            speed_rpm = speed_from_tacho(raw, rec.fs_hz, pulses_per_rev,
+                                         f"{flag} = {tacho_column!r}", signal=rec.values)
     with one_line_warnings():
         result = analyze_runup(
             rec.values, rec.fs_hz, speed_rpm, bearing=bearing, natural_frequencies_hz=natural,

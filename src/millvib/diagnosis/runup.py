@@ -21,6 +21,7 @@ the array functions of :mod:`millvib.analysis.orders`:
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -35,7 +36,7 @@ from millvib.diagnosis.kurtogram import kurtogram
 from millvib.diagnosis.lines import DEFAULT_SLIP, LineResult, search_sidebands, search_window
 from millvib.diagnosis.signals import QUANTITIES, check_fs, check_samples
 from millvib.diagnosis.verdict import COMPONENTS, RULE, ComponentVerdict, judge
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, MillvibWarning
 from millvib.parameters import BearingGeometry
 
 if TYPE_CHECKING:
@@ -72,15 +73,58 @@ def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -
     return s
 
 
+#: A vibration line at order 1/m (m = 2..4) of the tacho's speed, stronger than the line at
+#: order 1 and this many times the median of the order spectrum, makes
+#: :func:`speed_from_tacho` warn that the tacho may give m pulses per revolution.
+TACHO_SUBORDER_FLOOR_RATIO = 10.0
+
+
+def tacho_speed_warning(signal: ArrayLike, fs_hz: float, speed_rpm: Array,
+                        pulses_per_rev: int, what: str = "tacho") -> str | None:
+    """A line (or None) when the vibration ``signal`` contradicts a tacho speed: its shaft
+    line, resampled to the tacho's angle, sits at order 1/m (m = 2..4) rather than at 1 (the
+    speed from the tacho is m times the shaft's: m times as many pulses per revolution as
+    ``pulses_per_rev``), the line at 1/m being stronger than that at 1 and
+    :data:`TACHO_SUBORDER_FLOOR_RATIO` times the spectrum's median."""
+    x = np.asarray(signal, dtype=float).ravel()
+    if x.size != speed_rpm.size or x.size < 16 or not np.all(np.isfinite(x)):
+        return None
+    t = np.arange(x.size) / float(fs_hz)
+    angle = scipy.integrate.cumulative_trapezoid(2 * np.pi * speed_rpm / 60.0, t, initial=0.0)
+    n_rev = float(angle[-1] / (2 * np.pi))
+    if n_rev < 8.0 or 6.0 * float(speed_rpm.max()) / 60.0 > 0.45 * float(fs_hz):
+        return None
+    ax, amp = od.order_spectrum(od.resample_to_angle(x - x.mean(), t, angle, 5.0),
+                                max_order=5.0)
+    floor = float(np.median(amp[ax > 0.1]))
+    cell = 2.0 / n_rev
+
+    def line(order: float) -> float:
+        near = (ax >= order - cell) & (ax <= order + cell)
+        return float(amp[near].max()) if near.any() else 0.0
+
+    one = line(1.0)
+    for m in (2, 3, 4):
+        sub = line(1.0 / m)
+        if sub > one and sub > TACHO_SUBORDER_FLOOR_RATIO * floor:
+            return (f"{what}: the vibration's shaft line is at order 1/{m} of the speed from "
+                    f"the tacho ({sub / max(one, 1e-300):.3g} times the line at order 1): the "
+                    f"tacho may give {m * pulses_per_rev} pulses per revolution, not "
+                    f"{pulses_per_rev}, and the speed then is {m} times too high")
+    return None
+
+
 def speed_from_tacho(pulse: ArrayLike, fs_hz: float, pulses_per_rev: int = 1,
-                     what: str = "tacho") -> Array:
+                     what: str = "tacho", signal: ArrayLike | None = None) -> Array:
     """Roll speed at every sample [r/min] from a pulse signal of ``pulses_per_rev`` pulses
     per revolution sampled at ``fs_hz`` [Hz]: rising crossings of half the pulse height
     (midway between the signal's minimum and maximum), located between samples by linear
     interpolation; the speed 60 / (pulses_per_rev * interval) is placed at the middle of each
     interval and interpolated linearly to every sample (the first and last segments extended
     linearly to the ends, held where that would not be positive). For a linear ramp the
-    interval mean is the exact speed at its middle, so a ramp comes out exact."""
+    interval mean is the exact speed at its middle, so a ramp comes out exact. With the
+    vibration ``signal`` (same samples), a :class:`~millvib.errors.MillvibWarning` says when
+    its shaft line contradicts ``pulses_per_rev`` (:func:`tacho_speed_warning`)."""
     fs = check_fs(fs_hz, "fs")
     if isinstance(pulses_per_rev, bool) or not isinstance(pulses_per_rev, int) \
             or pulses_per_rev < 1:
@@ -107,7 +151,12 @@ def speed_from_tacho(pulse: ArrayLike, fs_hz: float, pulses_per_rev: int = 1,
             ref = 0 if a == 0 else -1
             ext = speed[ref] + slope * (t[end] - t_mid[ref])
             out[end] = np.where(ext > 0, ext, speed[ref])
-    return np.asarray(out, dtype=float)
+    out = np.asarray(out, dtype=float)
+    if signal is not None:
+        text = tacho_speed_warning(signal, fs, out, pulses_per_rev, what)
+        if text is not None:
+            warnings.warn(text, MillvibWarning, stacklevel=2)
+    return out
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ import xarray as xr
 from scipy.stats import qmc
 
 from millvib.integrate.plan import NUMERICS_REVISION
-from millvib.io import provenance_attrs, read_dataset, write_dataset
+from millvib.io import check_output_path, provenance_attrs, read_dataset, write_dataset
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calib_space import (
@@ -175,11 +175,21 @@ class Calibrator:
                 self.stages.append(stage)
             if todo:
                 self._save()
-                done = sum(s != "z0-line" for s in self.stages)
-                self.notify(f"calibration ({self.profile.name}): {done}/"
-                            f"{self.profile.budget} candidates, best rms log-ratio "
-                            f"{min(self.misfits()):.3f}")
+                self.notify(f"calibration ({self.profile.name}): {self._count()}, best rms "
+                            f"log-ratio {min(self.misfits()):.3f}")
         return [self._cache[self._key(u)] for u in units]
+
+    def _count(self) -> str:
+        """Where the search stands, counting what it runs: the design (the defaults and the
+        Sobol points, a known number), then the polish (at most ``polish_evals``; it stops
+        when it converges, often well before)."""
+        design = 1 + self.profile.sobol_points
+        done = sum(s in ("default", "sobol") for s in self.stages)
+        polish = sum(s == "polish" for s in self.stages)
+        if not polish:
+            return f"{done}/{design} design candidates"
+        return (f"{design} design candidates and {polish} polish candidates (at most "
+                f"{self.profile.polish_evals}; the polish stops when it converges)")
 
     def _measure(self, ctx: Context | None) -> tuple[np.ndarray, np.ndarray]:
         if ctx is None:
@@ -295,6 +305,8 @@ def calibrate(base: Parameters, settings: SolverSettings, profile: CalibrationPr
     ``judge``, rerun the defaults and the best fit with the Fig. 20 series and judge the
     calibrated claims there."""
     start = time.perf_counter()
+    if store is not None:  # a foreign file there is refused before any work
+        check_output_path(store, "store")
     cal = Calibrator(base, settings, profile, store, unknowns, targets, notify)
     cal.load()
     cal.search()

@@ -18,7 +18,7 @@ import xarray as xr
 
 from millvib.analysis.resonance import resonance_speeds
 from millvib.files import FolderManifest
-from millvib.io import read_dataset, save_figure
+from millvib.io import check_output_path, read_dataset, save_figure
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.plotting.design import plot_design
 from millvib.plotting.indicators import plot_indicators
@@ -260,6 +260,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     if calibration_budget is not None:
         cal_profile = cal_profile.with_budget(calibration_budget)
     profile = QUICK if quick else FULL
+    store = Path(out_dir) / "data" / f"calibration_{cal_profile.name}.nc"
+    if calibrate and store.parent.is_dir():  # a foreign file there: refused before any work
+        check_output_path(store, "--out")
     rep = Reproducer(Path(out_dir), profile, backend=backend, notify=notify, progress=progress)
     start = time.perf_counter()
     rep.fig02()
@@ -275,7 +278,6 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
         from millvib.reproduce.calib_report import calibration_section
         from millvib.reproduce.calibrate import calibrate as run_calibration
 
-        store = rep.out / "data" / f"calibration_{cal_profile.name}.nc"
         rep.r.calibration = run_calibration(rep.r.base, rep.r.settings, cal_profile, store,
                                             notify=notify)
         rep.r.timings["calibration"] = rep.r.calibration.wall_s

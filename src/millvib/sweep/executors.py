@@ -30,8 +30,10 @@ from millvib.simulate import PointResult, ResolutionWarning, RunPlan, run_many
 #: Seconds a dask sweep waits with no worker connected before it gives up (the default of
 #: ``dask_timeout_s``); finished runs stay in the parts folder.
 DASK_IDLE_TIMEOUT_S = 120.0
-#: Seconds to wait for a dask scheduler to answer when connecting.
-DASK_CONNECT_TIMEOUT_S = 20.0
+#: Seconds to wait for a dask scheduler to answer when connecting (the TCP connection and the
+#: scheduler's first message, then dask's own handshake): a scheduler on a working network
+#: answers within milliseconds.
+DASK_CONNECT_TIMEOUT_S = 5.0
 
 Chunks = list[list[int]]
 Runner = Iterator[tuple[list[int], list[PointResult]]]
@@ -217,10 +219,36 @@ def _check_address(scheduler: str) -> None:
                            "tcp://10.0.0.5:8786")
 
 
+def probe_scheduler(address: str, timeout_s: float, which: str) -> None:
+    """Refuse, within ``timeout_s`` [s], a ``tcp://`` address where no dask scheduler
+    answers: nothing listening, or something that accepts the connection and says nothing
+    (a dask scheduler sends its handshake as soon as a connection is accepted). Other
+    protocols (tls://, inproc://) are left to dask's own timeout."""
+    import select
+    import socket
+    from urllib.parse import urlsplit
+
+    url = urlsplit(address if "://" in address else f"tcp://{address}")
+    if url.scheme != "tcp" or url.hostname is None or url.port is None:
+        return
+    try:
+        with socket.create_connection((url.hostname, url.port), timeout=timeout_s) as sock:
+            ready, _, _ = select.select([sock], [], [], timeout_s)
+    except OSError as exc:
+        why = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise MillvibError(f"{which}: cannot connect to the dask scheduler: {why} (waited at "
+                           f"most {timeout_s:g} s)") from None
+    if not ready:
+        raise MillvibError(f"{which}: the address accepts connections but no dask scheduler "
+                           f"answers there within {timeout_s:g} s; check the address and "
+                           "port")
+
+
 def connect_dask(scheduler: str | None = None, scheduler_file: str | os.PathLike[str] | None
                  = None, timeout_s: float = DASK_CONNECT_TIMEOUT_S) -> Any:
     """A dask.distributed Client of an existing cluster (address or scheduler file).
-    Errors are one line naming ``scheduler`` or ``scheduler_file``."""
+    Errors are one line naming ``scheduler`` or ``scheduler_file``; a scheduler that does
+    not answer is refused after ``timeout_s`` [s] (:data:`DASK_CONNECT_TIMEOUT_S`, 5 s)."""
     if (scheduler is None) == (scheduler_file is None):
         raise MillvibError("give exactly one of scheduler (an address) and scheduler_file")
     import json
@@ -246,6 +274,7 @@ def connect_dask(scheduler: str | None = None, scheduler_file: str | os.PathLike
                                "\"address\", written by 'dask scheduler --scheduler-file "
                                "FILE')") from None
         _check_address(address)
+    probe_scheduler(scheduler if scheduler is not None else address, timeout_s, which)
     try:
         if scheduler_file is not None:
             return Client(scheduler_file=os.fspath(scheduler_file), timeout=timeout_s)

@@ -251,7 +251,8 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
     out.print(
         f"n = {s['speed_rpm']:g} r/min, fault {s['severity']}, output every {s['dt_s']:.3g} s "
         f"({rule}), {s['integration_steps']} RK4 steps, {s['duration_s']:.3g} s simulated, "
-        f"first {s['settle_s']:.3g} s discarded, "
+        f"first {s['settle_s']:.3g} s discarded (indicators and spectrum of the steady window "
+        f"of {s['duration_s'] - s['settle_s']:.4g} s), "
         f"{s['backend']} backend, {s['elapsed_s']:.2f} s wall", markup=False,
     )
     t = table("Work roll (steady window)", [("quantity", "left"), ("value", "right")])

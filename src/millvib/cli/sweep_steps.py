@@ -258,9 +258,10 @@ def report_written(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: f
     n = int(ds["x2_p2p"].size)
     out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "
               f"{ds.attrs['settings.duration_s']:g} s simulated each (first "
-              f"{ds.attrs['settings.settle_s']:g} s discarded, {1 / ds.attrs['window_s']:.3g} Hz "
-              f"bins to {ds.attrs['max_frequency_hz']:g} Hz), {elapsed:.1f} s wall",
-              markup=False)
+              f"{ds.attrs['settings.settle_s']:g} s discarded: indicators and spectra of the "
+              f"steady window of {ds.attrs['window_s']:.4g} s, "
+              f"{1 / ds.attrs['window_s']:.3g} Hz bins to {ds.attrs['max_frequency_hz']:g} Hz), "
+              f"{elapsed:.1f} s wall", markup=False)
     if plot is not None:
         out.print(f"wrote {plot}", markup=False)
 

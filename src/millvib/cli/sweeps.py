@@ -10,6 +10,8 @@ grids is parsed by :mod:`millvib.cli.ranges`.
 
 from __future__ import annotations
 
+import dataclasses
+
 from typing import Annotated, Any
 
 import typer
@@ -152,6 +154,13 @@ def indicators(
         axis = Axis("severity", parse_severities(severities, "--severities"))
         spec = build_spec(params, settings, [axis], max_frequency, "indicators",
                           backend, duration, settle)
+        if duration is None and settings.duration_s is None:
+            # the steady window of 'millvib simulate' at this speed (at least 1 s and two
+            # revolutions), so that both give one point the same indicators
+            window = max(settings.min_window_s, settings.min_window_revolutions * 60.0
+                         / params.operation.speed_rpm)
+            spec = dataclasses.replace(spec, settings=dataclasses.replace(
+                spec.settings, duration_s=(spec.settings.settle_s or 0.0) + window))
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     if plot is not None:

@@ -27,6 +27,29 @@ _ORDER_LINES = (("f_axis", "f_axis", "grey"), ("ftf", "FTF", "tab:orange"),
                 ("2bsf", "2BSF", "tab:purple"))
 
 
+#: A trace of more points than this is drawn as an image in vector formats (PDF, SVG), and
+#: the speed trace is thinned to about this many points: a figure of a 30 s run-up stays a
+#: few MB and draws in seconds.
+DENSE_POINTS = 4000
+
+
+def _speed_trace(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """The speed profile to draw: the profile's own points where the file has them (the
+    speed is linear between them), else the speed trace thinned to about
+    :data:`DENSE_POINTS` points (its last sample kept)."""
+    a = ds.attrs
+    if "profile_time_s" in a and "profile_speed_rpm" in a:
+        t = np.atleast_1d(np.asarray(a["profile_time_s"], dtype=float))
+        n = np.atleast_1d(np.asarray(a["profile_speed_rpm"], dtype=float))
+        if t.size == n.size >= 2:
+            return t, n
+    t = ds["time"].values
+    n = ds["speed_rpm"].values
+    step = max(1, t.size // DENSE_POINTS)
+    keep = np.unique(np.r_[np.arange(0, t.size, step), t.size - 1])
+    return t[keep], n[keep]
+
+
 def plot_runup(ds: xr.Dataset) -> Figure:
     """The four run-up panels of a run-up Dataset."""
     a = ds.attrs
@@ -35,7 +58,8 @@ def plot_runup(ds: xr.Dataset) -> Figure:
     label = a.get("fault.label", "custom fault")
     unit_label = str(a.get("amplitude_label", "x2 amplitude [m]"))
 
-    ax_speed.plot(ds["time"].values, ds["speed_rpm"].values, color="k", lw=1.2)
+    time_s, speed_rpm = _speed_trace(ds)
+    ax_speed.plot(time_s, speed_rpm, color="k", lw=1.2)
     ax_speed.set(xlabel="time [s]", ylabel="roll speed [r/min]",
                  title=f"(a) Speed profile ({label})")
 
@@ -52,12 +76,12 @@ def plot_runup(ds: xr.Dataset) -> Figure:
         mesh = ax_map.pcolormesh(cell_edges(f), cell_edges(speed[order]),
                                  np.clip(amp[order], top * 10**-COLOUR_DECADES, None),
                                  norm=LogNorm(top * 10**-COLOUR_DECADES, top), shading="flat",
-                                 cmap="viridis")
+                                 cmap="viridis", rasterized=True)
     else:  # a constant speed: frames against time
         mesh = ax_map.pcolormesh(cell_edges(f), cell_edges(ds["stft_time"].values),
                                  np.clip(amp, top * 10**-COLOUR_DECADES, None),
                                  norm=LogNorm(top * 10**-COLOUR_DECADES, top), shading="flat",
-                                 cmap="viridis")
+                                 cmap="viridis", rasterized=True)
     fig.colorbar(mesh, ax=ax_map, label=unit_label)
     n_lo, n_hi = ax_map.get_ylim()
     n_line = np.linspace(n_lo, n_hi, 50)
@@ -85,7 +109,7 @@ def plot_runup(ds: xr.Dataset) -> Figure:
         order_label = f"squared envelope [{ds['envelope_order_amplitude'].attrs['units']}]"
     for key, name, style in curves:
         ax_order.semilogy(orders, np.maximum(ds[key].values, 1e-30), ls=style, lw=0.8,
-                          label=name, alpha=0.85)
+                          label=name, alpha=0.85, rasterized=orders.size > DENSE_POINTS)
     for key, name, colour in _ORDER_LINES:
         value = a.get(f"order_{key}")
         if value is not None and float(value) <= orders[-1]:

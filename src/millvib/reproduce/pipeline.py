@@ -200,7 +200,9 @@ class Reproducer:
         base = self.r.base.with_speed(100.0)
         ds = self._sweep("indicators", self._indicator_spec(base, faults))
         self._save(plot_indicators(ds), "fig20_indicators.png",
-                   "Fig. 20: acceleration indicators against severity (100 r/min)")
+                   "Fig. 20: acceleration indicators against severity (100 r/min, steady "
+                   "window 1.2 s after the settling time, as `millvib simulate` and "
+                   "`millvib indicators` at 100 r/min)")
 
     def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
         # The paper's 100 r/min statistics: the single-run default window (2 revolutions).

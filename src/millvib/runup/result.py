@@ -31,6 +31,11 @@ WINDOW_S = 0.5
 MAX_FREQUENCY_HZ = 1000.0
 MAX_ORDER = 60.0
 TRACK_REVOLUTIONS = 6.0
+#: How a run-up file stores its smooth series, time and speed (NetCDF; a zarr store ignores
+#: these keys and keeps its default compressor): deflate level 1 after byte shuffling. The
+#: noisy traces (x2, a2, bearing_force) are left uncompressed: deflate saves a quarter of
+#: them at three times the writing time.
+SERIES_ENCODING = {"zlib": True, "complevel": 1, "shuffle": True}
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,11 +169,17 @@ def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
 
     from millvib.io import provenance_attrs
 
+    # The time series are stored in single precision (7 significant digits: the noise of
+    # single-precision rounding lies some 140 dB below each trace, far below the model's
+    # faintest lines); the time as sample numbers k with scale_factor dt_s, which reads back
+    # as exactly k * dt_s, and the speed compressed (both smooth). The analyses below are
+    # made in double precision.
     data: dict[str, Any] = {
-        name: ("time", r.signal(name), {"units": u, "long_name": ln})
+        name: ("time", r.signal(name).astype(np.float32), {"units": u, "long_name": ln})
         for name, (u, ln) in _SERIES.items()
     }
-    data["speed_rpm"] = ("time", r.speed_rpm, {"units": "r/min", "long_name": "roll speed"})
+    data["speed_rpm"] = ("time", r.speed_rpm.astype(np.float32),
+                         {"units": "r/min", "long_name": "roll speed"})
     sg = r.spectrogram(window_s=min(window_s, 0.5 * r.plan.duration_s),
                        max_frequency_hz=max_frequency_hz)
     data["spectrogram"] = (("stft_time", "frequency"), sg.amplitude, {
@@ -207,6 +218,9 @@ def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
         "track_speed_rpm": ("track_time", any_track.speed_rpm, {
             "units": "r/min", "long_name": "roll speed at window centre"}),
     })
+    ds["speed_rpm"].encoding.update(SERIES_ENCODING)
+    ds["time"].encoding.update({"dtype": "int64", "scale_factor": r.plan.dt_s,
+                                "_FillValue": None, **SERIES_ENCODING})
     attrs = provenance_attrs(r.params, r.settings)
     attrs.update({
         "millvib_kind": KIND, "profile_time_s": r.profile.time_s,

@@ -68,7 +68,7 @@ def is_real(value: object) -> bool:
 def np_bool() -> type:
     """numpy's bool scalar type (or bool when numpy is not imported: nothing else is one)."""
     np = sys.modules.get("numpy")
-    return bool if np is None else np.bool_  # type: ignore[no-any-return]
+    return bool if np is None else np.bool_
 
 
 def as_int(value: object, name: str, what: str = "an integer") -> int:
@@ -76,7 +76,7 @@ def as_int(value: object, name: str, what: str = "an integer") -> int:
     ``name`` for anything else (a bool, a float, a string)."""
     if not is_int(value):
         raise TypeError(f"{name}: expected {what}, got {_shown(value)}")
-    return operator.index(value)  # type: ignore[call-overload, no-any-return]
+    return operator.index(value)  # type: ignore[arg-type]
 
 
 def as_real(value: object, name: str, what: str = "a number") -> float:

@@ -52,12 +52,13 @@ def format_bytes(n: float) -> str:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-#: Bytes a run-up holds per sample at its peak: the stored time series and the analyses made
-#: from them (the shaft-angle resampling, the order spectra, the file's variables), counted
-#: as twice a steady run's. Measured (peak resident memory of ``run_up`` then
-#: ``to_xarray``, de3 ramps 600-1800 r/min): 386 MB at 0.54 M samples, 520 MB at 1.53 M,
-#: i.e. 140 bytes a sample beyond a fixed 310 MB.
-RUNUP_BYTES_PER_SAMPLE = 2.0 * BYTES_PER_SAMPLE
+#: Bytes a run-up holds per sample at its peak: the stored time series and what is made from
+#: them (the accelerations, the shaft-angle resampling, the order spectra, the file's
+#: variables and their writing), counted as four times a steady run's. Measured (peak
+#: resident memory of ``millvib runup --severity de3 --from-rpm 100 --to-rpm 2300 --ramp-s
+#: 30 --out F``, 4.8 M samples): 1.75 GB, about 300 bytes a sample beyond the interpreter's
+#: 0.3 GB.
+RUNUP_BYTES_PER_SAMPLE = 4.0 * BYTES_PER_SAMPLE
 #: What the messages of :func:`check_run` advise by default (the Python arguments).
 RUN_ADVICE = "choose a larger dt_s, a shorter duration_s or a lower speed_rpm, or raise"
 

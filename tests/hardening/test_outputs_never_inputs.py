@@ -147,7 +147,7 @@ def test_manifest_allows_what_millvib_wrote_and_nothing_else(tmp_path: Path) -> 
     assert (tmp_path / MANIFEST_NAME).is_file()
     assert again.owns("figures/a.png") and again.owns(tmp_path / "figures" / "a.png")
     assert not again.owns("report.md")
-    with pytest.raises(MillvibError, match="report.md' exists and millvib did not write it"):
+    with pytest.raises(MillvibError, match=r"report\.md' exists and millvib did not write it"):
         again.check(["figures/a.png", "report.md"])
     # a listed name that became a symlink (to a file of the user's elsewhere) is refused
     (tmp_path / "figures" / "a.png").unlink()

@@ -11,7 +11,6 @@ grids is parsed by :mod:`millvib.cli.ranges`.
 from __future__ import annotations
 
 import dataclasses
-
 from typing import Annotated, Any
 
 import typer

@@ -30,8 +30,7 @@ from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
 from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
-from millvib.errors import MillvibError, ResolutionWarning
-from millvib.errors import as_int, as_real, is_real
+from millvib.errors import MillvibError, ResolutionWarning, as_int, as_real, is_real
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish

@@ -109,9 +109,9 @@ def run_up(params: Parameters | None, profile: SpeedProfile,
             states, force = kernels.integrate_one(c, plan, schedule, progress=cb)
     except MemoryError:
         raise MillvibError(f"the run-up ({plan.n_steps:.3g} steps of {plan.dt_s:.3g} s) does "
-                           "not fit in memory; give a shorter profile, a lower top speed or a larger "
-                           "settings.dt_s (settings.max_memory_mb is the limit checked before "
-                           "starting)") from None
+                           "not fit in memory; give a shorter profile, a lower top speed or a "
+                           "larger settings.dt_s (settings.max_memory_mb is the limit checked "
+                           "before starting)") from None
     elapsed = _time.perf_counter() - start
     if progress is not None:
         progress(total, total)

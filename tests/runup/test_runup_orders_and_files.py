@@ -113,7 +113,12 @@ def test_runup_file_round_trip_and_figure(ramp_result, tmp_path: Path) -> None:
     back = read_dataset(path)
     try:
         assert back.attrs["millvib_kind"] == "runup"
-        assert np.array_equal(back["x2"].values, ramp_result.signal("x2"))
+        # the traces are stored in single precision (docs/file-format.md), the time exactly
+        assert back["x2"].dtype == np.float32
+        assert np.array_equal(back["x2"].values, ramp_result.signal("x2").astype(np.float32))
+        assert np.array_equal(back["time"].values, ramp_result.time)
+        x2 = ramp_result.signal("x2")
+        assert np.max(np.abs(back["x2"].values - x2)) <= 2 ** -24 * np.max(np.abs(x2))
         assert back["speed_rpm"].dims == ("time",)
         assert back["spectrogram"].dims == ("stft_time", "frequency")
         assert "stft_speed_rpm" in back["spectrogram"].coords

@@ -136,6 +136,15 @@ def test_memory_error_names_the_commands_flags(monkeypatch: pytest.MonkeyPatch,
     assert len(err) == 1 and "--ramp-s" in err[0] and "--duration" not in err[0], err
 
 
+def test_runup_prints_plain_progress_off_a_terminal(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["runup", "--from-rpm", "300", "--to-rpm", "400", "--ramp-s", "0.2",
+                 "--hold-before", "0", "--json"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    steps = [ln for ln in err if ln.startswith("simulating: ")]
+    assert steps and steps[-1].startswith("simulating: 100% ("), err
+
+
 # ------------------------------------------------------------------ tacho
 
 

@@ -37,6 +37,12 @@ def test_json(rec_file: Path, tmp_path: Path) -> None:
     assert set(d["estimate"]) == {"outer_width_mm", "inner_area_mm2"}
     assert set(d["identifiable"]) == set(d["estimate"])
     assert d["evaluations"] <= 12 and d["misfit"] >= 0
+    # off a terminal: the work estimate first, then plain progress lines up to 100 %
+    lines = p.stderr.splitlines()
+    assert lines[0].startswith("fit: up to 12 simulations of "), lines
+    assert "RK4 steps each, about" in lines[0] and "of one core (estimated)" in lines[0]
+    assert [ln for ln in lines if ln.startswith("simulations: ")][-1].startswith(
+        "simulations: 100% ("), lines
     import xarray as xr
 
     with xr.open_dataset(out) as ds:
@@ -45,6 +51,8 @@ def test_json(rec_file: Path, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("args", "text"), [
     (["--bounds", "outer_width_mm=0:60"], "--bounds outer_width_mm=0:60: allowed"),
+    (["--budget", "5000"], "--budget = 5000: more simulations than --max-budget = 2000 allows "
+                           "(up to 5000 simulations of "),
     (["--bounds", "outer_width_mm"], "--bounds 'outer_width_mm': give KEY=LO:HI"),
     (["--free", "outer,inner"], "--free = 'outer,inner': allowed"),
     (["--budget", "2"], "--budget = 2: allowed an integer 8..100000"),

@@ -123,6 +123,15 @@ def test_runup_command_names_its_own_flags(argv: list[str], names: str, tmp_path
     assert not (tmp_path / "r.nc").exists()
 
 
+def test_simulate_limits_name_its_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--duration", "2000"]) == 2
+    err = error_lines(capsys.readouterr().err)
+    assert len(err) == 1, err
+    for flag in ("--dt", "--duration", "--speed", "--config"):
+        assert flag in err[0], err
+    assert "dt_s," not in err[0] and "speed_rpm" not in err[0], err
+
+
 def test_memory_error_names_the_commands_flags(monkeypatch: pytest.MonkeyPatch,
                                                capsys: pytest.CaptureFixture[str]) -> None:
     import millvib.runup as runup_pkg

@@ -64,6 +64,13 @@ def load(config: Path | None) -> tuple[Parameters, SolverSettings]:
     return load_config(config)
 
 
+def limit_flags(message: str, advice: dict[str, str]) -> str:
+    """A limit's message with its advice (Python names) replaced by this command's flags."""
+    for python, flag in advice.items():
+        message = message.replace(python, flag)
+    return message
+
+
 def with_speed(params: Parameters, speed: float | None) -> Parameters:
     if speed is None:
         return params
@@ -220,6 +227,17 @@ def simulate(
                        dt_s=dt, duration_s=duration, settle_s=settle, backend=backend)
     check_writable(out_file, "--out", inputs={"--config": config})
     check_writable(plot, "--plot", figure=True, inputs={"--config": config, "--out": out_file})
+    from millvib.simulate import check_run
+
+    try:  # the run limits, named by this command's flags
+        check_run(params, settings)
+    except MillvibError as exc:
+        raise MillvibError(limit_flags(str(exc), {
+            "a larger dt_s": "a larger --dt", "a shorter duration_s": "a shorter --duration",
+            "a lower speed_rpm": "a lower --speed",
+            "raise max_steps": "raise max_steps in the [run] section of a --config file",
+            "raise max_memory_mb": "raise max_memory_mb in the [run] section of a --config "
+                                   "file"})) from None
     with one_line_warnings():
         if verbosity() > 0:
             from millvib.simulate import plan_run

@@ -41,7 +41,7 @@ def reproduce(
         "--json", help="Print a machine-readable summary (files, verdict counts).")] = False,
     calibrate: Annotated[bool, typer.Option(
         "--calibrate", help="Also fit z0, y0 and the pit aspect a/b to the printed amplitudes "
-        "(about 10 minutes; with --quick about 2) and add a Calibration section.")] = False,
+        "(about 10 minutes; with --quick about 1) and add a Calibration section.")] = False,
     budget: Annotated[int | None, typer.Option(
         "--calibration-budget", help="Candidates the calibration evaluates in all (default: "
         "the profile's: 176, with --quick 96).")] = None,

@@ -87,6 +87,21 @@ def test_runup_never_replaces_its_speed_table_or_config(tmp_path: Path,
     assert table.read_text().startswith("time_s")
 
 
+@pytest.mark.parametrize("command", [["waterfall", "--speeds", "100"],
+                                     ["indicators", "--severities", "de1"],
+                                     ["design", "--rollers", "40", "--angles", "12"]])
+def test_sweeps_never_replace_their_config(command: list[str], tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = tmp_path / "mill.toml"
+    cfg.write_text("# my mill\n")
+    link = tmp_path / "fig.png"
+    link.symlink_to(cfg)
+    line = _refused([*command, "--config", str(cfg), "--out", str(tmp_path / "s.nc"),
+                     "--plot", str(link)], capsys, "--plot")
+    assert "--config" in line
+    assert cfg.read_text() == "# my mill\n"
+
+
 def test_plot_and_out_may_not_be_one_file(tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     rec = tmp_path / "rec.csv"

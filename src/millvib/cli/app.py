@@ -261,22 +261,34 @@ def one_line_warnings() -> Iterator[None]:
         err_console.print(f"warning: {w.message}")
 
 
+#: Input files of this invocation (flag -> path) that no output may be: every config file
+#: read (:func:`millvib.cli.commands.load`), added to the ``inputs`` of :func:`check_writable`.
+_input_files: dict[str, Path] = {}
+
+
+def register_input(option: str, path: Path) -> None:
+    """Note that this invocation reads ``path`` (given as ``option``): no output may be it."""
+    _input_files[option] = path
+
+
 def check_writable(path: Path | None, option: str, figure: bool = False,
                    inputs: dict[str, Path | None] | None = None) -> None:
     """Refuse, before computing, an unwritable output path, one of the wrong format, or one
     that is any of the command's ``inputs`` (what the user named -> path: the recording, the
-    config, the speed table, another output) by path, symlink or hard link."""
+    config, the speed table, another output) or of the files it has read
+    (:func:`register_input`), by path, symlink or hard link."""
     from millvib.files import refuse_input_as_output
     from millvib.io import FIGURE_SUFFIXES, SUFFIXES, check_output_path
 
     if path is not None:
-        refuse_input_as_output(path, option, inputs or {})
+        refuse_input_as_output(path, option, {**_input_files, **(inputs or {})})
         check_output_path(path, option, FIGURE_SUFFIXES if figure else SUFFIXES)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``millvib`` console script; returns the exit status."""
     _typed_flags.clear()
+    _input_files.clear()
     _verbosity[0] = 0
     try:
         return _run(argv)

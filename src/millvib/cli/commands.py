@@ -17,6 +17,7 @@ from millvib.cli.app import (
     one_line_warnings,
     out,
     progress_display,
+    register_input,
     replace,
     verbosity,
 )
@@ -61,6 +62,7 @@ def load(config: Path | None) -> tuple[Parameters, SolverSettings]:
         return Parameters(), SolverSettings()
     from millvib.config import load_config
 
+    register_input("--config", config)
     return load_config(config)
 
 

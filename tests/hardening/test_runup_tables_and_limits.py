@@ -277,3 +277,15 @@ def test_a_measured_narrow_range_is_identifiable() -> None:
     unc = assess(_evaluator(thetas, costs, keys), None)  # type: ignore[arg-type]
     assert unc.identifiable == (True, True)
     assert unc.low.tolist() == [4.9, 4.9] and unc.high.tolist() == [5.1, 5.1]
+
+
+def test_calibration_progress_counts_what_it_runs() -> None:
+    from millvib.reproduce.calibrate import Calibrator
+
+    profile = QUICK_CALIBRATION  # 1 default + 64 Sobol points, then at most 31 polish runs
+    stages = ["default"] + ["sobol"] * 40
+    shown = Calibrator._count(SimpleNamespace(profile=profile, stages=stages))  # type: ignore[arg-type]
+    assert shown == "41/65 design candidates"
+    stages = ["default"] + ["sobol"] * 64 + ["z0-line"] * 4 + ["polish"] * 16
+    shown = Calibrator._count(SimpleNamespace(profile=profile, stages=stages))  # type: ignore[arg-type]
+    assert shown.startswith("65 design candidates and 16 polish candidates (at most 31")

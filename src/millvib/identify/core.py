@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
 from millvib.diagnosis.signals import Recording, check_fs, check_samples, read_recording
-from millvib.errors import MillvibError, ResolutionWarning, as_int, as_real, is_real
+from millvib.errors import MillvibError, ResolutionWarning, as_int, as_real, is_int, is_real
 from millvib.identify import features as ft
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
@@ -144,8 +144,15 @@ def identify(
                         f"{type(bounds).__name__}")
     if speed_rpm is not None:
         speed_rpm = as_real(speed_rpm, nm["speed"], "a roll speed [r/min] (a number)")
+    # numpy scalars are numbers: passed on as Python ones (the analysis checks the values)
     if fs is not None and is_real(fs):
         fs = float(fs)
+    if is_int(harmonics):
+        harmonics = int(harmonics)
+    if is_real(slip):
+        slip = float(slip)
+    if is_real(scale):
+        scale = float(scale)
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):

@@ -94,8 +94,9 @@ def analyze(
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
     from millvib.diagnosis.signals import check_channel_format, read_recording
 
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
+    inputs = {"the recording": signal, "--config": config}
+    check_writable(out_file, "--out", inputs=inputs)
+    check_writable(plot, "--plot", figure=True, inputs={**inputs, "--out": out_file})
     if speed_column is not None or tacho_column is not None:
         _check_runup_flags(speed, speed_column, tacho_column, pulses_per_rev)
     elif pulses_per_rev != 1:
@@ -165,8 +166,9 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
     else:
         flag = "--tacho-column"
         raw = read_text_column(signal, str(tacho_column), flag)
-        speed_rpm = speed_from_tacho(raw, rec.fs_hz, pulses_per_rev,
-                                     f"{flag} = {tacho_column!r}")
+        with one_line_warnings():
+            speed_rpm = speed_from_tacho(raw, rec.fs_hz, pulses_per_rev,
+                                         f"{flag} = {tacho_column!r}", signal=rec.values)
     with one_line_warnings():
         result = analyze_runup(
             rec.values, rec.fs_hz, speed_rpm, bearing=bearing, natural_frequencies_hz=natural,

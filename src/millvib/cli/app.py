@@ -283,17 +283,34 @@ def one_line_warnings() -> Iterator[None]:
         err_console.print(f"warning: {w.message}")
 
 
-def check_writable(path: Path | None, option: str, figure: bool = False) -> None:
-    """Refuse an unwritable output path, or one of the wrong format, before computing."""
+#: Input files of this invocation (flag -> path) that no output may be: every config file
+#: read (:func:`millvib.cli.commands.load`), added to the ``inputs`` of :func:`check_writable`.
+_input_files: dict[str, Path] = {}
+
+
+def register_input(option: str, path: Path) -> None:
+    """Note that this invocation reads ``path`` (given as ``option``): no output may be it."""
+    _input_files[option] = path
+
+
+def check_writable(path: Path | None, option: str, figure: bool = False,
+                   inputs: dict[str, Path | None] | None = None) -> None:
+    """Refuse, before computing, an unwritable output path, one of the wrong format, or one
+    that is any of the command's ``inputs`` (what the user named -> path: the recording, the
+    config, the speed table, another output) or of the files it has read
+    (:func:`register_input`), by path, symlink or hard link."""
+    from millvib.files import refuse_input_as_output
     from millvib.io import FIGURE_SUFFIXES, SUFFIXES, check_output_path
 
     if path is not None:
+        refuse_input_as_output(path, option, {**_input_files, **(inputs or {})})
         check_output_path(path, option, FIGURE_SUFFIXES if figure else SUFFIXES)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``millvib`` console script; returns the exit status."""
     _typed_flags.clear()
+    _input_files.clear()
     _verbosity[0] = 0
     try:
         return _run(argv)
@@ -307,6 +324,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return 1
 
+
+#: What each command can shrink when memory runs out (its own flags).
+MEMORY_ADVICE = {
+    "simulate": "a shorter --duration or a larger --dt",
+    "runup": "a shorter --ramp-s/--hold-before/--hold-after or --speed-table, a lower top "
+             "speed or a larger --dt",
+    "waterfall": "fewer --speeds, a shorter --duration or a larger --dt",
+    "indicators": "fewer --severities, a shorter --duration or a larger --dt",
+    "design": "fewer --rollers/--angles, a shorter --duration or a larger --dt",
+    "analyze": "a shorter recording (cut the file)",
+    "identify": "a shorter recording (cut the file) or a smaller --budget",
+    "reproduce": "--quick or a smaller --calibration-budget",
+    "plot": "a smaller result file",
+}
 
 #: Exit status after Ctrl-C (128 + SIGINT).
 INTERRUPTED = 130
@@ -347,8 +378,9 @@ def _run(argv: Sequence[str] | None) -> int:
         err_console.print(f"error: {name_flags(str(exc))}")
         return 2
     except MemoryError:
-        err_console.print("error: not enough memory for this request; ask for fewer points, "
-                          "a shorter --duration or a larger --dt")
+        command = next((a for a in args if not a.startswith("-")), "")
+        err_console.print("error: not enough memory for this request; ask for less: "
+                          f"{MEMORY_ADVICE.get(command, 'a smaller request')}")
         return 2
     except OSError as exc:
         if isinstance(exc, BrokenPipeError):

@@ -17,6 +17,7 @@ from millvib.cli.app import (
     one_line_warnings,
     out,
     progress_display,
+    register_input,
     replace,
     verbosity,
 )
@@ -61,7 +62,15 @@ def load(config: Path | None) -> tuple[Parameters, SolverSettings]:
         return Parameters(), SolverSettings()
     from millvib.config import load_config
 
+    register_input("--config", config)
     return load_config(config)
+
+
+def limit_flags(message: str, advice: dict[str, str]) -> str:
+    """A limit's message with its advice (Python names) replaced by this command's flags."""
+    for python, flag in advice.items():
+        message = message.replace(python, flag)
+    return message
 
 
 def with_speed(params: Parameters, speed: float | None) -> Parameters:
@@ -218,10 +227,19 @@ def simulate(
     settings = replace(settings, {"dt_s": "--dt", "duration_s": "--duration",
                                   "settle_s": "--settle", "backend": "--backend"},
                        dt_s=dt, duration_s=duration, settle_s=settle, backend=backend)
-    check_writable(out_file, "--out")
-    check_writable(plot, "--plot", figure=True)
-    if plot is not None and out_file is not None and plot.resolve() == out_file.resolve():
-        raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
+    check_writable(out_file, "--out", inputs={"--config": config})
+    check_writable(plot, "--plot", figure=True, inputs={"--config": config, "--out": out_file})
+    from millvib.simulate import check_run
+
+    try:  # the run limits, named by this command's flags
+        check_run(params, settings)
+    except MillvibError as exc:
+        raise MillvibError(limit_flags(str(exc), {
+            "a larger dt_s": "a larger --dt", "a shorter duration_s": "a shorter --duration",
+            "a lower speed_rpm": "a lower --speed",
+            "raise max_steps": "raise max_steps in the [run] section of a --config file",
+            "raise max_memory_mb": "raise max_memory_mb in the [run] section of a --config "
+                                   "file"})) from None
     with one_line_warnings():
         if verbosity() > 0:
             from millvib.simulate import plan_run
@@ -253,7 +271,8 @@ def _print_summary(s: dict[str, Any], rule: str) -> None:
     out.print(
         f"n = {s['speed_rpm']:g} r/min, fault {s['severity']}, output every {s['dt_s']:.3g} s "
         f"({rule}), {s['integration_steps']} RK4 steps, {s['duration_s']:.3g} s simulated, "
-        f"first {s['settle_s']:.3g} s discarded, "
+        f"first {s['settle_s']:.3g} s discarded (indicators and spectrum of the steady window "
+        f"of {s['duration_s'] - s['settle_s']:.4g} s), "
         f"{s['backend']} backend, {s['elapsed_s']:.2f} s wall", markup=False,
     )
     t = table("Work roll (steady window)", [("quantity", "left"), ("value", "right")])
@@ -293,7 +312,7 @@ def plot_file(
     from millvib.io import read_dataset, save_figure
     from millvib.plotting.dataset import dataset_kind, figure_of_dataset
 
-    check_writable(figure, flag, figure=True)
+    check_writable(figure, flag, figure=True, inputs={"the result file": file})
     ds = read_dataset(file)
     try:
         kind = dataset_kind(ds)

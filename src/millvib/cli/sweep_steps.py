@@ -156,9 +156,7 @@ def _check_paths(out_file: Path, plot: Path | None) -> None:
         raise MillvibError(f"--out = {str(out_file)!r}: {str(parts)!r} (where finished runs "
                            "are kept) exists and is not a folder")
     if plot is not None:
-        check_writable(plot, "--plot", figure=True)
-        if plot.resolve() == out_file.resolve():
-            raise MillvibError(f"--plot = {str(plot)!r}: the same file as --out")
+        check_writable(plot, "--plot", figure=True, inputs={"--out": out_file})
 
 
 def _positive_int(value: int | None, flag: str) -> None:
@@ -260,9 +258,10 @@ def report_written(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: f
     n = int(ds["x2_p2p"].size)
     out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "
               f"{ds.attrs['settings.duration_s']:g} s simulated each (first "
-              f"{ds.attrs['settings.settle_s']:g} s discarded, {1 / ds.attrs['window_s']:.3g} Hz "
-              f"bins to {ds.attrs['max_frequency_hz']:g} Hz), {elapsed:.1f} s wall",
-              markup=False)
+              f"{ds.attrs['settings.settle_s']:g} s discarded: indicators and spectra of the "
+              f"steady window of {ds.attrs['window_s']:.4g} s, "
+              f"{1 / ds.attrs['window_s']:.3g} Hz bins to {ds.attrs['max_frequency_hz']:g} Hz), "
+              f"{elapsed:.1f} s wall", markup=False)
     if plot is not None:
         out.print(f"wrote {plot}", markup=False)
 

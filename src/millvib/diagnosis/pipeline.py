@@ -43,7 +43,7 @@ from millvib.diagnosis.signals import API_NAMES as API_READER_NAMES
 from millvib.diagnosis.signals import QUANTITIES, Recording, array_recording, read_recording
 from millvib.diagnosis.speed import DEFAULT_SPEED_TOLERANCE, MAX_SPEED_TOLERANCE, estimate_speed
 from millvib.diagnosis.verdict import COMPONENTS, SHAFT_BINS, grade_components
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, is_int, is_real
 from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
 
 #: Shortest recording: this many shaft revolutions and this many periods of each line.
@@ -156,10 +156,15 @@ def analyze_recording(
     speed = rec.speed_rpm if speed_rpm is None else speed_rpm
     if speed is None:
         raise MillvibError(f"{nm['speed']}: required (the roll speed [r/min]) for {rec.source}")
-    if not isinstance(speed, int | float) or not math.isfinite(speed) or speed <= 0:
+    if not is_real(speed) or not math.isfinite(speed) or speed <= 0:
         raise MillvibError(f"{nm['speed']} = {speed!r}: must be a positive finite roll speed "
                            f"[r/min]")
     speed = float(speed)
+    for arg, value, cls in (("bearing", bearing, BearingGeometry),
+                            ("mill", mill, MillStructure)):
+        if value is not None and not isinstance(value, cls):
+            raise TypeError(f"{arg}: expected a millvib.{cls.__name__} (or None), got "
+                            f"{type(value).__name__}")
     file_bearing, file_mill = _file_parts(rec)
     bearing = bearing or file_bearing or BearingGeometry()
     mill = mill or file_mill or MillStructure()
@@ -171,12 +176,13 @@ def analyze_recording(
     elif rec.quantity is not None and quantity != rec.quantity:
         raise MillvibError(f"{nm['quantity']} = {quantity!r}: {rec.source} holds "
                            f"{rec.quantity}; leave it out or pick another column")
-    if isinstance(harmonics, bool) or not isinstance(harmonics, int) or not 2 <= harmonics <= 50:
+    if not is_int(harmonics) or not 2 <= harmonics <= 50:
         raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 2..50")
-    if not isinstance(slip, int | float) or not 0 <= slip <= 0.1:
+    harmonics = int(harmonics)
+    if not is_real(slip) or not 0 <= slip <= 0.1:
         raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
-    if (isinstance(speed_tolerance, bool) or not isinstance(speed_tolerance, int | float)
-            or not 0 <= speed_tolerance <= MAX_SPEED_TOLERANCE):
+    slip = float(slip)
+    if not is_real(speed_tolerance) or not 0 <= speed_tolerance <= MAX_SPEED_TOLERANCE:
         raise MillvibError(f"{nm['speed_tolerance']} = {speed_tolerance!r}: allowed 0 <= "
                            f"tolerance <= {MAX_SPEED_TOLERANCE:g} (a fraction of the speed; "
                            "0 takes the speed as stated)")

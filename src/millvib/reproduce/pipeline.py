@@ -17,7 +17,8 @@ import numpy as np
 import xarray as xr
 
 from millvib.analysis.resonance import resonance_speeds
-from millvib.io import read_dataset, save_figure
+from millvib.files import FolderManifest
+from millvib.io import check_output_path, read_dataset, save_figure
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.plotting.design import plot_design
 from millvib.plotting.indicators import plot_indicators
@@ -68,6 +69,30 @@ Notify = Callable[[str], None]
 ProgressFactory = Callable[[str], Callable[["SweepProgress"], None]]
 
 
+#: The report files a reproduction writes at the top of its folder.
+REPORT_FILES = ("report.md", "report.html")
+#: First line of the report millvib writes (how a folder an earlier version filled without a
+#: manifest is recognised).
+REPORT_TITLE = "millvib reproduction of Hou et al. (2022)"
+
+
+def reproduction_manifest(out_dir: Path) -> FolderManifest:
+    """The list of files millvib wrote in a reproduction folder: a file there that millvib
+    did not write (a user's ``report.md``, a figure of theirs in ``figures/``) is refused
+    before any work, never overwritten. A folder an earlier millvib filled without the list
+    is recognised by its ``report.md``'s title."""
+    report = out_dir / "report.md"
+
+    def earlier_millvib(_: Path) -> bool:
+        try:
+            with open(report, encoding="utf-8") as fh:
+                return fh.readline().strip() == f"# {REPORT_TITLE}"
+        except (OSError, UnicodeDecodeError):
+            return False
+
+    return FolderManifest(out_dir, "--out", adopt_if=earlier_millvib)
+
+
 class Reproducer:
     """Runs the reproduction step by step; see :func:`reproduce`."""
 
@@ -85,14 +110,20 @@ class Reproducer:
         if settings is None:
             settings = SolverSettings(backend=backend)  # type: ignore[arg-type]
         self.r = Reproduction(out_dir=self.out, profile=profile, base=base, settings=settings)
+        self.manifest = reproduction_manifest(self.out)
+        figures = self.out / "figures"
+        self.manifest.check([*REPORT_FILES, *(sorted(figures.iterdir()) if figures.is_dir()
+                                              else [])])
         (self.out / "data").mkdir(parents=True, exist_ok=True)
-        (self.out / "figures").mkdir(parents=True, exist_ok=True)
+        figures.mkdir(parents=True, exist_ok=True)
 
     # -- helpers ----------------------------------------------------------------------
 
     def _save(self, make: Callable[[], Any], name: str, caption: str) -> None:
         if not self.draw:
             return
+        self.manifest.check([f"figures/{name}"])
+        self.manifest.record(f"figures/{name}")
         save_figure(make(), self.out / "figures" / name)
         self.r.figures.append((f"figures/{name}", caption))
 
@@ -176,7 +207,9 @@ class Reproducer:
         base = self.r.base.with_speed(100.0)
         ds = self._sweep("indicators", self._indicator_spec(base, faults))
         self._save(lambda: plot_indicators(ds), "fig20_indicators.png",
-                   "Fig. 20: acceleration indicators against severity (100 r/min)")
+                   "Fig. 20: acceleration indicators against severity (100 r/min, steady "
+                   "window 1.2 s after the settling time, as `millvib simulate` and "
+                   "`millvib indicators` at 100 r/min)")
 
     def _indicator_spec(self, base: Parameters, faults: list[CompoundFault]) -> SweepSpec:
         # The paper's 100 r/min statistics: the single-run default window (2 revolutions).
@@ -238,6 +271,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     if calibration_budget is not None:
         cal_profile = cal_profile.with_budget(calibration_budget)
     profile = QUICK if quick else FULL
+    store = Path(out_dir) / "data" / f"calibration_{cal_profile.name}.nc"
+    if calibrate and store.parent.is_dir():  # a foreign file there: refused before any work
+        check_output_path(store, "--out")
     rep = Reproducer(Path(out_dir), profile, backend=backend, notify=notify, progress=progress)
     start = time.perf_counter()
     rep.fig02()
@@ -253,7 +289,6 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
         from millvib.reproduce.calib_report import calibration_section
         from millvib.reproduce.calibrate import calibrate as run_calibration
 
-        store = rep.out / "data" / f"calibration_{cal_profile.name}.nc"
         rep.r.calibration = run_calibration(rep.r.base, rep.r.settings, cal_profile, store,
                                             notify=notify)
         rep.r.timings["calibration"] = rep.r.calibration.wall_s
@@ -287,7 +322,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, backend: str = "fast",
     figures = [FigureEntry(path, caption) for path, caption in rep.r.figures]
     recorded = {**flat_parameters(profile, "profile"), **flat_parameters(rep.r.base),
                 **flat_parameters(rep.r.settings, "settings")}
-    md, page = write_report(rep.out, "millvib reproduction of Hou et al. (2022)", intro,
+    rep.manifest.check(list(REPORT_FILES))
+    for name in REPORT_FILES:
+        rep.manifest.record(name)
+    md, page = write_report(rep.out, REPORT_TITLE, intro,
                             claims, figures, version=__version__, parameters=recorded,
                             sections=sections)
     rep.r.timings["total"] = elapsed

@@ -19,6 +19,7 @@ import pytest
 
 from millvib.diagnosis.runup import analyze_runup
 from millvib.parameters import BearingGeometry
+from millvib.plotting.runup import plot_runup
 
 FS = 12_000.0
 DURATION = 10.0
@@ -187,3 +188,24 @@ def test_resampling_refuses_unequal_time_steps():
     t = np.cumsum(np.r_[0.0, np.full(99, 1e-3), np.full(100, 2e-3)])
     with pytest.raises(MillvibError, match="equally spaced"):
         resample_to_angle(np.sin(t), t, 2 * np.pi * 10 * t, 5.0)
+
+
+def test_the_order_panel_names_the_orders_once_and_marks_the_harmonics_found():
+    """Panel (c) of the run-up figure: the characteristic orders in its legend (no labels
+    drawn over each other), its range over their first harmonics, a marker on every
+    harmonic the analysis detected in the envelope order spectrum."""
+    t, rpm, rev = _ramp()
+    rng = np.random.default_rng(11)
+    x = (0.3 * _shaft_harmonics(rev, rng) + _outer_race_strikes(t, rev, _orders(42)["BPFO"])
+         + 0.5 * rng.standard_normal(t.size))
+    r = analyze_runup(x, FS, rpm, harmonics=5)
+    ax = plot_runup(r.to_xarray()).axes[2]
+    names = [text.get_text() for text in ax.get_legend().get_texts()]
+    for line in ("BPFO", "BPFI", "FTF", "2BSF"):
+        assert sum(n.startswith(line + " ") for n in names) == 1, names
+    assert not ax.texts
+    found = [o for o in r.to_dict()["orders"] if o["detected"] and o["spectrum"] == "envelope"
+             and o["order"] <= ax.get_xlim()[1]]
+    marks = next(ln for ln in ax.get_lines() if ln.get_label() == "detected harmonics")
+    np.testing.assert_allclose(marks.get_xdata(), [o["order"] for o in found])
+    assert ax.get_xlim()[1] <= 3.5 * max(_orders(42).values()) + 1e-9

@@ -11,7 +11,7 @@ shows the order spectrum of its squared envelope in (c).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.colors import LogNorm
@@ -100,25 +100,7 @@ def plot_runup(ds: xr.Dataset) -> Figure:
     if by_speed:
         ax_map.legend(loc="lower right", fontsize=8)
 
-    orders = ds["order"].values
-    order_label = unit_label
-    curves: tuple[tuple[str, str, str], ...] = (("order_amplitude_first_half", "first half", "-"),
-              ("order_amplitude_second_half", "second half", "-"))
-    if "envelope_order_amplitude" in ds:  # a measured run-up: the fault orders show here
-        curves = (("envelope_order_amplitude", "squared envelope, whole run", "-"),)
-        order_label = f"squared envelope [{ds['envelope_order_amplitude'].attrs['units']}]"
-    for key, name, style in curves:
-        ax_order.semilogy(orders, np.maximum(ds[key].values, 1e-30), ls=style, lw=0.8,
-                          label=name, alpha=0.85, rasterized=orders.size > DENSE_POINTS)
-    for key, name, colour in _ORDER_LINES:
-        value = a.get(f"order_{key}")
-        if value is not None and float(value) <= orders[-1]:
-            ax_order.axvline(float(value), color=colour, ls="--", lw=0.9)
-            ax_order.text(float(value), 1.0, f" {name}", color=colour, fontsize=8,
-                          transform=ax_order.get_xaxis_transform(), va="top", rotation=90)
-    ax_order.set(xlabel="order (multiples of f_axis)", ylabel=order_label,
-                 title="(c) Order spectrum", xlim=(0, orders[-1]))
-    ax_order.legend(loc="upper right", fontsize=8)
+    _order_panel(ax_order, ds, unit_label)
 
     ts = ds["track_speed_rpm"].values
     for key, name, colour in (("track_bpfo", "BPFO", "tab:blue"),
@@ -128,3 +110,71 @@ def plot_runup(ds: xr.Dataset) -> Figure:
                  title="(d) Tracked line amplitudes")
     ax_track.legend(fontsize=8)
     return fig
+
+
+#: The order panel shows the characteristic orders up to this many times the highest one,
+#: and at most this many decades below the largest peak in that range (less where the
+#: spectrum's floor lies higher), with room above it for the legend.
+ORDER_SPAN = 3.5
+ORDER_DECADES = 5.0
+
+
+#: The order spectrum is drawn with at most this many points: the largest bin of each group
+#: of neighbours (a peak hold), so that its lines stand out instead of its bin-to-bin scatter.
+ORDER_POINTS = 1200
+
+
+def _peak_hold(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    group = max(1, int(np.ceil(x.size / ORDER_POINTS)))
+    n = (x.size // group) * group
+    if group == 1 or n == 0:
+        return x, y
+    rows = y[:n].reshape(-1, group)
+    pick = np.argmax(rows, axis=1) + np.arange(rows.shape[0]) * group
+    return x[:n][pick], y[:n][pick]
+
+
+def _order_panel(ax: Any, ds: xr.Dataset, unit_label: str) -> None:
+    """(c): the order spectrum (peak hold over groups of bins) over the first harmonics of
+    the characteristic orders, each order a dashed line named in the legend (its 2nd and 3rd
+    harmonics dotted), and the harmonics a run-up analysis detected marked where it found
+    them."""
+    import json
+
+    a = ds.attrs
+    orders = ds["order"].values
+    order_label = unit_label
+    curves: tuple[tuple[str, str], ...] = (("order_amplitude_first_half", "first half"),
+                                           ("order_amplitude_second_half", "second half"))
+    if "envelope_order_amplitude" in ds:  # a measured run-up: the fault orders show here
+        curves = (("envelope_order_amplitude", "squared envelope, whole run"),)
+        order_label = f"squared envelope [{ds['envelope_order_amplitude'].attrs['units']}]"
+    marks = {name: float(a[f"order_{key}"]) for key, name, _ in _ORDER_LINES
+             if a.get(f"order_{key}") is not None}
+    top = min(float(orders[-1]), ORDER_SPAN * max(marks.values(), default=float(orders[-1])))
+    shown = orders <= top
+    peak, low = 0.0, np.inf
+    for key, name in curves:
+        x, values = _peak_hold(orders[shown], np.maximum(ds[key].values[shown], 1e-30))
+        peak = max(peak, float(values.max(initial=0.0)))
+        low = min(low, float(np.percentile(values, 1.0)) if values.size else np.inf)
+        ax.semilogy(x, values, lw=0.8, label=name, alpha=0.85,
+                    rasterized=x.size > DENSE_POINTS)
+    for key, name, colour in _ORDER_LINES:
+        value = marks.get(name)
+        if value is None or value > top:
+            continue
+        ax.axvline(value, color=colour, ls="--", lw=0.9, label=f"{name} {value:.3g}")
+        for k in (2, 3):
+            if k * value <= top and key not in ("f_axis", "ftf"):
+                ax.axvline(k * value, color=colour, ls=":", lw=0.8)
+    found = [o for o in json.loads(str(a.get("orders_json", "[]")))
+             if o.get("detected") and o.get("spectrum") == "envelope" and o["order"] <= top]
+    if found and "envelope_order_amplitude" in ds:
+        ax.plot([o["order"] for o in found], [o["amplitude"] for o in found], "v",
+                color="black", ms=5, label="detected harmonics")
+    if peak > 0:
+        ax.set_ylim(max(peak * 10.0**-ORDER_DECADES, 0.5 * low), peak * 30.0)
+    ax.set(xlabel="order (multiples of f_axis)", ylabel=order_label,
+           title="(c) Order spectrum", xlim=(0, top))
+    ax.legend(loc="upper right", fontsize=7, ncol=2)

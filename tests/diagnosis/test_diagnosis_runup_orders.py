@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from millvib.diagnosis.runup import analyze_runup
+from millvib.errors import MillvibError
 from millvib.parameters import BearingGeometry
 from millvib.plotting.runup import plot_runup
 
@@ -209,3 +210,17 @@ def test_the_order_panel_names_the_orders_once_and_marks_the_harmonics_found():
     marks = next(ln for ln in ax.get_lines() if ln.get_label() == "detected harmonics")
     np.testing.assert_allclose(marks.get_xdata(), [o["order"] for o in found])
     assert ax.get_xlim()[1] <= 3.5 * max(_orders(42).values()) + 1e-9
+
+
+def test_a_glitch_in_the_speed_channel_is_refused_naming_its_row():
+    t, rpm, _ = _ramp()
+    speed = rpm.copy()
+    speed[1234] = 60.0 * speed[1234]
+    with pytest.raises(MillvibError, match=r"row 1235 stands apart.*glitch"):
+        analyze_runup(np.sin(t), FS, speed, harmonics=2)
+
+
+def test_a_speed_in_hz_is_refused_with_the_hint():
+    t, rpm, _ = _ramp()
+    with pytest.raises(MillvibError, match=r"revolutions.*Hz or rev/s\? give r/min"):
+        analyze_runup(np.sin(t), FS, rpm / 60.0, harmonics=2)

@@ -135,7 +135,25 @@ def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -
         i = int(np.argmax(bad))
         raise MillvibError(f"{what}: value {s[i]:g} at row {i + 1} ({int(bad.sum())} such); "
                            "allowed: positive finite roll speeds [r/min]")
+    if s.size >= GLITCH_WINDOW:
+        import scipy.ndimage
+
+        local = scipy.ndimage.median_filter(s, size=GLITCH_WINDOW, mode="nearest")
+        jump = np.abs(s - local) > GLITCH_FRACTION * local
+        if jump.any():
+            i = int(np.argmax(jump))
+            raise MillvibError(
+                f"{what}: value {s[i]:g} at row {i + 1} stands apart from its neighbours "
+                f"(about {local[i]:.4g}; {int(jump.sum())} such rows): a glitch in the speed "
+                f"channel? allowed: a speed that changes by less than "
+                f"{100 * GLITCH_FRACTION:g} % from one sample to the next")
     return s
+
+
+#: A speed sample further than this fraction from the median of the :data:`GLITCH_WINDOW`
+#: samples around it is refused as a glitch of the speed channel.
+GLITCH_FRACTION = 0.5
+GLITCH_WINDOW = 5
 
 
 #: A vibration line at order 1/m (m = 2..4) of the tacho's speed, stronger than the line at
@@ -405,8 +423,10 @@ def analyze_runup(
     angle = scipy.integrate.cumulative_trapezoid(2 * np.pi * speed / 60.0, t, initial=0.0)
     n_rev = float(angle[-1] / (2 * np.pi))
     if n_rev < MIN_REVOLUTIONS:
-        raise MillvibError(f"{nm['speed']}: the recording spans {n_rev:.3g} shaft revolutions; "
-                           f"at least {MIN_REVOLUTIONS:g} needed for order analysis")
+        raise MillvibError(f"{nm['speed']}: the recording spans {n_rev:.3g} shaft revolutions "
+                           f"at these speeds ({float(speed.min()):.4g}-"
+                           f"{float(speed.max()):.4g}); at least {MIN_REVOLUTIONS:g} needed for "
+                           "order analysis (a speed in Hz or rev/s? give r/min: x 60)")
     all_orders = od.line_orders(bearing)
     orders = {n: all_orders[k] for n, k in ORDER_LINES.items()}
     max_order = 1.2 * harmonics * max(orders.values()) * (1 + slip) + 2.0

@@ -99,7 +99,10 @@ class IdentifyResult:
             "windows": self.windows,
             "window_s": self.window_s,
             "noise_std": self.noise_std,
-            "band_hz": list(self.recording.band_hz),
+            # the band the fit compares (drawn in the figure), and the kurtogram's band of the
+            # whole recording it came from (its top kept below the acquisition's filter)
+            "band_hz": list((self.recording_window or self.recording).band_hz),
+            "recording_band_hz": list(self.recording.band_hz),
             "detected": self.recording.detected,
             "warnings": list(self.warnings),
         }

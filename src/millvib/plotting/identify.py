@@ -12,6 +12,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 COLOURS = {"BPFO": "C3", "BPFI": "C2"}
+#: Axis labels of the fit's parameters (the keys stay in --json and the files).
+KEY_LABELS = {"outer_width_mm": "outer pit width b [mm]",
+              "inner_area_mm2": "inner pit area S [mm$^2$]",
+              "preload_z0_mm": "axial preload deformation $z_0$ [mm]",
+              "preload_y0_mm": "horizontal preload deformation $y_0$ [mm]",
+              "inner_aspect": "inner pit aspect a/b",
+              "contact_angle_deg": r"contact angle $\alpha$ [deg]"}
 
 
 def plot_identify(res: Any) -> Figure:
@@ -43,7 +50,7 @@ def plot_identify(res: Any) -> Figure:
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(f"[{rec.units}]" if which == "spectrum" else f"[({rec.units})^2]")
         ax.set_title(f"{title}, one {res.window_s:.3g} s window" + (
-            f" (band {rec.band_hz[0]:.0f}-{rec.band_hz[1]:.0f} Hz)" if which == "envelope"
+            f" (fit band {rec.band_hz[0]:.0f}-{rec.band_hz[1]:.0f} Hz)" if which == "envelope"
             else ""))
         ax.legend(loc="upper right", fontsize=8)
     ax = axes[2]
@@ -65,8 +72,8 @@ def plot_identify(res: Any) -> Figure:
     bx = e[res.keys[0]]["value"]
     by = e[res.keys[1]]["value"] if c.shape[1] >= 2 else float(np.nanmin(m))
     ax.plot(bx, by, "*", ms=14, color="C3", mec="k", label="best")
-    ax.set_xlabel(xl)
-    ax.set_ylabel(yl)
+    ax.set_xlabel(KEY_LABELS.get(xl, xl))
+    ax.set_ylabel(KEY_LABELS.get(yl, yl))
     ax.set_title(f"misfit landscape ({res.evaluations} simulations)")
     ax.legend(loc="best", fontsize=8)
     return fig

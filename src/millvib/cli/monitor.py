@@ -199,7 +199,8 @@ def status(
     for p in d["positions"]:
         comps = "; ".join(f"{c} {v['grade']} since {v['since']}"
                           for c, v in p["components"].items()
-                          if v["grade"] not in (None, "not found")) or "no component graded"
+                          if v["grade"] not in (None, "not found")
+                          ) or "no component probable or clear"
         over = ", ".join(f"{k} {v['value']:.4g} over its {v['state']} limit" for k, v in
                          p["features"].items() if v.get("state") in ("watch", "alarm"))
         limits = "limits set" if any(v.get("watch") is not None
@@ -304,8 +305,9 @@ def report(
     if json:
         emit_json(d)
         return
-    out.print(f"wrote {out_file} ({d['positions']} positions, {d['charts']} charts)",
-              markup=False)
+    n_pos, n_charts = d["positions"], d["charts"]
+    out.print(f"wrote {out_file} ({n_pos} position{'' if n_pos == 1 else 's'}, "
+              f"{n_charts} chart{'' if n_charts == 1 else 's'})", markup=False)
 
 
 @monitor_app.command()

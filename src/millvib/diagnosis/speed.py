@@ -74,8 +74,8 @@ class SpeedEstimate:
         if abs(self.deviation) <= WARN_FRACTION and not edge:
             return None
         text = (f"the stated speed {self.stated_rpm:g} r/min is {100 * self.deviation:+.2f} % "
-                f"off the {self.estimated_rpm:.5g} r/min that the {self.source} of the "
-                f"recording show; the lines were searched at {self.estimated_rpm:.5g} r/min")
+                f"off the {self.estimated_rpm:.5g} r/min found from the {self.source} of the "
+                f"recording; the lines were searched at {self.estimated_rpm:.5g} r/min")
         if edge:
             text += (f" (at the edge of the {100 * self.tolerance:g} % tolerance: the true "
                      "speed may lie further out)")

@@ -136,8 +136,8 @@ def set_baseline(engine: Engine, machine: str, position: str, start: datetime | 
             if count < alarms.MIN_BASELINE:
                 raise MillvibError(
                     f"--from = {start.isoformat()} --to = {end.isoformat()}: holds {count} "
-                    f"recordings of {machine}/{position}; allowed a range with at least "
-                    f"{alarms.MIN_BASELINE}")
+                    f"recording{'' if count == 1 else 's'} of {machine}/{position}; allowed a "
+                    f"range with at least {alarms.MIN_BASELINE}")
         conn.execute(p.update().where(p.c.id == pid).values(baseline_from=start,
                                                             baseline_to=end))
         state = rejudge(conn, int(pid))  # type: ignore[arg-type]

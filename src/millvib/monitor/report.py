@@ -166,7 +166,7 @@ def write_report(engine: Engine, path: str | os.PathLike[str], machine: str | No
     for p in st["positions"]:
         graded = ", ".join(f"{c}: {v['grade']} since {v['since']}"
                            for c, v in p["components"].items()
-                           if v["grade"] not in (None, "not found")) or "nothing graded"
+                           if v["grade"] not in (None, "not found")) or "none probable or clear"
         over = ", ".join(f"{k} {v['value']:.4g} > {v['state']} limit"
                          for k, v in p["features"].items()
                          if v.get("state") in ("watch", "alarm")) or "-"

@@ -101,10 +101,13 @@ def _scaled(rec: Recording, raw: Array, scale: float | None, units: str | None,
 
 
 def _counts(p: Path, what: str, nm: dict[str, str]) -> MillvibError:
+    cli = nm["scale"].startswith("-")
+    example = (f"{nm['scale']} 0.0001 {nm['units']} g" if cli
+               else f"{nm['scale']}=0.0001, {nm['units']}='g'")
     return MillvibError(
-        f"{p}: holds {what}, not physical values; give {nm['units']} UNIT "
-        f"(what one count is, e.g. {nm['units']} g) or {nm['scale']} FACTOR (counts x "
-        f"FACTOR, in m/s^2 or in the {nm['units']} given)")
+        f"{p}: holds {what}, not physical values; give {nm['scale']} FACTOR (counts x "
+        f"FACTOR, in m/s^2 or in the {nm['units']} given; e.g. {example}: 0.1 mg per count) "
+        f"or {nm['units']} UNIT alone (when one count is one UNIT)")
 
 
 def read_recording(path: str | os.PathLike[str], column: str | None = None,

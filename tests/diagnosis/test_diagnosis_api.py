@@ -3,6 +3,7 @@ Dataset and its figure (labels that do not overlap)."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -44,6 +45,23 @@ def test_to_xarray_round_trip(inner, tmp_path):
         assert back.attrs["detected"] == "BPFI"
         assert list(back["line_name"].values[: len(inner.lines)]) == [
             ln.name for ln in inner.lines]
+
+
+def test_figure_title_names_the_file_and_both_speeds_within_the_figure(inner):
+    """A long folder does not push the verdict off the figure, and when the lines were
+    searched at a speed found in the recording the title says so beside the stated one."""
+    moved = dataclasses.replace(inner, source="/plant/archive/stand-F3/" * 6 + "chock.npy",
+                                speed_source="shaft harmonics",
+                                speed_rpm_estimated=1212.3)
+    fig = moved.plot()
+    fig.canvas.draw()
+    title = fig._suptitle
+    assert title is not None
+    text = title.get_text()
+    assert text.startswith("chock.npy: "), text
+    assert f"{inner.speed_rpm:g} r/min stated, lines at 1212.3 r/min" in text, text
+    box = title.get_window_extent(fig.canvas.get_renderer())
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (box, fig.bbox.width)
 
 
 def test_figure_labels_do_not_overlap(inner):

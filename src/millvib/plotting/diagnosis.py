@@ -8,6 +8,7 @@ counted in the panel's note). Detected harmonics are drawn bold, with a dot on t
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import PurePath
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -95,7 +96,11 @@ def plot_analysis(result: AnalysisResult, max_frequency_hz: float | None = None)
     ax_t, ax_f, ax_e, ax_k = fig.subplots(4, 1, height_ratios=[1, 1.3, 1.3, 1])
     fig.subplots_adjust(left=0.08, right=0.9, top=0.93, bottom=0.05, hspace=0.45)
     found = ", ".join(result.detected) or "no fault line"
-    fig.suptitle(f"{result.source}: {result.speed_rpm:g} r/min, {result.fs_hz:g} Hz, "
+    speed = f"{result.speed_rpm:g} r/min"
+    if result.speed_source != "stated":
+        speed += f" stated, lines at {result.speed_rpm_estimated:.5g} r/min"
+    # The file's name only: a long folder would push the verdict off the figure.
+    fig.suptitle(f"{PurePath(result.source).name}: {speed}, {result.fs_hz:g} Hz, "
                  f"{result.duration_s:.3g} s; detected: {found}")
     x = result.signal
     t = np.arange(x.size) / result.fs_hz

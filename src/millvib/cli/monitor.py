@@ -260,6 +260,7 @@ def baseline(
     json: JsonOption = False,
 ) -> None:
     """Mark the recordings of --from..--to as normal (neither: the first 5 recordings)."""
+    from millvib.monitor.alarms import DEFAULT_BASELINE
     from millvib.monitor.ingest import parse_time
     from millvib.monitor.queries import set_baseline
 
@@ -273,8 +274,11 @@ def baseline(
     if json:
         emit_json(d)
         return
-    out.print(f"{machine}/{position}: baseline of {d['recordings']} recordings; state "
-              f"{d['state']}", markup=False)
+    n = d["recordings"]
+    what = (f"{n} recording{'' if n == 1 else 's'}" if lo is not None else
+            f"the first {DEFAULT_BASELINE} recordings (the default"
+            f"{')' if n else '), once they are stored'}")
+    out.print(f"{machine}/{position}: baseline of {what}; state {d['state']}", markup=False)
     for name, lim in (d["limits"] or {}).items():
         out.print(f"{name}: watch above {lim['watch']:.4g}, alarm above {lim['alarm']:.4g}",
                   markup=False)

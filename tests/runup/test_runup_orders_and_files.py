@@ -122,6 +122,10 @@ def test_runup_file_round_trip_and_figure(ramp_result, tmp_path: Path) -> None:
 
         fig = plot_runup(back)
         assert len(fig.axes) == 5  # four panels and a colour bar
+        # The speed-frequency map goes into a PDF as one image, not a path per cell (a 30 s
+        # run-up's map is some 10^5 cells).
+        meshes = [c for c in fig.axes[1].collections if c.__class__.__name__ == "QuadMesh"]
+        assert meshes and all(m.get_rasterized() for m in meshes)
     finally:
         back.close()
 

@@ -52,12 +52,12 @@ def plot_runup(ds: xr.Dataset) -> Figure:
         mesh = ax_map.pcolormesh(cell_edges(f), cell_edges(speed[order]),
                                  np.clip(amp[order], top * 10**-COLOUR_DECADES, None),
                                  norm=LogNorm(top * 10**-COLOUR_DECADES, top), shading="flat",
-                                 cmap="viridis")
+                                 cmap="viridis", rasterized=True)
     else:  # a constant speed: frames against time
         mesh = ax_map.pcolormesh(cell_edges(f), cell_edges(ds["stft_time"].values),
                                  np.clip(amp, top * 10**-COLOUR_DECADES, None),
                                  norm=LogNorm(top * 10**-COLOUR_DECADES, top), shading="flat",
-                                 cmap="viridis")
+                                 cmap="viridis", rasterized=True)
     fig.colorbar(mesh, ax=ax_map, label=unit_label)
     n_lo, n_hi = ax_map.get_ylim()
     n_line = np.linspace(n_lo, n_hi, 50)

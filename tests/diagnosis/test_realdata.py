@@ -90,3 +90,28 @@ def test_a_stated_speed_beyond_the_tolerance_with_no_estimate_is_taken_as_stated
                         bearing=bearing(rec), speed_tolerance=0)
     assert r.speed_source == "stated" and r.speed_rpm_estimated == rec["shaft_speed_rpm"]
     assert math.isclose(r.frequencies.f_axis, rec["shaft_speed_rpm"] / 60.0)
+
+
+def test_a_search_window_without_a_peak_prints_no_peak_rather_than_minus_infinity(
+        millvib_main):
+    """The FTF fundamental of record 130 lies in a squared-envelope window of a few bins that
+    holds no local maximum (amplitude 0 in --json): the text table says so."""
+    import json
+    from pathlib import Path
+
+    from realdata import DATA
+
+    rec = record("cwru_130_outer")
+    config = Path(__file__).resolve().parents[2] / "examples" / "cwru-6205.toml"
+    args = ["analyze", str(DATA / rec["file"]), "--fs", str(rec["fs_hz"]), "--speed",
+            str(rec["shaft_speed_rpm"]), "--units", "g", "--config", str(config)]
+    d = json.loads(millvib_main([*args, "--json"]).stdout)
+    ftf = [ln for ln in d["lines"] if (ln["name"], ln["harmonic"], ln["spectrum"])
+           == ("FTF", 1, "envelope")]
+    assert len(ftf) == 1 and ftf[0]["amplitude"] == 0, ftf
+    r = millvib_main(args)
+    assert r.code == 0, r.stderr
+    rows = [ln for ln in r.stdout.splitlines()
+            if [c.strip() for c in ln.split("│")[1:4]] == ["FTF", "1", "envelope"]]
+    assert len(rows) == 1, r.stdout
+    assert "no peak" in rows[0] and "inf" not in rows[0], rows[0]

@@ -269,17 +269,22 @@ def _print(d: dict[str, Any]) -> None:
         v.add_row(c["component"], c["line"], f"{lf[c['line']]:.2f}", c["grade"], snr,
                   str(c["sidebands"]), ",".join(map(str, c["direct_harmonics"])) or "-", why)
     out.print(v)
-    t = Table(title=f"Fundamentals and harmonics that reach the threshold (SNR of the peak "
-                    f"bin against the local median floor; window +/-{100 * d['slip']:g} % + 1 "
-                    f"bin; all in --json)", caption=f"amplitude: {d['amplitude_method']}")
+    t = Table(title=f"Every fundamental and each harmonic that reaches the threshold (SNR of "
+                    f"the peak bin against the local median floor; window "
+                    f"+/-{100 * d['slip']:g} % + 1 bin; all in --json)",
+              caption=f"amplitude: {d['amplitude_method']}")
     for col in ("line", "k", "spectrum", "expected Hz", "found Hz", "amplitude", "SNR dB",
                 "threshold dB", ""):
         t.add_column(col, justify="left" if col in ("line", "spectrum") else "right")
     for ln in d["lines"]:
         if not (ln["detected"] or ln["harmonic"] == 1):
             continue
+        # A window without a local maximum (e.g. on a line's flank) found no peak.
+        peak = ln["amplitude"] > 0
         t.add_row(ln["name"], str(ln["harmonic"]), ln["spectrum"], f"{ln['expected_hz']:.2f}",
-                  f"{ln['frequency_hz']:.2f}", f"{ln['amplitude']:.3g}", f"{ln['snr_db']:.1f}",
+                  f"{ln['frequency_hz']:.2f}" if peak else "no peak",
+                  f"{ln['amplitude']:.3g}" if peak else "-",
+                  f"{ln['snr_db']:.1f}" if peak else "-",
                   f"{ln['threshold_db']:.1f}", "*" if ln["detected"] else "")
     out.print(t)
     s = d["severity"]

@@ -64,6 +64,27 @@ def test_figure_title_names_the_file_and_both_speeds_within_the_figure(inner):
     assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (box, fig.bbox.width)
 
 
+def test_figure_draws_an_excluded_envelope_harmonic_as_not_found(inner):
+    """A harmonic that reaches its threshold but is explained by another line does not count
+    for its component, and the envelope panel does not draw it as found."""
+    env = [ln for ln in inner.lines if ln.spectrum == "envelope" and ln.name == "BPFI"
+           and ln.detected and ln.harmonic > 1]
+    assert env, "the inner-race signal shows a BPFI harmonic above 1 in the envelope"
+    k = env[0].harmonic
+    grades = [dataclasses.replace(g, excluded={**g.excluded, k: "shaft harmonic 99"})
+              if g.line == "BPFI" else g for g in inner.grades]
+
+    def weight(result):
+        fig = result.plot()
+        ax_env = fig.axes[2]
+        return {t.get_text(): t.get_fontweight() for t in ax_env.texts
+                if t.get_gid() == LABEL_GID}
+
+    label = f"{k}xBPFI"
+    assert weight(inner)[label] == "bold"
+    assert weight(dataclasses.replace(inner, grades=grades))[label] == "normal"
+
+
 def test_figure_labels_do_not_overlap(inner):
     fig = inner.plot()
     assert isinstance(fig, Figure)

@@ -2,7 +2,10 @@
 
 Every harmonic searched is marked at its nominal frequency and labelled; labels are stacked
 in rows so that none overlaps another (a label that finds no free row is left out and
-counted in the panel's note). Detected harmonics are drawn bold, with a dot on the peak found.
+counted in the panel's note). Detected harmonics are drawn bold, with a dot on the peak found;
+in the squared envelope spectrum, one that reaches its threshold but is explained by another
+line (a shaft harmonic, a harmonic or sideband of a stronger family: the grade's exclusions)
+is drawn as not found, as it does not count for its component.
 """
 
 from __future__ import annotations
@@ -37,22 +40,27 @@ def _label(name: str, k: int) -> str:
     return f"{k}x{name}" if not name[0].isdigit() else f"{k}x({name})"
 
 
-def _mark_lines(ax: Axes, lines: Sequence[LineResult], fmax: float, renderer: object) -> int:
-    """Mark and label the harmonics of ``lines`` below ``fmax``; returns how many labels
-    found no free row."""
+def _mark_lines(ax: Axes, lines: Sequence[LineResult], fmax: float, renderer: object,
+                excluded: frozenset[tuple[str, int]] = frozenset()) -> int:
+    """Mark and label the harmonics of ``lines`` below ``fmax`` (those of ``excluded``, as
+    (line, harmonic), as not found); returns how many labels found no free row."""
     placed: list[Bbox] = []
     hidden = 0
-    for ln in sorted(lines, key=lambda r: (not r.detected, r.expected_hz)):
+
+    def found(ln: LineResult) -> bool:
+        return ln.detected and (ln.name, ln.harmonic) not in excluded
+
+    for ln in sorted(lines, key=lambda r: (not found(r), r.expected_hz)):
         if ln.expected_hz > fmax:
             continue
         colour = COLOURS.get(ln.name, "0.3")
-        ax.axvline(ln.expected_hz, color=colour, lw=0.9 if ln.detected else 0.5,
-                   ls="-" if ln.detected else ":", alpha=0.8, zorder=1)
-        if ln.detected:
+        ax.axvline(ln.expected_hz, color=colour, lw=0.9 if found(ln) else 0.5,
+                   ls="-" if found(ln) else ":", alpha=0.8, zorder=1)
+        if found(ln):
             ax.plot(ln.frequency_hz, ln.amplitude, "o", ms=4, color=colour, zorder=3)
         text = ax.text(ln.expected_hz, 0.98, _label(ln.name, ln.harmonic),
                        transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7,
-                       color=colour, fontweight="bold" if ln.detected else "normal",
+                       color=colour, fontweight="bold" if found(ln) else "normal",
                        bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
                              "alpha": 0.8}, gid=LABEL_GID, zorder=4)
         for row in range(LABEL_ROWS):
@@ -68,7 +76,8 @@ def _mark_lines(ax: Axes, lines: Sequence[LineResult], fmax: float, renderer: ob
 
 
 def _spectrum_panel(ax: Axes, f: np.ndarray, a: np.ndarray, lines: Sequence[LineResult],
-                    fmax: float, renderer: object, title: str, ylabel: str) -> None:
+                    fmax: float, renderer: object, title: str, ylabel: str,
+                    excluded: frozenset[tuple[str, int]] = frozenset()) -> None:
     keep = (f > 0) & (f <= fmax)
     ax.plot(f[keep], a[keep], lw=0.6, color="C0", zorder=2)
     ax.set_yscale("log")
@@ -79,7 +88,7 @@ def _spectrum_panel(ax: Axes, f: np.ndarray, a: np.ndarray, lines: Sequence[Line
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(ylabel)
     ax.set_title(title, loc="left")
-    hidden = _mark_lines(ax, lines, fmax, renderer)
+    hidden = _mark_lines(ax, lines, fmax, renderer, excluded)
     if hidden:
         ax.text(1.0, -0.18, f"{hidden} labels left out (no room)", transform=ax.transAxes,
                 ha="right", fontsize=7, color="0.4")
@@ -123,7 +132,8 @@ def plot_analysis(result: AnalysisResult, max_frequency_hz: float | None = None)
     lo, hi = result.band_hz
     _spectrum_panel(ax_e, fe, ae, enveloped, min(fmax, float(fe[-1])), renderer,
                     f"(c) squared envelope spectrum, band {lo:.0f}-{hi:.0f} Hz",
-                    f"amplitude [({result.units})$^2$]")
+                    f"amplitude [({result.units})$^2$]",
+                    frozenset((g.line, k) for g in result.grades for k in g.excluded))
 
     kg = result.kurtogram
     if kg is None:

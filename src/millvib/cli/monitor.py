@@ -199,7 +199,8 @@ def status(
     for p in d["positions"]:
         comps = "; ".join(f"{c} {v['grade']} since {v['since']}"
                           for c, v in p["components"].items()
-                          if v["grade"] not in (None, "not found")) or "no component graded"
+                          if v["grade"] not in (None, "not found")
+                          ) or "no component probable or clear"
         over = ", ".join(f"{k} {v['value']:.4g} over its {v['state']} limit" for k, v in
                          p["features"].items() if v.get("state") in ("watch", "alarm"))
         limits = "limits set" if any(v.get("watch") is not None
@@ -259,6 +260,7 @@ def baseline(
     json: JsonOption = False,
 ) -> None:
     """Mark the recordings of --from..--to as normal (neither: the first 5 recordings)."""
+    from millvib.monitor.alarms import DEFAULT_BASELINE
     from millvib.monitor.ingest import parse_time
     from millvib.monitor.queries import set_baseline
 
@@ -272,8 +274,11 @@ def baseline(
     if json:
         emit_json(d)
         return
-    out.print(f"{machine}/{position}: baseline of {d['recordings']} recordings; state "
-              f"{d['state']}", markup=False)
+    n = d["recordings"]
+    what = (f"{n} recording{'' if n == 1 else 's'}" if lo is not None else
+            f"the first {DEFAULT_BASELINE} recordings (the default"
+            f"{')' if n else '), once they are stored'}")
+    out.print(f"{machine}/{position}: baseline of {what}; state {d['state']}", markup=False)
     for name, lim in (d["limits"] or {}).items():
         out.print(f"{name}: watch above {lim['watch']:.4g}, alarm above {lim['alarm']:.4g}",
                   markup=False)
@@ -304,8 +309,9 @@ def report(
     if json:
         emit_json(d)
         return
-    out.print(f"wrote {out_file} ({d['positions']} positions, {d['charts']} charts)",
-              markup=False)
+    n_pos, n_charts = d["positions"], d["charts"]
+    out.print(f"wrote {out_file} ({n_pos} position{'' if n_pos == 1 else 's'}, "
+              f"{n_charts} chart{'' if n_charts == 1 else 's'})", markup=False)
 
 
 @monitor_app.command()

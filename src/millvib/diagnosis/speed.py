@@ -2,22 +2,24 @@
 
 On a plant the speed is known from a drive's set point or a tacho, often to a per cent or so,
 while the bearing's lines move with the true speed. Within a tolerance of the stated speed
-(``speed_tolerance``, default 2 %) the speed is estimated in two ways, in this order:
+(``speed_tolerance``, default 2 %) the speed is estimated from the shaft harmonics. The
+comb k * f_r, k = 1..:data:`SHAFT_HARMONICS`, is laid on the amplitude spectrum of the
+recording for every candidate f_r on a grid finer than the bin width over the highest
+harmonic, over :data:`SEARCH_MARGIN` times the tolerance; each tooth scores
+log(amplitude / local median) at its bin. The best comb is taken when it lies within the
+tolerance and off the grid's edge, and its first tooth and at least
+:data:`MIN_SHAFT_HARMONICS` of its teeth stand above the threshold of
+:mod:`millvib.diagnosis.verdict` for the largest of as many bins as the comb had scales
+(false-alarm rate :data:`~millvib.diagnosis.verdict.PFA_PER_HARMONIC` per tooth, the search
+paid for); its teeth's peaks, placed between bins by a parabola through their log
+amplitudes, then give f_r by least squares.
 
-1. **Shaft harmonics.** The comb k * f_r, k = 1..:data:`SHAFT_HARMONICS`, is laid on the
-   amplitude spectrum of the recording for every candidate f_r on a grid finer than the bin
-   width over the highest harmonic; each tooth scores log(amplitude / local median) at its
-   bin. The best comb is taken when at least :data:`MIN_SHAFT_HARMONICS` of its teeth stand
-   above the single-bin threshold of :mod:`millvib.diagnosis.verdict` (false-alarm rate
-   :data:`~millvib.diagnosis.verdict.PFA_PER_HARMONIC` per tooth).
-2. **The strongest fault family.** Otherwise the same comb is laid, for each fault line, on the
-   squared envelope spectrum with teeth at its harmonics; the family and scale with the best
-   score is taken when its fundamental and one more harmonic stand above that threshold.
+Fault families are not used to set the speed: a comb laid over each family and every
+scale finds, in an envelope spectrum dense with one fault's harmonics and sidebands, some
+other family's comb at some scale often enough to call the wrong component (measured on
+the labelled real recordings with the speed stated 2-3 % off).
 
-A best comb on the edge of the range is not taken (the true speed may lie beyond it).
-Failing both, the stated speed is used. A fault line slips by 1-2 % against the shaft
-(Randall and Antoni 2011), so a speed from a fault family is the speed that puts that
-family's lines on the kinematic multiples, not the shaft's exact speed.
+Failing that, the stated speed is used, and a note says that no speed was confirmed.
 """
 
 from __future__ import annotations
@@ -37,8 +39,9 @@ Array = NDArray[np.float64]
 SHAFT_HARMONICS = 10
 #: Teeth of the best comb above threshold for the shaft estimate to be taken.
 MIN_SHAFT_HARMONICS = 3
-#: Harmonics of a fault family in its comb.
-FAMILY_HARMONICS = 5
+#: The combs are laid over this many times the tolerance, and a best comb is taken only
+#: inside the tolerance: a true speed just inside it is not lost on the edge of the grid.
+SEARCH_MARGIN = 1.25
 #: Bins of local median taken on each side of a tooth.
 FLOOR_BINS = 100
 #: Default tolerance of the stated speed [fraction].
@@ -51,8 +54,8 @@ WARN_FRACTION = 0.005
 
 @dataclass(frozen=True)
 class SpeedEstimate:
-    """The speed used for the lines [r/min], how it was found ("shaft harmonics",
-    "<line> family" or "stated"), and the teeth of its comb that stood above threshold."""
+    """The speed used for the lines [r/min], how it was found ("shaft harmonics" or
+    "stated"), and the teeth of its comb that stood above threshold."""
 
     stated_rpm: float
     estimated_rpm: float
@@ -66,10 +69,16 @@ class SpeedEstimate:
         return (self.stated_rpm - self.estimated_rpm) / self.estimated_rpm
 
     def note(self) -> str | None:
-        """A warning when the stated speed is off by more than :data:`WARN_FRACTION`, or the
-        estimate sits on the edge of the tolerance, else None."""
+        """A warning when the stated speed is off by more than :data:`WARN_FRACTION`, when
+        the estimate sits on the edge of the tolerance, or when no speed was found in it;
+        else None."""
         if self.source == "stated":
-            return None
+            if self.tolerance <= 0:
+                return None
+            return (f"no shaft harmonics confirm a speed within {100 * self.tolerance:g} % "
+                    f"of the stated {self.stated_rpm:g} r/min; the lines were searched at the "
+                    "stated speed, and if it is off by more than the slip window the grades "
+                    "do not hold (widen the speed tolerance if the speed is known less well)")
         edge = abs(self.estimated_rpm / self.stated_rpm - 1) > self.tolerance * 0.98
         if abs(self.deviation) <= WARN_FRACTION and not edge:
             return None
@@ -95,7 +104,8 @@ def _floors(freq: Array, amp: Array, centres: Array) -> Array:
 def comb_fit(freq: Array, amp: Array, base_hz: float, multiples: Array, tolerance: float
              ) -> tuple[float, Array, bool, int]:
     """The scale s in [1 - tolerance, 1 + tolerance] whose comb s * base_hz * multiples lies
-    on the largest sum of log(amplitude / local median) of ``amp`` (nearest bins), the
+    on the largest sum of log(amplitude / local median) of ``amp`` (nearest bins; each tooth
+    clipped to [1, twice the threshold of the search]), the
     ratios amplitude / median of its teeth, whether s lies inside the range (not on
     its first or last two grid points, where the best comb may lie beyond it) and the number
     of scales tried. Teeth beyond the spectrum are dropped."""
@@ -110,7 +120,10 @@ def comb_fit(freq: Array, amp: Array, base_hz: float, multiples: Array, toleranc
     scales = np.arange(1 - tolerance, 1 + tolerance + step / 2, step)
     idx = np.rint(np.outer(scales, mult * base_hz) / df).astype(np.int64)
     ratio = amp[idx] / floors
-    score = np.log(np.maximum(ratio, 1e-300)).sum(axis=1)
+    # each tooth counts up to twice the threshold of the search: many teeth on lines beat
+    # one strong line that a tooth happens to meet
+    cap = 2.0 * threshold_ratio(scales.size)
+    score = np.log(np.clip(ratio, 1.0, cap)).sum(axis=1)
     best = int(np.argmax(score))
     return float(scales[best]), ratio[best], 2 <= best < scales.size - 2, int(scales.size)
 
@@ -140,35 +153,20 @@ def refine(freq: Array, amp: Array, base_hz: float, multiples: Array, teeth: Arr
 def estimate_speed(direct: tuple[Array, Array], envelope: tuple[Array, Array],
                    stated_rpm: float, families: Mapping[str, float], tolerance: float
                    ) -> SpeedEstimate:
-    """Estimate the shaft speed (module docstring). ``direct`` and ``envelope`` are
-    (frequency [Hz], amplitude) spectra of the recording and of its squared envelope;
-    ``families`` maps a fault line's name to its multiple of the shaft frequency."""
+    """Estimate the shaft speed (module docstring) from ``direct``, the (frequency [Hz],
+    amplitude) spectrum of the recording. ``envelope`` and ``families`` (a fault line's name
+    -> its multiple of the shaft frequency) are accepted for the callers' sake and not used
+    to set the speed (module docstring)."""
     if tolerance <= 0:
         return SpeedEstimate(stated_rpm, stated_rpm, "stated", 0, tolerance)
     f_r = stated_rpm / 60.0
-    thr = threshold_ratio(1)
+    span = SEARCH_MARGIN * tolerance
     shaft = np.arange(1.0, SHAFT_HARMONICS + 1)
-    scale, teeth, inside, _ = comb_fit(*direct, f_r, shaft, tolerance)
-    n = int(np.sum(teeth >= thr))
-    if n >= MIN_SHAFT_HARMONICS and inside:
-        hz = refine(*direct, f_r * scale, shaft[: teeth.size], teeth, thr)
+    scale, teeth, inside, tried = comb_fit(*direct, f_r, shaft, span)
+    paid = threshold_ratio(max(tried, 1))
+    n = int(np.sum(teeth >= paid))
+    if (n >= MIN_SHAFT_HARMONICS and teeth.size and teeth[0] >= paid and inside
+            and abs(scale - 1.0) <= tolerance):
+        hz = refine(*direct, f_r * scale, shaft[: teeth.size], teeth, paid)
         return SpeedEstimate(stated_rpm, 60.0 * hz, "shaft harmonics", n, tolerance)
-    best: tuple[float, str, float, int] | None = None
-    for name, multiple in families.items():
-        if not math.isfinite(multiple) or multiple <= 0:
-            continue
-        mult = multiple * np.arange(1.0, FAMILY_HARMONICS + 1)
-        s, r, inside, tried = comb_fit(*envelope, f_r, mult, tolerance)
-        strict = threshold_ratio(max(tried, 1))
-        if not inside or r.size < 2 or r[0] < strict or int(np.sum(r[1:] >= strict)) < 1:
-            continue
-        if r.size < 2 or r[0] < thr or int(np.sum(r[1:] >= thr)) < 1:
-            continue
-        score = float(np.log(np.maximum(r, 1e-300)).sum())
-        if best is None or score > best[0]:
-            hz = refine(*envelope, f_r * s, mult[: r.size], r, strict)
-            best = (score, name, hz / f_r, int(np.sum(r >= strict)))
-    if best is not None:
-        return SpeedEstimate(stated_rpm, stated_rpm * best[2], f"{best[1]} family", best[3],
-                             tolerance)
     return SpeedEstimate(stated_rpm, stated_rpm, "stated", 0, tolerance)

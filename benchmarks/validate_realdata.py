@@ -8,6 +8,7 @@ The page is written from this run, never by hand:
 
     python benchmarks/validate_realdata.py            # prints the table, writes the page
     python benchmarks/validate_realdata.py --check    # exit 1 when a record breaks its rule
+    python benchmarks/validate_realdata.py --speed-factor 1.041   # speeds stated 4.1 % high
 
 The rule per record (the benchmark's grades, Smith and Randall 2015): the normal record gives
 nothing; an inner or outer race fault graded Y, and every MFPT record, gives exactly its race;
@@ -48,9 +49,9 @@ def dataset(record: dict) -> str:
     return "MFPT" if record["file"].startswith("mfpt") else "CWRU"
 
 
-def analyse(record: dict, data: Path, millvib: str) -> dict:
+def analyse(record: dict, data: Path, millvib: str, factor: float = 1.0) -> dict:
     cmd = [millvib, "analyze", str(data / record["file"]), "--fs", repr(record["fs_hz"]),
-           "--speed", repr(record["shaft_speed_rpm"]), "--units", "g",
+           "--speed", repr(record["shaft_speed_rpm"] * factor), "--units", "g",
            "--config", str(CONFIG[dataset(record)]), "--json"]
     r = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if r.returncode != 0:
@@ -82,17 +83,20 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "validation.md")
     p.add_argument("--check", action="store_true", help="exit 1 when a record breaks its rule")
     p.add_argument("--millvib", default=str(Path(sys.executable).with_name("millvib")))
+    p.add_argument("--speed-factor", type=float, default=1.0,
+                   help="state every speed this many times the data set's (a speed known "
+                        "badly); the page is then not written")
     a = p.parse_args()
     manifest = json.loads((a.data / "manifest.json").read_text())
     rows, good = [], 0
     for record in manifest["records"]:
-        text, ok = row(record, analyse(record, a.data, a.millvib))
+        text, ok = row(record, analyse(record, a.data, a.millvib, a.speed_factor))
         rows.append(text)
         good += ok
         print(text, flush=True)
     n = len(rows)
     page = PAGE.format(good=good, n=n, rows="\n".join(rows))
-    if not a.check:
+    if not a.check and a.speed_factor == 1.0:
         a.out.write_text(page)
         print(f"wrote {a.out}")
     print(f"{good} of {n} records as their rule says")

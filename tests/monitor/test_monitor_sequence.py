@@ -89,7 +89,9 @@ def test_healthy_weeks_ok_then_alarm_within_three_recordings(in_tmp, millvib_mai
     assert list(st) == ["positions"]
     (pos,) = st["positions"]
     assert set(pos) == {"machine", "position", "recordings", "state", "since", "components",
-                        "features"}
+                        "features", "latest"}
+    assert pos["latest"] == {"time": tr["recordings"][-1]["time"],
+                             "verdict": tr["recordings"][-1]["verdict"]}
     assert (pos["machine"], pos["position"], pos["recordings"]) == ("F3", "WR-top",
                                                                     len(weeks))
     assert pos["state"] == "alarm" and pos["since"] == alarm["time"]

@@ -205,9 +205,12 @@ def status(
                          p["features"].items() if v.get("state") in ("watch", "alarm"))
         limits = "limits set" if any(v.get("watch") is not None
                                      for v in p["features"].values()) else "no baseline yet"
+        latest = p["latest"]
+        pending = (f"; latest recording ({latest['time']}) {latest['verdict']}, waiting for "
+                   "the next to agree" if latest["verdict"] not in (None, p["state"]) else "")
         out.print(f"{p['machine']}/{p['position']}: {p['state']} since {p['since']} "
                   f"({p['recordings']} recordings; {limits}); {comps}"
-                  + (f"; {over}" if over else ""), markup=False)
+                  + (f"; {over}" if over else "") + pending, markup=False)
 
 
 @monitor_app.command()

@@ -26,19 +26,26 @@ def _iso(t: datetime | None) -> str | None:
 
 def status(engine: Engine, machine: str | None = None) -> dict[str, Any]:
     """``{"positions": [{"machine", "position", "recordings", "state", "since",
-    "components", "features"}]}``, read from the per-position summary rows only."""
+    "components", "features", "latest"}]}``, read from the per-position summary rows and
+    the latest recording's own verdict (``latest``: its time and verdict, which the state
+    follows only once the next recording agrees)."""
     p = schema.positions
-    q = sa.select(p.c.machine, p.c.position, p.c.recordings, p.c.state, p.c.since,
-                  p.c.components_json, p.c.features_json).order_by(p.c.machine, p.c.position)
+    r = schema.recordings
+    q = (sa.select(p.c.machine, p.c.position, p.c.recordings, p.c.state, p.c.since,
+                   p.c.components_json, p.c.features_json, r.c.time.label("latest_time"),
+                   r.c.verdict.label("latest_verdict"))
+         .select_from(p.outerjoin(r, r.c.id == p.c.latest_recording_id))
+         .order_by(p.c.machine, p.c.position))
     if machine is not None:
         q = q.where(p.c.machine == machine)
     with engine.connect() as conn:
         rows = conn.execute(q).all()
     return {"positions": [{
-        "machine": r.machine, "position": r.position, "recordings": r.recordings,
-        "state": r.state, "since": _iso(r.since),
-        "components": json.loads(r.components_json), "features": json.loads(r.features_json),
-    } for r in rows]}
+        "machine": x.machine, "position": x.position, "recordings": x.recordings,
+        "state": x.state, "since": _iso(x.since),
+        "components": json.loads(x.components_json), "features": json.loads(x.features_json),
+        "latest": {"time": _iso(x.latest_time), "verdict": x.latest_verdict},
+    } for x in rows]}
 
 
 def _position(conn: Any, machine: str, position: str) -> Any:

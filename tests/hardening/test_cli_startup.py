@@ -51,3 +51,18 @@ def test_import_millvib_is_light_and_names_still_resolve():
                           timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["True", "True", "Parameters", "True"]
+
+
+@pytest.mark.parametrize("command", [
+    ["simulate", "--duration", "0.05", "--settle", "0.02"],
+    ["waterfall", "--severity", "de3", "--speeds", "100:110:10", "--duration", "0.05",
+     "--settle", "0.02", "--max-frequency", "500"],
+], ids=["simulate", "waterfall"])
+def test_writing_a_result_file_loads_neither_dask_nor_plotting(command, tmp_path):
+    """dask and dask.distributed are for --scheduler only, matplotlib for --plot: a command
+    that writes a NetCDF file loads neither (xarray's to_netcdf would load both dask parts)."""
+    out = tmp_path / "out.nc"
+    result = _loaded([*command, "-q", "--out", str(out)],
+                     ("dask.array", "distributed", "matplotlib", "scipy.signal"))
+    assert result == {"code": 0, "loaded": []}
+    assert out.is_file()

@@ -78,11 +78,11 @@ def test_failed_write_leaves_no_file(run_file: Path, tmp_path: Path,
     ds = read_dataset(run_file).load()
     target = tmp_path / "broken.nc"
 
-    def fail(self: xr.Dataset, path: object, **kwargs: object) -> None:
+    def fail(ds: xr.Dataset, path: object, **kwargs: object) -> None:
         Path(str(path)).write_bytes(b"half")  # something written, then the failure
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", fail)
+    monkeypatch.setattr("millvib.io.write_netcdf", fail)
     with pytest.raises(MillvibError, match=r"^cannot write '.*broken\.nc': No space left"):
         write_dataset(ds, target)
     assert list(tmp_path.iterdir()) == []

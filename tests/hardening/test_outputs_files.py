@@ -245,7 +245,10 @@ def test_enospc_while_writing_keeps_the_old_file(name: str, tmp_path: Path,
         (p / "partial" if p.is_dir() else p).write_bytes(b"half")  # something written first
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf" if name.endswith(".nc") else "to_zarr", full)
+    if name.endswith(".nc"):
+        monkeypatch.setattr("millvib.io.write_netcdf", full)
+    else:
+        monkeypatch.setattr(xr.Dataset, "to_zarr", full)
     with pytest.raises(MillvibError, match=rf"^cannot write {str(target)!r}: No space left"):
         write_dataset(_dataset(2.0), target)
     assert main([*SIMULATE, "--out", str(target)]) == 2

@@ -13,11 +13,20 @@ Ctrl-C is one line and exit status 130.
 
 from __future__ import annotations
 
+import atexit
+import gc
 import sys
 from collections.abc import Sequence
 from typing import Any
 
 __all__ = ["app", "main"]
+
+#: Garbage-collector thresholds while a command runs (Python's are 700, 10, 10). Starting a
+#: command makes some 300 000 long-lived objects (numba, xarray, pydantic, typer); with
+#: Python's thresholds the collector scans them all again and again while they are made,
+#: 0.1-0.2 s of every command. Young cycles are still collected every 5000 allocations.
+GC_THRESHOLDS = (5000, 20, 100)
+_frozen_at_exit: list[bool] = []
 
 
 def _load_app() -> Any:
@@ -35,6 +44,21 @@ def _load_app() -> Any:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``millvib`` console script; returns the exit status."""
+    previous = gc.get_threshold()
+    gc.set_threshold(*GC_THRESHOLDS)
+    if not _frozen_at_exit:
+        # Last of the exit handlers: the interpreter's teardown then skips its full
+        # collections over every object of the process (0.2-0.3 s, most of the teardown).
+        # Every file millvib writes is closed before its command returns.
+        atexit.register(gc.freeze)
+        _frozen_at_exit.append(True)
+    try:
+        return _main(argv)
+    finally:
+        gc.set_threshold(*previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         _load_app()
         from millvib.cli.app import main as run

@@ -103,12 +103,20 @@ def waterfall(
         else:
             t.add_row(f"f{i} = {fn:.1f} Hz", f"{hit['amplitude_m']:.3e}",
                       f"{hit['speed_rpm']:g}", f"{hit['frequency_hz']:.1f}")
-    overall = ds["amplitude"].where(ds["frequency"] > 0)
-    k = _unravel(overall.values)
-    t.add_row("anywhere (> 0 Hz)", f"{float(overall.values[k]):.3e}",
+    overall = _above_zero_hz(ds)
+    k = _unravel(overall)
+    t.add_row("anywhere (> 0 Hz)", f"{float(overall[k]):.3e}",
               f"{float(ds['speed_rpm'].values[k[0]]):g}",
               f"{float(ds['frequency'].values[k[1]]):.1f}")
     out.print(t)
+
+
+def _above_zero_hz(ds: Any) -> Any:
+    """The amplitudes with the 0 Hz bin as NaN, in numpy (arithmetic on the Dataset would
+    import dask.array, 0.2 s, when dask is installed)."""
+    import numpy as np
+
+    return np.where(ds["frequency"].values > 0, ds["amplitude"].values, np.nan)
 
 
 def _unravel(values: Any) -> tuple[int, ...]:

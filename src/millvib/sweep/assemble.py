@@ -50,7 +50,7 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     scalars over the swept dims, coordinates with units, provenance in the attributes."""
     import xarray as xr
 
-    from millvib.io import provenance_attrs
+    from millvib.io import provenance_attrs, variable
 
     spec = plan.spec
     if len(results) != spec.size:
@@ -68,7 +68,7 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
         "n_steps": [r.n_steps for r in results],
     }
     data_vars: dict[str, Any] = {
-        "amplitude": (
+        "amplitude": variable(
             (*dims, "frequency"), amplitude.reshape((*shape, plan.n_bins)),
             {"units": "m", "long_name": "work roll displacement amplitude spectrum (steady "
              "window, Hann, single-sided peak)"},
@@ -77,19 +77,19 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     for name, values in columns.items():
         units, long_name = _PER_RUN[name]
         dtype = np.int64 if name == "n_steps" else np.float64
-        data_vars[name] = (dims, np.asarray(values, dtype=dtype).reshape(shape),
-                           {"units": units, "long_name": long_name})
+        data_vars[name] = variable(dims, np.asarray(values, dtype=dtype).reshape(shape),
+                                   {"units": units, "long_name": long_name})
     coords: dict[str, Any] = {
-        "frequency": ("frequency", plan.frequency_hz,
-                      {"units": "Hz", "long_name": "frequency"}),
+        "frequency": variable("frequency", plan.frequency_hz,
+                              {"units": "Hz", "long_name": "frequency"}),
     }
     for axis in spec.axes:
         info = AXES[axis.name]
         # Labels as variable-length strings (fixed-width ones have no zarr v3 spec).
         values = np.asarray(axis.coordinate(),
                             dtype=object if axis.name == "severity" else None)
-        coords[axis.name] = (axis.name, values,
-                             {"units": info.units, "long_name": info.long_name})
+        coords[axis.name] = variable(axis.name, values,
+                                     {"units": info.units, "long_name": info.long_name})
         if axis.name == "severity":
             faults = [v for v in axis.values if isinstance(v, CompoundFault)]
             for field, units, long_name in (
@@ -97,14 +97,15 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
                 ("inner_axial_mm", "mm", "inner pit semi-axis a (along the roller)"),
                 ("inner_circumferential_mm", "mm", "inner pit semi-axis b (along the raceway)"),
             ):
-                coords[field] = ("severity", np.array([getattr(f, field) for f in faults]),
-                                 {"units": units, "long_name": long_name})
-            coords["inner_area_mm2"] = ("severity",
-                                        np.array([f.inner_area_mm2 for f in faults]),
-                                        {"units": "mm^2", "long_name": "inner pit area S"})
+                coords[field] = variable("severity",
+                                         np.array([getattr(f, field) for f in faults]),
+                                         {"units": units, "long_name": long_name})
+            coords["inner_area_mm2"] = variable("severity",
+                                                np.array([f.inner_area_mm2 for f in faults]),
+                                                {"units": "mm^2", "long_name": "inner pit area S"})
     if "speed_rpm" not in dims:
-        coords["speed_rpm"] = ((), spec.base.operation.speed_rpm,
-                               {"units": "r/min", "long_name": "roll speed n"})
+        coords["speed_rpm"] = variable((), spec.base.operation.speed_rpm,
+                                       {"units": "r/min", "long_name": "roll speed n"})
     ds = xr.Dataset(data_vars, coords=coords)
     attrs = _without_swept(provenance_attrs(spec.base, spec.settings), dims)
     lines = reference_lines(spec.base)

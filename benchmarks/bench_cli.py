@@ -12,14 +12,16 @@ numba with the first compiled run, the first NetCDF write (millvib's writer, and
 ``to_netcdf`` for comparison). Optionally ``millvib reproduce --quick`` and the full
 ``millvib reproduce``.
 
-Every figure is the median of ``--repeat`` runs with their range; the runs are alternated
+Every figure is the median of ``--repeat`` runs with their range, as wall time and as CPU
+time (user + system; under load it moves less than the wall time, and the fixed cost is one
+core's work); the runs are alternated
 (every measurement of one round before the next round), so that all see the same machine
 load. ``--compare SRC`` measures a second source tree (another checkout's ``src`` folder, run
 with this interpreter and ``PYTHONPATH=SRC``) in the same rounds, alternated with this one,
 for before/after figures on the same machine state.
 
-    python benchmarks/bench_cli.py [--repeat 5] [--compare OTHER/src] [--reproduce-quick]
-                                   [--reproduce]
+    python benchmarks/bench_cli.py [--repeat 5] [--compare OTHER/src] [--speeds 100:2300:10]
+                                   [--reproduce-quick] [--reproduce]
 
 Nothing here is asserted: these machines are shared, and the load is printed beside the
 figures.
@@ -30,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -55,26 +58,32 @@ from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.simulate import run_many, simulate
 from millvib.sweep import Axis, make_spec, run_to_file
 
-speeds = tuple(100.0 + 10.0 * k for k in range(221))
+start, stop, step = (float(v) for v in sys.argv[1].split(":"))
+speeds = tuple(start + step * k for k in range(int(round((stop - start) / step)) + 1))
 spec = make_spec(Parameters().with_fault(CompoundFault.preset("de3")), SolverSettings(),
                  [Axis("speed_rpm", speeds)], 1000.0, kind="waterfall")
 out = {}
 
+def now():
+    return time.perf_counter(), time.process_time()
+
 def once(warm):
     for name in ("lib.nc", "run.nc"):
         Path(name).unlink(missing_ok=True)
-    t0 = time.perf_counter()
+    t = [now()]
     simulate(Parameters(), SolverSettings()).summary()
-    t1 = time.perf_counter()
+    t.append(now())
     write_dataset(simulate(Parameters(), SolverSettings()).to_xarray(), "run.nc")
-    t2 = time.perf_counter()
+    t.append(now())
     if not warm:
         return
     run_many(spec.points(), spec.settings, 1000.0)
-    t3 = time.perf_counter()
+    t.append(now())
     run_to_file(spec, "lib.nc")
-    t4 = time.perf_counter()
-    out.update(simulate=t1 - t0, simulate_out=t2 - t1, run_many=t3 - t2, run_to_file=t4 - t3)
+    t.append(now())
+    for k, key in enumerate(("simulate", "simulate_out", "run_many", "run_to_file")):
+        out[key] = t[k + 1][0] - t[k][0]
+        out[key + " cpu"] = t[k + 1][1] - t[k][1]
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -117,11 +126,20 @@ def _env(src: str | None) -> dict[str, str]:
     return env
 
 
+#: CPU time (user + system) of the last subprocess [s]: under load it moves less than the
+#: wall time, and the fixed cost is one core's work.
+_last_cpu = [0.0]
+
+
 def _wall(argv: list[str], cwd: Path, src: str | None) -> float:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, cwd=cwd, check=True, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL, env=_env(src))
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    _last_cpu[0] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall
 
 
 def _python(code: str, cwd: Path, src: str | None) -> float:
@@ -136,30 +154,37 @@ def _clean(work: Path) -> None:
             p.unlink()
 
 
-def _round(work: Path, src: str | None, times: dict[str, list[float]]) -> None:
+def _round(work: Path, src: str | None, times: dict[str, list[float]], speeds: str) -> None:
     """One round of every measurement for one source tree, appended to ``times``."""
     _clean(work)
-    proc = subprocess.run([sys.executable, "-c", _WARM], cwd=work, check=True,
+    proc = subprocess.run([sys.executable, "-c", _WARM, speeds], cwd=work, check=True,
                           capture_output=True, text=True, env=_env(src))
     for key, value in json.loads(proc.stdout.strip().splitlines()[-1]).items():
         times[f"warm {key}"].append(value)
     _clean(work)
     times["pass"].append(_python("pass", work, src))
+    times["pass cpu"].append(_last_cpu[0])
     for key, cmd in (("--help", ["--help"]), ("frequencies", ["frequencies", "--speed", "1225"]),
                      ("simulate", ["simulate", "-q"]),
                      ("simulate --out", ["simulate", "-q", "--out", "run.nc"])):
         times[key].append(_wall([*CLI, *cmd], work, src))
-    times["waterfall"].append(_wall([*CLI, *WATERFALL], work, src))
+        times[key + " cpu"].append(_last_cpu[0])
+    waterfall = [*WATERFALL, "--speeds", speeds]
+    times["waterfall"].append(_wall([*CLI, *waterfall], work, src))
+    times["waterfall cpu"].append(_last_cpu[0])
     (work / "cli.nc").unlink()
     # The same command ended by os._exit once its work is done and its output flushed: the
     # difference is the interpreter's teardown of the process.
     times["waterfall os._exit"].append(_python(
         "import os, sys; from millvib.cli import main; "
-        f"code = main({WATERFALL!r}); sys.stdout.flush(); sys.stderr.flush(); os._exit(code)",
+        f"code = main({waterfall!r}); sys.stdout.flush(); sys.stderr.flush(); os._exit(code)",
         work, src))
+    times["waterfall os._exit cpu"].append(_last_cpu[0])
     for label, before, after in _PARTS:
         base = times["pass"][-1] if before == "pass" else _python(before, work, src)
+        base_cpu = times["pass cpu"][-1] if before == "pass" else _last_cpu[0]
         times[label].append(_python(after, work, src) - base)
+        times[label + " cpu"].append(_last_cpu[0] - base_cpu)
         (work / "part.nc").unlink(missing_ok=True)
 
 
@@ -173,34 +198,38 @@ def _diff(a: list[float], b: list[float]) -> list[float]:
     return [x - y for x, y in zip(a, b, strict=True)]
 
 
-def _report(name: str, t: dict[str, list[float]]) -> None:
-    print(f"{name}:")
+def _report(name: str, t: dict[str, list[float]], speeds: str) -> None:
+    def both(key: str) -> tuple[list[float], list[float]]:
+        return t[key], t[key + " cpu"]
+
+    def minus(a: str, b: str) -> tuple[list[float], list[float]]:
+        return _diff(t[a], t[b]), _diff(t[a + " cpu"], t[b + " cpu"])
+
+    print(f"{name}:                                        wall [range]          "
+          "CPU (user + system) [range]")
     rows = [
-        ("python -c pass (interpreter start)", t["pass"]),
-        ("millvib --help", t["--help"]),
-        ("millvib frequencies --speed 1225", t["frequencies"]),
-        ("millvib simulate (default run)", t["simulate"]),
-        ("  in a warm process: simulate().summary()", t["warm simulate"]),
-        ("  command - warm process", _diff(t["simulate"], t["warm simulate"])),
-        ("millvib simulate --out F", t["simulate --out"]),
-        ("  in a warm process: simulate() + write_dataset", t["warm simulate_out"]),
-        ("  command - warm process", _diff(t["simulate --out"], t["warm simulate_out"])),
-        ("221-speed de3 waterfall, warm process, run_many", t["warm run_many"]),
-        ("  warm process, run_to_file (parts and file)", t["warm run_to_file"]),
-        ("  millvib waterfall --severity de3 --out F", t["waterfall"]),
-        ("  command - run_to_file", _diff(t["waterfall"], t["warm run_to_file"])),
-        ("  command - run_many", _diff(t["waterfall"], t["warm run_many"])),
-        ("  the command ended by os._exit after its work", t["waterfall os._exit"]),
-        ("  interpreter teardown (command - os._exit)",
-         _diff(t["waterfall"], t["waterfall os._exit"])),
-        ("  part store and file (run_to_file - run_many)",
-         _diff(t["warm run_to_file"], t["warm run_many"])),
+        ("python -c pass (interpreter start)", both("pass")),
+        ("millvib --help", both("--help")),
+        ("millvib frequencies --speed 1225", both("frequencies")),
+        ("millvib simulate (default run)", both("simulate")),
+        ("  in a warm process: simulate().summary()", both("warm simulate")),
+        ("  command - warm process", minus("simulate", "warm simulate")),
+        ("millvib simulate --out F", both("simulate --out")),
+        ("  in a warm process: simulate() + write_dataset", both("warm simulate_out")),
+        ("  command - warm process", minus("simulate --out", "warm simulate_out")),
+        (f"de3 waterfall --speeds {speeds}, warm process, run_many", both("warm run_many")),
+        ("  warm process, run_to_file (parts and file)", both("warm run_to_file")),
+        ("  millvib waterfall --severity de3 --out F", both("waterfall")),
+        ("  command - run_to_file", minus("waterfall", "warm run_to_file")),
+        ("  command - run_many", minus("waterfall", "warm run_many")),
+        ("  the command ended by os._exit after its work", both("waterfall os._exit")),
+        ("  interpreter teardown (command - os._exit)", minus("waterfall", "waterfall os._exit")),
+        ("  part store and file (run_to_file - run_many)", minus("warm run_to_file",
+                                                                "warm run_many")),
     ]
-    for label, values in rows:
-        print(f"  {label:<58s} {_fmt(values)}")
-    print("  fixed cost of a fresh process, part by part (differences of subprocesses):")
-    for label, _before, _after in _PARTS:
-        print(f"    {label:<76s} {_fmt(t[label])}")
+    rows += [(f"  {label}", both(label)) for label, _before, _after in _PARTS]
+    for label, (wall, cpu) in rows:
+        print(f"  {label:<70s} {_fmt(wall)}  {_fmt(cpu)}")
 
 
 def _load() -> str:
@@ -210,6 +239,8 @@ def _load() -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="rounds (default 3)")
+    parser.add_argument("--speeds", default="100:2300:10",
+                        help="the waterfall's speeds START:STOP:STEP (default: 221 speeds)")
     parser.add_argument("--compare", metavar="SRC",
                         help="also measure this source tree (a checkout's src folder)")
     parser.add_argument("--reproduce-quick", action="store_true",
@@ -228,11 +259,11 @@ def main(argv: list[str] | None = None) -> int:
             _wall([*CLI, "simulate", "-q"], work, src)
         for k in range(args.repeat):
             for name, src in trees.items():
-                _round(work, src, times[name])
+                _round(work, src, times[name], args.speeds)
             print(f"  round {k + 1} of {args.repeat} done, load average {_load()}",
                   flush=True)
         for name in trees:
-            _report(name, times[name])
+            _report(name, times[name], args.speeds)
         if args.reproduce_quick:
             t = _wall([MILLVIB, "reproduce", "--out", "rq", "--quick"], work, None)
             print(f"  millvib reproduce --quick: {t:6.1f} s")

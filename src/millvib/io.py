@@ -152,6 +152,18 @@ def variable(dims: str | tuple[str, ...], data: Any, attrs: dict[str, Any] | Non
     return xr.Variable(dims, np.asarray(data), attrs, fastpath=True)
 
 
+def coordinate(name: str, values: Any, attrs: dict[str, Any] | None = None) -> xr.Variable:
+    """The dimension coordinate ``name`` over ``values``, with the pandas index xarray would
+    make of them (``dtype=object`` for labels) made here: xarray's own conversion asks
+    whether the values are a dask array, which imports dask (0.06-0.15 s of a command)."""
+    import pandas as pd
+    import xarray as xr
+
+    data = np.asarray(values)
+    index = pd.Index(data, dtype=object if data.dtype.kind == "O" else None)
+    return xr.IndexVariable((name,), index, attrs, fastpath=True)
+
+
 def result_to_dataset(result: RunRecord) -> xr.Dataset:
     """A run as a Dataset: the whole time series from t = 0, the x2 spectrum of the steady
     window, the per-run scalars as 0-d variables, and every parameter in the attributes."""
@@ -176,8 +188,8 @@ def result_to_dataset(result: RunRecord) -> xr.Dataset:
     ds = xr.Dataset(
         data_vars,
         coords={
-            "time": variable("time", t, {"units": "s", "long_name": "time from rest"}),
-            "frequency": variable("frequency", f, {"units": "Hz", "long_name": "frequency"}),
+            "time": coordinate("time", t, {"units": "s", "long_name": "time from rest"}),
+            "frequency": coordinate("frequency", f, {"units": "Hz", "long_name": "frequency"}),
         },
     )
     disp = result.displacement()

@@ -63,6 +63,6 @@ def test_writing_a_result_file_loads_neither_dask_nor_plotting(command, tmp_path
     that writes a NetCDF file loads neither (xarray's to_netcdf would load both dask parts)."""
     out = tmp_path / "out.nc"
     result = _loaded([*command, "-q", "--out", str(out)],
-                     ("dask.array", "distributed", "matplotlib", "scipy.signal"))
+                     ("dask", "distributed", "matplotlib", "scipy.signal"))
     assert result == {"code": 0, "loaded": []}
     assert out.is_file()

@@ -120,3 +120,20 @@ def test_write_dataset_still_reads_back(made: dict[str, xr.Dataset], tmp_path: P
     path = write_dataset(made["indicators"], tmp_path / "ind.nc")
     back = read_dataset(path)
     assert back.identical(made["indicators"])
+
+
+@pytest.mark.parametrize("frequency_hz", [5.0, 120.0, 388.0, 499.0])
+def test_largest_near_is_the_largest_amplitude_in_the_band(made: dict[str, xr.Dataset],
+                                                           frequency_hz: float) -> None:
+    """Against a search with xarray's own selection, over every point of the band."""
+    from millvib.sweep import largest_near
+
+    ds = made["waterfall"]
+    f = ds["frequency"].values
+    half = max(0.05 * frequency_hz, float(f[1] - f[0]))
+    band = ds["amplitude"].sel(frequency=slice(frequency_hz - half, frequency_hz + half))
+    best = band.where(band == band.max(), drop=True)
+    hit = largest_near(ds, frequency_hz)
+    assert hit == {"amplitude_m": float(best.values.ravel()[0]),
+                   "speed_rpm": float(best["speed_rpm"].values[0]),
+                   "frequency_hz": float(best["frequency"].values[0])}

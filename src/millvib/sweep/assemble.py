@@ -50,7 +50,7 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
     scalars over the swept dims, coordinates with units, provenance in the attributes."""
     import xarray as xr
 
-    from millvib.io import provenance_attrs, variable
+    from millvib.io import coordinate, provenance_attrs, variable
 
     spec = plan.spec
     if len(results) != spec.size:
@@ -80,16 +80,16 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
         data_vars[name] = variable(dims, np.asarray(values, dtype=dtype).reshape(shape),
                                    {"units": units, "long_name": long_name})
     coords: dict[str, Any] = {
-        "frequency": variable("frequency", plan.frequency_hz,
-                              {"units": "Hz", "long_name": "frequency"}),
+        "frequency": coordinate("frequency", plan.frequency_hz,
+                                {"units": "Hz", "long_name": "frequency"}),
     }
     for axis in spec.axes:
         info = AXES[axis.name]
         # Labels as variable-length strings (fixed-width ones have no zarr v3 spec).
         values = np.asarray(axis.coordinate(),
                             dtype=object if axis.name == "severity" else None)
-        coords[axis.name] = variable(axis.name, values,
-                                     {"units": info.units, "long_name": info.long_name})
+        coords[axis.name] = coordinate(axis.name, values,
+                                       {"units": info.units, "long_name": info.long_name})
         if axis.name == "severity":
             faults = [v for v in axis.values if isinstance(v, CompoundFault)]
             for field, units, long_name in (
@@ -149,14 +149,18 @@ def largest_near(ds: xr.Dataset, frequency_hz: float, rel_width: float = 0.05
     band = (f >= frequency_hz - half) & (f <= frequency_hz + half)
     if not band.any():
         return None
-    amp = ds["amplitude"].isel(frequency=np.flatnonzero(band))
-    values = amp.values
+    # In numpy: indexing the Dataset would import dask (0.06-0.15 s of a command).
+    amp = ds["amplitude"]
+    axis = amp.dims.index("frequency")
+    values = np.take(amp.values, np.flatnonzero(band), axis=axis)
     where = np.unravel_index(int(np.nanargmax(values)), values.shape)
     out: dict[str, Any] = {"amplitude_m": float(values[where])}
     for dim, k in zip(amp.dims, where, strict=True):
         # keys with units, as in JSON: the frequency dim is reported as frequency_hz
-        key = "frequency_hz" if dim == "frequency" else str(dim)
-        out[key] = amp[dim].values[int(k)].item()
+        if dim == "frequency":
+            out["frequency_hz"] = f[band][int(k)].item()
+        else:
+            out[str(dim)] = ds[dim].values[int(k)].item()
     return out
 
 

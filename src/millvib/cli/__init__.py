@@ -22,7 +22,7 @@ from typing import Any
 __all__ = ["app", "main"]
 
 #: Garbage-collector thresholds while a command runs (Python's are 700, 10, 10). Starting a
-#: command makes some 300 000 long-lived objects (numba, xarray, pydantic, typer); with
+#: command makes some 180 000 long-lived objects (numba, xarray, pydantic, typer); with
 #: Python's thresholds the collector scans them all again and again while they are made,
 #: 0.1-0.2 s of every command. Young cycles are still collected every 5000 allocations.
 GC_THRESHOLDS = (5000, 20, 100)

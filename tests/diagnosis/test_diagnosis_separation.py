@@ -57,11 +57,11 @@ def test_the_speed_follows_the_shaft_harmonics_within_the_tolerance():
     """Shaft harmonics at 29.7 Hz, speed stated as 1800 r/min (30 Hz, 1 % off)."""
     df = 0.05
     f, a = _spectrum(40000, df, {k * 29.7: 60.0 for k in range(1, 11)})
-    est = estimate_speed((f, a), (f, a), 1800.0, {"BPFO": 3.58}, 0.02)
+    est = estimate_speed((f, a), 1800.0, 0.02)
     assert est.source == "shaft harmonics"
     assert est.estimated_rpm == pytest.approx(60 * 29.7, abs=60 * df / 10)
     assert "1800" in (est.note() or "")
-    far = estimate_speed((f, a), (f, a), 1800.0 * 1.05, {"BPFO": 3.58}, 0.02)
+    far = estimate_speed((f, a), 1800.0 * 1.05, 0.02)
     assert far.source == "stated"  # 29.7 Hz is 4.8 % below: outside the 2 % range
 
 

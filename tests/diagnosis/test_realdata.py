@@ -83,7 +83,7 @@ def test_the_mfpt_speed_is_taken_from_the_recording():
     assert any("stated speed 1500" in n for n in r.notes), r.notes
 
 
-def test_a_stated_speed_beyond_the_tolerance_with_no_estimate_is_taken_as_stated():
+def test_a_speed_tolerance_of_zero_takes_the_speed_as_stated():
     """--speed-tolerance 0: the lines at the stated speed exactly."""
     rec = record("cwru_130_outer")
     r = millvib.analyze(samples(rec), rec["fs_hz"], rec["shaft_speed_rpm"],

@@ -223,8 +223,7 @@ def analyze_recording(
         band_source = "given"
     fe, ae = env.envelope_spectrum(y, fs, band_hz)
 
-    multiples = {name: hz / fr.f_axis for name, hz in lines_hz.items()}
-    est = estimate_speed((f, a), (fe, ae), speed, multiples, float(speed_tolerance))
+    est = estimate_speed((f, a), speed, float(speed_tolerance))
     if est.estimated_rpm != speed:
         fr = characteristic_frequencies(bearing, est.estimated_rpm)
         all_lines = line_frequencies(fr)

@@ -25,7 +25,6 @@ Failing that, the stated speed is used, and a note says that no speed was confir
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,13 +149,10 @@ def refine(freq: Array, amp: Array, base_hz: float, multiples: Array, teeth: Arr
     return num / den if den else base_hz
 
 
-def estimate_speed(direct: tuple[Array, Array], envelope: tuple[Array, Array],
-                   stated_rpm: float, families: Mapping[str, float], tolerance: float
+def estimate_speed(direct: tuple[Array, Array], stated_rpm: float, tolerance: float
                    ) -> SpeedEstimate:
     """Estimate the shaft speed (module docstring) from ``direct``, the (frequency [Hz],
-    amplitude) spectrum of the recording. ``envelope`` and ``families`` (a fault line's name
-    -> its multiple of the shaft frequency) are accepted for the callers' sake and not used
-    to set the speed (module docstring)."""
+    amplitude) spectrum of the recording, within ``tolerance`` of ``stated_rpm``."""
     if tolerance <= 0:
         return SpeedEstimate(stated_rpm, stated_rpm, "stated", 0, tolerance)
     f_r = stated_rpm / 60.0

@@ -32,6 +32,7 @@ from millvib.diagnosis.readers.core import (
     Array,
     Recording,
     check_fs,
+    check_fs_agrees,
     check_live,
     check_max_samples,
     check_samples,
@@ -153,9 +154,7 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
         rec = read_text(p, column, fs_hz, skip_columns, limit, nm)
     elif suffix in WAV_SUFFIXES:
         rec, hdr = read_wav(p, column, limit, nm)
-        if fs_hz is not None and abs(fs_hz - rec.fs_hz) > 1e-3 * rec.fs_hz:
-            raise MillvibError(f"{nm['fs']} = {fs_hz:g}: contradicts the WAV header of {p} "
-                               f"({rec.fs_hz:g} Hz); leave {nm['fs']} out")
+        check_fs_agrees(fs_hz, rec.fs_hz, nm["fs"], f"the WAV header of {p}")
         if hdr.integer and s is None and units is None:
             raise _counts(p, f"{hdr.bits}-bit integer counts", nm)
     elif suffix in MAT_SUFFIXES:

@@ -156,6 +156,18 @@ def fs_from_time(t: Array, what: str) -> float:
     return 1.0 / dt
 
 
+#: A sampling rate given beside the file's own may differ from it by this fraction.
+FS_AGREEMENT = 1e-3
+
+
+def check_fs_agrees(fs_hz: float | None, fs_file: float, flag: str, where: str) -> None:
+    """Refuse a sampling rate given as ``flag`` that contradicts the one the file carries in
+    ``where`` (its time base, header or variable) [Hz]; None (not given) passes."""
+    if fs_hz is not None and abs(fs_hz - fs_file) > FS_AGREEMENT * fs_file:
+        raise MillvibError(f"{flag} = {fs_hz:g}: contradicts {where} ({fs_file:.6g} Hz); "
+                           f"leave {flag} out")
+
+
 def check_file(p: Path) -> None:
     """The path names an existing regular file (not a device such as /dev/zero, a pipe or
     a folder, which could be read without end)."""

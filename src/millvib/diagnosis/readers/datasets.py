@@ -21,6 +21,7 @@ from millvib.diagnosis.readers.core import (
     Recording,
     check_count,
     check_file,
+    check_fs_agrees,
     fs_from_time,
 )
 from millvib.errors import MillvibError
@@ -137,9 +138,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
     notes = (f"steady window from {start:.4g} s (the settling part of the run is left out)",) \
         if start > 0 else ()
     fs_flag = names.get("fs", "--fs")
-    if fs_hz is not None and abs(fs_hz - fs) > 1e-3 * fs:
-        raise MillvibError(f"{fs_flag} = {fs_hz:g}: contradicts the time coordinate of "
-                           f"{path} ({fs:.6g} Hz); leave {fs_flag} out")
+    check_fs_agrees(fs_hz, fs, fs_flag, f"the time coordinate of {path}")
     return Recording(x, fs, f"{path}, variable {name!r}", name, f"time coordinate of {path}",
                      quantity=quantity, speed_rpm=speed, parameters=params, start_s=start,
                      notes=notes)
@@ -177,9 +176,7 @@ def _read_foreign(path: Path, ds: Any, engine: str, column: str | None, fs_hz: f
         if factor is not None and coord.dtype.kind in "iuf":
             t = np.asarray(coord.values, dtype=float) * factor
             fs_file = fs_from_time(t, f"{path}, coordinate {dim!r}")
-            if fs_hz is not None and abs(fs_hz - fs_file) > 1e-3 * fs_file:
-                raise MillvibError(f"{fs_flag} = {fs_hz:g}: contradicts coordinate {dim!r} of "
-                                   f"{path} ({fs_file:.6g} Hz); leave {fs_flag} out")
+            check_fs_agrees(fs_hz, fs_file, fs_flag, f"coordinate {dim!r} of {path}")
             fs_hz, fs_source = fs_file, f"coordinate {dim!r} of {path}"
     if fs_hz is None:
         raise MillvibError(f"{path}, variable {column!r}: no time coordinate in s or ms; give "

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from millvib.diagnosis.readers.core import Recording, check_count, check_file
+from millvib.diagnosis.readers.core import Recording, check_count, check_file, check_fs_agrees
 from millvib.errors import MillvibError
 
 MAT_SUFFIXES = (".mat",)
@@ -199,9 +199,7 @@ def read_mat(path: Path, column: str | None, fs_hz: float | None, max_samples: i
         fv = fs_vars[0]
         fs_file = check_fs(np.asarray(loaded[fv.name], dtype=float).reshape(-1)[0],
                            f"{path}, variable {fv.name!r}")
-        if fs_hz is not None and abs(fs_hz - fs_file) > 1e-3 * fs_file:
-            raise MillvibError(f"{fs_flag} = {fs_hz:g}: contradicts variable {fv.name!r} of "
-                               f"{path} ({fs_file:g} Hz); leave {fs_flag} out")
+        check_fs_agrees(fs_hz, fs_file, fs_flag, f"variable {fv.name!r} of {path}")
         fs_hz, fs_source = fs_file, f"variable {fv.name!r} of {path}"
     if fs_hz is None:
         raise MillvibError(f"{path}: a MAT file carries no sampling rate (no scalar variable "

@@ -30,6 +30,7 @@ from millvib.diagnosis.readers.core import (
     Recording,
     check_count,
     check_file,
+    check_fs_agrees,
     fs_from_time,
     looks_numeric,
 )
@@ -284,8 +285,6 @@ def read_text(path: Path, column: str | None, fs_hz: float | None,
             f"vibration recording is sampled (below {PLAUSIBLE_MIN_FS_HZ:g} Hz); if the times "
             f"are milliseconds name the column 'time_ms' ({1e3 * fs_file:.6g} Hz), if they are "
             f"seconds name it 'time_s'")
-    if fs_hz is not None and abs(fs_hz - fs_file) > 1e-3 * fs_file:
-        raise MillvibError(f"{fs_flag} = {fs_hz:g}: contradicts the time column of {path} "
-                           f"({fs_file:.6g} Hz); leave {fs_flag} out")
+    check_fs_agrees(fs_hz, fs_file, fs_flag, f"the time column of {path}")
     return Recording(x, fs_file, what, names[pick],
                      f"sampling rate of the time column of {path}", notes=table.notes)

@@ -125,7 +125,7 @@ def test_plot_json(run_file, tmp_path, millvib_cli):
 
 def test_reproduce_json(tmp_path, monkeypatch, capsys):
     """The summary of a reproduction (the pipeline replaced by a stand-in)."""
-    import millvib.reproduce.pipeline as pipeline
+    import millvib.reproduce.reproduction as pipeline
 
     claims = [SimpleNamespace(verdict=v) for v in ("agree", "agree", "partly", "differ")]
 

@@ -14,6 +14,7 @@ from millvib.errors import MillvibError
 from millvib.mill.structure import modal_analysis
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
+from millvib.reproduce import f2_report as fr
 from millvib.reproduce import f2_study as fs
 from millvib.reproduce.calib_space import CalibrationProfile, fault
 from millvib.reproduce.measures import source_slopes
@@ -146,13 +147,13 @@ def test_section_renders_the_rows_and_names_the_change_that_reaches_the_paper() 
             _row("line peak-to-peak 2A", "reading", (2.31, 2.5, 2.25), full_agree=12,
                  full_claims=54))
     study = fs.F2Study(rows, wall_s=42.0, table_ratio=2.3)
-    section = fs.f2_section(study)
+    section = fr.f2_section(study)
     md = render_markdown("t", "i", [], [], sections=[section])
     assert "## f2 study" in md and "[f2 study](#f2-study)" in md
     assert "| fixed step 0.5 ms | 122.7, 388.2 | 0.778 | 0.823 | 0.732 | 1.5 | 3 of 27 | " \
            "15 of 54 |" in md
     assert "| c2 x2 |" in md and "not run |" in md
-    text = fs.findings(study)
+    text = fr.findings(study)
     assert text.startswith("Single changes that bring the Fig. 11 ratio within 25 % of the "
                            "paper's: fixed step 0.5 ms (Fig. 11 0.78")
     assert "15 of 54 of the report's claims agree; newly agree: fig19-f2; no longer agree: " \
@@ -161,7 +162,7 @@ def test_section_renders_the_rows_and_names_the_change_that_reaches_the_paper() 
     assert "line peak-to-peak 2A: 12 of 54" in text
     page = render_html("t", "i", [], [], sections=[section])
     assert '<h2 id="f2-study">f2 study</h2>' in page and "<td>0.778</td>" in page
-    none = fs.findings(fs.F2Study(rows[:2], wall_s=1.0))
+    none = fr.findings(fs.F2Study(rows[:2], wall_s=1.0))
     assert none.startswith("No single change or reading brings the Fig. 11 ratio within "
                            "25 % of the paper's; the nearest is c2 x2 (1.23).")
 
@@ -196,7 +197,7 @@ def test_cli_flag_runs_the_study_and_summarises_it(tmp_path, monkeypatch, capsys
     import json
     from types import SimpleNamespace
 
-    import millvib.reproduce.pipeline as pipeline
+    import millvib.reproduce.reproduction as pipeline
     from millvib.cli import main
 
     study = fs.F2Study((_row("defaults", "-", (2.31, 2.5, float("nan")), full_agree=16,

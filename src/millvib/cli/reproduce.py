@@ -68,7 +68,7 @@ def reproduce(
     if not parent.is_dir() or not os.access(parent, os.W_OK):
         raise MillvibError(f"--out = {str(out_dir)!r}: folder {str(parent)!r} is missing or "
                            "not writable")
-    from millvib.reproduce.pipeline import reproduce as run_reproduction
+    from millvib.reproduce.reproduction import reproduce as run_reproduction
 
     # Some thirty sweeps: in a log, one line per quarter of each is enough.
     with progress_display(step_percent=25) as display:

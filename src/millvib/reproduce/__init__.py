@@ -17,8 +17,11 @@ Modules, from the bottom up (each imports only those above it):
 - ``claims``: the rules of the single runs and waterfalls (Figs. 2-19, the conclusions), and
   :func:`~millvib.reproduce.claims.evaluate_claims`, which iterates over the table of claims,
   measures each on a reproduction and judges it.
-- ``pipeline``: runs the simulations and sweeps, draws the figures, and writes the report.
+- ``pipeline``: :class:`~millvib.reproduce.pipeline.Reproducer` runs the simulations and
+  sweeps and draws the figures.
 - ``f2_study`` (on demand, ``reproduce --f2-study``): one input or reading of the plotted
   spectrum changed at a time, against the paper's f2/f1 resonance ratios of Figs. 11-19, and
-  the claims that then agree.
+  the claims that then agree; ``f2_report`` writes its section of the report.
+- ``reproduction``: :func:`~millvib.reproduce.reproduction.reproduce`, the whole job: the
+  runs, the claims, the optional calibration and f2 study, and the report.
 """

@@ -102,7 +102,7 @@ def fill(engine: sa.Engine, recordings: int, positions: int, seed: int = 0) -> N
 
 
 def synthetic_record(k: int, t: datetime) -> dict[str, Any]:
-    """What :func:`millvib.monitor.ingest.analyse_file` returns, without an analysis: 50
+    """What :func:`millvib.monitor.records.analyse_file` returns, without an analysis: 50
     lines and a 4000-point spectrum."""
     import numpy as np
 

@@ -186,7 +186,7 @@ def test_features_and_zones_raise_their_levels():
 def test_the_time_a_file_carries(tmp_path):
     from datetime import datetime
 
-    from millvib.monitor.ingest import file_time
+    from millvib.monitor.records import file_time
 
     mat = tmp_path / "rec.mat"
     header = b"MATLAB 5.0 MAT-file, Platform: GLNXA64, Created on: Mon Mar  2 06:00:00 2026"

@@ -83,9 +83,10 @@ def ingest(
     """Analyse recordings and store them with their verdicts for one machine position."""
     from millvib.diagnosis.signals import ALL_SUFFIXES
     from millvib.monitor import ingest as ing
+    from millvib.monitor import records as rec
 
-    machine = ing.check_name(machine, "--machine")
-    position = ing.check_name(position, "--position")
+    machine = rec.check_name(machine, "--machine")
+    position = rec.check_name(position, "--position")
     if max_recordings < 1:
         raise MillvibError(f"--max-recordings = {max_recordings}: allowed a whole number >= 1")
     if workers is not None and workers < 1:
@@ -102,7 +103,7 @@ def ingest(
         raise MillvibError(f"--budget = {budget}: allowed only with --size")
     suffixes = (*ALL_SUFFIXES, ".mat")
     paths = ing.expand(recordings, suffixes, max_recordings)
-    when = ing.parse_time(time) if time is not None else None
+    when = rec.parse_time(time) if time is not None else None
     if when is not None and len(paths) > 1:
         raise MillvibError(f"--time = {time!r}: allowed only with one recording "
                            f"({len(paths)} given)")
@@ -114,7 +115,7 @@ def ingest(
 
         params, _ = load(config)
         bearing, mill = dataclasses.asdict(params.bearing), dataclasses.asdict(params.mill)
-    options = ing.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale, units=units,
+    options = rec.Options(speed_rpm=speed, column=column, fs_hz=fs, scale=scale, units=units,
                           max_samples=max_samples,
                           quantity=quantity, band=band, bearing=bearing, mill=mill, size=size,
                           size_budget=budget, time=when,
@@ -264,8 +265,8 @@ def baseline(
 ) -> None:
     """Mark the recordings of --from..--to as normal (neither: the first 5 recordings)."""
     from millvib.monitor.alarms import DEFAULT_BASELINE
-    from millvib.monitor.ingest import parse_time
     from millvib.monitor.queries import set_baseline
+    from millvib.monitor.records import parse_time
 
     lo = None if start is None else parse_time(start, "--from")
     hi = None if end is None else parse_time(end, "--to")

@@ -8,8 +8,9 @@ events), ``ingest`` (analysis on every core and the one-transaction store), ``qu
 """
 
 from millvib.monitor.db import DEFAULT_DB, SCHEMA_VERSION, connect, migrate
-from millvib.monitor.ingest import Options, Refused, Stored, analyse_file, ingest_files, store
+from millvib.monitor.ingest import Refused, Stored, ingest_files, store
 from millvib.monitor.queries import set_baseline, status, trend
+from millvib.monitor.records import Options, analyse_file
 from millvib.monitor.report import write_report
 
 __all__ = ["DEFAULT_DB", "SCHEMA_VERSION", "Options", "Refused", "Stored", "analyse_file",

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from millvib.analysis.spectrum import peak_amplitude
 from millvib.bearing.kinematics import CharacteristicFrequencies
-from millvib.diagnosis.verdict import threshold_db
+from millvib.diagnosis.threshold import threshold_db
 
 Array = NDArray[np.float64]
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from millvib.diagnosis.verdict import threshold_ratio
+from millvib.diagnosis.threshold import threshold_ratio
 
 Array = NDArray[np.float64]
 

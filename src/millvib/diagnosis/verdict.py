@@ -23,18 +23,19 @@ noise records.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from millvib.diagnosis.threshold import PFA_PER_HARMONIC as PFA_PER_HARMONIC
+from millvib.diagnosis.threshold import threshold_db as threshold_db
+from millvib.diagnosis.threshold import threshold_ratio as threshold_ratio
+
 if TYPE_CHECKING:
     from millvib.diagnosis.lines import LineResult
 
-#: Probability that one harmonic's search window of pure noise reaches the threshold.
-PFA_PER_HARMONIC = 1e-3
 #: Component -> the line family its verdict rests on.
 COMPONENTS = {"outer race": "BPFO", "inner race": "BPFI", "roller": "2xBSF", "cage": "FTF"}
 #: The races, judged first: their lines and shaft sidebands can explain roller/cage lines.
@@ -50,19 +51,6 @@ RULE = ("a component is detected when its fundamental and at least one more harm
         "line reach the threshold in the same spectrum (direct or envelope); the threshold of "
         "each harmonic is set from the width of its search window so that pure noise reaches "
         f"it with probability {PFA_PER_HARMONIC:g}")
-
-
-def threshold_ratio(window_bins: int, pfa: float = PFA_PER_HARMONIC) -> float:
-    """Ratio to the median noise floor that the largest of ``window_bins`` Rayleigh bins
-    exceeds with probability ``pfa``."""
-    w = max(int(window_bins), 1)
-    per_bin = -math.expm1(math.log1p(-pfa) / w)  # 1 - (1 - pfa)^(1/w), accurately
-    return math.sqrt(-math.log2(per_bin))
-
-
-def threshold_db(window_bins: int, pfa: float = PFA_PER_HARMONIC) -> float:
-    """:func:`threshold_ratio` in dB (20 log10 of an amplitude ratio)."""
-    return 20.0 * math.log10(threshold_ratio(window_bins, pfa))
 
 
 @dataclass(frozen=True)

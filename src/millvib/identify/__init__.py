@@ -9,6 +9,8 @@ Modules:
 - ``search``: batched evaluation of candidates (local cores or dask), the Sobol design and
   the least-squares polish.
 - ``uncertainty``: the recording's feature noise, ranges, identifiability and trade-offs.
+- ``refine``: the best candidate simulated again (window phases, a finer step, the pit
+  aspect held fixed elsewhere in its range) and its analysis.
 - ``result``: :class:`IdentifyResult` with its JSON, xarray and figure views.
 - ``core``: :func:`identify`, which chains the steps above.
 """

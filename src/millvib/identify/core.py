@@ -31,8 +31,15 @@ from numpy.typing import ArrayLike
 from millvib.diagnosis import analyze_recording
 from millvib.diagnosis.signals import API_NAMES as READER_API_NAMES
 from millvib.diagnosis.signals import Recording, array_recording, read_recording
-from millvib.errors import MillvibError, ResolutionWarning, as_int, as_real, is_int, is_real
+from millvib.errors import MillvibError, as_int, as_real, is_int, is_real
 from millvib.identify import features as ft
+from millvib.identify.refine import (
+    NUISANCE_ASPECT_FACTOR,
+    PHASES,
+    analyse_best,
+    nuisance_ranges,
+    phase_features,
+)
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
 from millvib.identify.space import apply, base_aspect, make_space
@@ -53,8 +60,6 @@ WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
 #: Highest frequency of the fit's demodulation band, as a fraction of the sampling rate.
 BAND_TOP = 0.4
-#: Step of the discretisation check, relative to the fit's step.
-FINE_STEP = 0.5
 #: Relative range of the speed check, and how much clearer [dB] the lines must be there.
 SPEED_SCAN = 0.3
 SPEED_SCAN_MARGIN_DB = 3.0
@@ -63,11 +68,6 @@ RESOLVED_OUTER_MM = 0.5
 RESOLVED_AREA_MM2 = 8.75 * math.pi * 0.2 ** 2
 #: Share of the budget of the global design.
 GLOBAL_SHARE = 0.6
-#: The pit aspect a/b held fixed (not free) is known only to within this factor either way:
-#: the ranges of the free parameters include where the estimate moves over that range.
-NUISANCE_ASPECT_FACTOR = 1.25
-#: Window phases tried at the best candidate (:func:`millvib.identify.uncertainty.assess`).
-PHASES = 6
 
 API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
              "harmonics": "harmonics", "slip": "slip", "components": "components",
@@ -227,7 +227,7 @@ def identify(
     jac = polish(ev)
     ev.budget += reserve
     costs = ev.costs()
-    phases = _phase_features(ev, int(np.argmin(costs)),
+    phases = phase_features(ev, int(np.argmin(costs)),
                              min(reserve + ev.left, PHASES + 1) - 1)
     if phases is not None and len(phases) >= 2 and np.all(np.isfinite(phases)):
         # the candidate is one realisation (window phase, noise): its own scatter adds in
@@ -241,7 +241,7 @@ def identify(
     unc = assess(ev, jac, phases, wf)
     best_theta = ev.thetas[unc.best]
     low, high = np.array(unc.low), np.array(unc.high)
-    nuisance = _nuisance_ranges(ev, problem, jac, unc.best)
+    nuisance = nuisance_ranges(ev, problem, jac, unc.best)
     for shifted in nuisance:
         low, high = np.minimum(low, shifted), np.maximum(high, shifted)
     if nuisance:
@@ -271,7 +271,7 @@ def identify(
                          f"{nm['bounds']} {k}=LO:HI")
     for text in notes:
         warnings.warn(text, FitWarning, stacklevel=2)
-    best_fit = _analyse_best(problem, best_theta)
+    best_fit = analyse_best(problem, best_theta)
     return IdentifyResult(
         keys=space.keys, bounds=tuple(zip(space.lo, space.hi, strict=True)),
         estimate=estimate, identifiable=dict(zip(space.keys, unc.identifiable, strict=True)),
@@ -284,37 +284,6 @@ def identify(
         noise_std=noise, recording=full, recording_window=window_results[0],
         best_fit=best_fit, base_parameters=dataclasses.asdict(params),
         warnings=tuple(notes))
-
-
-def _nuisance_ranges(ev: Evaluator, problem: Problem, jac: np.ndarray | None, best: int
-                     ) -> list[np.ndarray]:
-    """Where the estimate moves when a parameter held fixed but not known is elsewhere in
-    its plausible range: the pit aspect a/b (when the inner area is free and the aspect is
-    not) at the config's value divided and multiplied by :data:`NUISANCE_ASPECT_FACTOR`.
-    The best candidate is simulated at each (two simulations beyond the budget) and the
-    change of its residuals projected through the Jacobian, du = -pinv(J) dr, as for the
-    window phases; returns the shifted estimates (physical units), empty without a usable
-    Jacobian or when the aspect is free."""
-    keys = problem.keys
-    if "inner_area_mm2" not in keys or "inner_aspect" in keys or jac is None or not np.all(
-            np.isfinite(jac)):
-        return []
-    theta = ev.thetas[best]
-    a0 = base_aspect(problem.base)
-    r0 = ev.residuals(ev.feats[best])
-    pinv = np.linalg.pinv(jac)
-    out = []
-    for aspect in (a0 / NUISANCE_ASPECT_FACTOR, a0 * NUISANCE_ASPECT_FACTOR):
-        try:
-            base = apply(problem.base, ("inner_aspect",), (aspect,))
-        except (MillvibError, ValueError):  # a pit longer than the roller
-            continue
-        f = evaluate_points(dataclasses.replace(problem, base=base), [theta], ev.threads)[0]
-        if not np.all(np.isfinite(f)):
-            continue
-        du = -pinv @ (ev.residuals(f) - r0)
-        out.append(ev.space.from_unit(np.clip(ev.units[best] + du, 0.0, 1.0))[0])
-    return out
 
 
 def _work_estimate(params: Parameters, sim: SolverSettings, budget: int) -> str:
@@ -415,70 +384,6 @@ def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str,
         return n, [0]
     count = min(MAX_WINDOWS, max(2, int(2 * total / n) - 1))
     return n, [round(float(s)) for s in np.linspace(0, total - n, count)]
-
-
-def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
-    """Features of the best candidate with its window started later by fractions of a
-    shaft revolution (golden-ratio steps: cage and inner ring at other phases) and another
-    realisation of the added noise, and once on a :data:`FINE_STEP` times finer step (the
-    fit's discretisation error, which the recording does not share). These are
-    simulations and count against the budget (stage "phase")."""
-    if count < 1:
-        return None
-    from millvib.operating import settling_time
-
-    pr = ev.problem
-    p = pr.params_of(ev.thetas[best])
-    if p is None:
-        return None
-    rev = 60.0 / p.operation.speed_rpm
-    settle = settling_time(p)
-    out = []
-    for j in range(1, count + 1):
-        shift = rev * ((j * 0.6180339887498949) % 1.0)
-        st = dataclasses.replace(pr.settings, settle_s=settle + shift)
-        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j,
-                                                add_noise=True),
-                            [ev.thetas[best]],
-                            ev.threads)[0]
-        ev.units.append(ev.units[best])
-        ev.thetas.append(ev.thetas[best])
-        ev.feats.append(f)
-        ev.stages.append("phase")
-        out.append(f)
-    # the fit's own discretisation: the same candidate on a finer step
-    st = dataclasses.replace(pr.settings, dt_s=FINE_STEP * (pr.settings.dt_s or 0.0))
-    out.append(evaluate_points(dataclasses.replace(pr, settings=st), [ev.thetas[best]],
-                               ev.threads)[0])
-    ev.units.append(ev.units[best])
-    ev.thetas.append(ev.thetas[best])
-    ev.feats.append(out[-1])
-    ev.stages.append("fine step")
-    if ev.progress is not None:
-        ev.progress(ev.count, ev.budget)
-    return np.array(out)
-
-
-def _analyse_best(problem: Problem, theta: np.ndarray) -> Any:
-    """Analysis of the best candidate's window (one more simulation, for the views)."""
-    from millvib.integrate import kernels
-    from millvib.mill import model
-    from millvib.simulate import plan_run
-
-    p = problem.params_of(theta)
-    if p is None:
-        return None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResolutionWarning)  # see _fit_step
-        plan = plan_run(p, problem.settings)
-    noise = problem.noise()
-
-    def reduce(_: int, x2: np.ndarray, a2: np.ndarray) -> Any:
-        q = ft.quantity_of(x2, a2, plan.dt_s, problem.analysis.quantity)
-        x = ft.to_recording_rate(q, plan.dt_s, problem.analysis.fs_hz, problem.n_samples)
-        return problem.analysis.analyse(x + problem.noise_std * noise)
-
-    return kernels.map_batch([model.prepare(p)], [plan], reduce, threads=1)[0]
 
 
 __all__ = ["DEFAULT_BUDGET", "evaluate_points", "identify"]

@@ -33,14 +33,18 @@ _LAZY = {
     "plan_run": "millvib.simulate",
     "simulate": "millvib.simulate",
     "analyze": "millvib.diagnosis",
+    "AnalysisSettings": "millvib.diagnosis",
+    "FitSettings": "millvib.identify",
+    "ParameterError": "millvib.errors",
     "identify": "millvib.identify",
 }
 
 if _typing.TYPE_CHECKING:
     __version__: str
 
-    from millvib.diagnosis import analyze
-    from millvib.identify import identify
+    from millvib.diagnosis import AnalysisSettings, analyze
+    from millvib.errors import ParameterError
+    from millvib.identify import FitSettings, identify
     from millvib.parameters import (
         BearingGeometry,
         CompoundFault,
@@ -52,10 +56,13 @@ if _typing.TYPE_CHECKING:
     from millvib.simulate import SimulationResult, plan_run, simulate
 
 __all__ = [
+    "AnalysisSettings",
     "BearingGeometry",
     "CompoundFault",
+    "FitSettings",
     "MillStructure",
     "Operation",
+    "ParameterError",
     "Parameters",
     "SimulationResult",
     "SolverSettings",

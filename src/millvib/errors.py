@@ -7,6 +7,7 @@ import numbers
 import operator
 import re
 import sys
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # only for annotations: importing errors stays cheap
@@ -15,6 +16,41 @@ if TYPE_CHECKING:  # only for annotations: importing errors stays cheap
 
 class MillvibError(ValueError):
     """Bad input or an impossible request; the message is one line meant for the user."""
+
+
+class ParameterError(MillvibError):
+    """A bad value of one parameter of the Python API; ``key`` is that parameter's name
+    (``"harmonics"``, ``"fs"``, ``"column"``), which the message names as the caller wrote it.
+    The command line shows the same error with its flag in place of the key
+    (:data:`millvib.cli.flags.FLAGS`)."""
+
+    def __init__(self, message: str, key: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+    def __reduce__(self) -> tuple[Any, ...]:  # picklable (dask workers send errors back)
+        return (type(self), (str(self), self.key))
+
+    def named(self, names: Mapping[str, str]) -> str:
+        """The message with its leading key replaced by ``names[key]`` (a flag of the command
+        line, say); unchanged where ``names`` has no such key or the message does not begin
+        with it."""
+        text = str(self)
+        name = names.get(self.key)
+        if name is None or not re.match(rf"{re.escape(self.key)}(?![\w.-])", text):
+            return text
+        return name + text[len(self.key):]
+
+
+class Names(dict[str, str]):
+    """What error messages call each argument: a mapping key -> name (the command line's
+    :data:`millvib.cli.flags.FLAGS`), each key not in it named as itself."""
+
+    def __init__(self, names: Mapping[str, str] | None = None) -> None:
+        super().__init__(names or {})
+
+    def __missing__(self, key: str) -> str:
+        return key
 
 
 class ConfigError(MillvibError):

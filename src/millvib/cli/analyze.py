@@ -10,13 +10,8 @@ from rich.table import Table
 
 from millvib.cli.app import app, check_writable, deliver, emit_json, one_line_warnings, out
 from millvib.cli.commands import JsonOption, load
+from millvib.cli.flags import FLAGS
 from millvib.errors import MillvibError
-
-#: Flag names used in error messages of the analysis.
-FLAG_NAMES = {"fs": "--fs", "speed": "--speed", "band": "--band", "quantity": "--quantity",
-              "harmonics": "--harmonics", "slip": "--slip", "components": "--components",
-              "speed_tolerance": "--speed-tolerance", "separation": "--separation"}
-
 
 #: The recording options that ``analyze`` and ``identify`` share.
 SignalArgument = Annotated[Path, typer.Argument(
@@ -92,6 +87,7 @@ def analyze(
 ) -> None:
     """Find the bearing's fault lines in a vibration recording and say which race is hit."""
     from millvib.diagnosis.pipeline import analyze_recording, natural_frequencies
+    from millvib.diagnosis.settings import AnalysisSettings
     from millvib.diagnosis.signals import check_channel_format, read_recording
 
     inputs = {"the recording": signal, "--config": config}
@@ -111,7 +107,7 @@ def analyze(
         if name is not None:
             check_channel_format(signal, name, flag)
     rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, skip_columns=extra,
-                         units=units, quantity=quantity, max_samples=max_samples)
+                         units=units, quantity=quantity, max_samples=max_samples, names=FLAGS)
     bearing = mill = natural = None
     if config is not None:
         params, _ = load(config)
@@ -119,17 +115,18 @@ def analyze(
         natural = natural_frequencies(mill, bearing)
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
+    settings = AnalysisSettings(band=band, harmonics=harmonics, slip=slip,
+                                components=None if comps is None else tuple(comps),
+                                speed_tolerance=speed_tolerance, separation=separation)
     if extra:
         _runup(signal, rec, speed_column, tacho_column, pulses_per_rev, bearing=bearing,
-               natural=natural, quantity=quantity, band=band, harmonics=harmonics, slip=slip,
-               out_file=out_file, plot=plot, json=json)
+               natural=natural, quantity=quantity, settings=settings, out_file=out_file,
+               plot=plot, json=json)
         return
     with one_line_warnings():
-        result = analyze_recording(rec, speed, bearing=bearing, mill=mill,
+        result = analyze_recording(rec, speed, settings, bearing=bearing, mill=mill,
                                    natural_frequencies_hz=natural, quantity=quantity,
-                                   band=band, harmonics=harmonics, slip=slip,
-                                   components=comps, names=FLAG_NAMES,
-                                   speed_tolerance=speed_tolerance, separation=separation)
+                                   names=FLAGS)
     deliver(result, out_file, plot, json, _print)
 
 
@@ -151,8 +148,7 @@ def _check_runup_flags(speed: float | None, speed_column: str | None,
 
 def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str | None,
            pulses_per_rev: int, *, bearing: Any, natural: Any, quantity: str | None,
-           band: tuple[float, float] | None, harmonics: int, slip: float,
-           out_file: Path | None,
+           settings: Any, out_file: Path | None,
            plot: Path | None, json: bool) -> None:
     """``millvib analyze`` of a run-up: speed per sample from a column, then the run-up
     analysis, its JSON or table, figure and Dataset."""
@@ -171,11 +167,10 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
                                          f"{flag} = {tacho_column!r}", signal=rec.values)
     with one_line_warnings():
         result = analyze_runup(
-            rec.values, rec.fs_hz, speed_rpm, bearing=bearing, natural_frequencies_hz=natural,
-            quantity=quantity or rec.quantity or "acceleration", band=band,
-            harmonics=harmonics, slip=slip,
-            source=rec.source, names={"speed": flag, "band": "--band", "quantity": "--quantity",
-                                      "slip": "--slip", "harmonics": "--harmonics"})
+            rec.values, rec.fs_hz, speed_rpm, settings, bearing=bearing,
+            natural_frequencies_hz=natural,
+            quantity=quantity or rec.quantity or "acceleration", source=rec.source,
+            names={**FLAGS, "speed_rpm": flag})
     ds = result.to_xarray()
     if out_file is not None:
         from millvib.io import write_dataset

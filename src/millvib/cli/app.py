@@ -375,7 +375,9 @@ def _run(argv: Sequence[str] | None) -> int:
     except (typer.Exit, _Exit) as exc:
         return int(getattr(exc, "exit_code", 1))
     except MillvibError as exc:
-        err_console.print(f"error: {name_flags(str(exc))}")
+        from millvib.cli.flags import flag_message
+
+        err_console.print(f"error: {name_flags(flag_message(exc))}")
         return 2
     except MemoryError:
         command = next((a for a in args if not a.startswith("-")), "")

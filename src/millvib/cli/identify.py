@@ -10,7 +10,6 @@ import typer
 from rich.table import Table
 
 from millvib.cli.analyze import (
-    FLAG_NAMES,
     BandOption,
     ColumnOption,
     FsOption,
@@ -30,10 +29,8 @@ from millvib.cli.app import (
     progress_display,
 )
 from millvib.cli.commands import JsonOption, load
+from millvib.cli.flags import FLAGS
 from millvib.errors import MillvibError
-
-NAMES = {**FLAG_NAMES, "free": "--free", "bounds": "--bounds", "budget": "--budget",
-         "window": "--window", "max_budget": "--max-budget"}
 
 
 def parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
@@ -84,7 +81,9 @@ def identify(
     json: JsonOption = False,
 ) -> None:
     """Estimate the outer pit width and inner pit area (or other parameters) of a recording."""
+    from millvib.diagnosis.settings import AnalysisSettings
     from millvib.diagnosis.signals import read_recording
+    from millvib.identify import FitSettings
     from millvib.identify import identify as fit
 
     inputs = {"the recording": signal, "--config": config}
@@ -93,8 +92,10 @@ def identify(
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
     rng = parse_bounds(bounds)
+    search = FitSettings(free=free, bounds=rng, budget=budget, max_budget=max_budget)
+    settings = AnalysisSettings(band=band)
     rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
-                         quantity=quantity)
+                         quantity=quantity, names=FLAGS)
     params = None
     if config is not None:
         params, _ = load(config)
@@ -105,10 +106,10 @@ def identify(
         client = connect_dask(scheduler)
     try:
         with one_line_warnings(), progress_display() as display:
-            result = fit(rec, speed_rpm=speed, free=free, bounds=rng, budget=budget,
-                         params=params, quantity=quantity, band=band, client=client,
-                         progress=display.task("simulations"), names=NAMES,
-                         max_budget=max_budget, notify=display.note)
+            result = fit(rec, speed_rpm=speed, fit=search, settings=settings, params=params,
+                         quantity=quantity, client=client,
+                         progress=display.task("simulations"), names=FLAGS,
+                         notify=display.note)
     finally:
         if client is not None:
             client.close()

@@ -11,7 +11,6 @@ import typer
 from rich.table import Table
 
 from millvib.cli.analyze import (
-    FLAG_NAMES,
     BandOption,
     ColumnOption,
     FsOption,
@@ -23,6 +22,7 @@ from millvib.cli.analyze import (
 )
 from millvib.cli.app import app, emit_json, err_console, out, progress_display
 from millvib.cli.commands import JsonOption
+from millvib.cli.flags import FLAGS
 from millvib.errors import MillvibError
 
 monitor_app = typer.Typer(
@@ -93,7 +93,7 @@ def ingest(
     if band is not None and band[0] >= band[1]:
         raise MillvibError(f"--band = {band[0]:g} {band[1]:g}: LO must be below HI [Hz]")
     if size:
-        from millvib.identify.core import MAX_BUDGET, MIN_BUDGET
+        from millvib.identify.settings import MAX_BUDGET, MIN_BUDGET
 
         if not MIN_BUDGET <= budget <= MAX_BUDGET:
             raise MillvibError(f"--budget = {budget}: allowed an integer "
@@ -118,7 +118,7 @@ def ingest(
                           max_samples=max_samples,
                           quantity=quantity, band=band, bearing=bearing, mill=mill, size=size,
                           size_budget=budget, time=when,
-                          names={**FLAG_NAMES, "budget": "--budget"})
+                          names=FLAGS)
     engine = _engine(db)
     client = None
     if scheduler is not None:

@@ -12,6 +12,7 @@ Modules:
 - ``verdict``: the detection rule and its noise-calibrated threshold.
 - ``severity``: RMS velocity in 10-1000 Hz and the ISO 10816-3 zones (a guide).
 - ``result``: :class:`AnalysisResult` with its JSON, xarray and figure views.
+- ``settings``: :class:`AnalysisSettings`, the options of an analysis, checked once.
 - ``pipeline``: :func:`analyze`, which chains the steps above.
 - ``runup``: :func:`analyze_runup` for a recording whose speed varies (a speed or tacho
   channel): speed-frequency map, order spectra with the characteristic orders, order tracks.
@@ -20,6 +21,7 @@ Modules:
 from millvib.diagnosis.pipeline import analyze, analyze_recording
 from millvib.diagnosis.result import AnalysisResult
 from millvib.diagnosis.runup import RunupAnalysis, analyze_runup, speed_from_tacho
+from millvib.diagnosis.settings import AnalysisSettings
 
-__all__ = ["AnalysisResult", "RunupAnalysis", "analyze", "analyze_recording", "analyze_runup",
-           "speed_from_tacho"]
+__all__ = ["AnalysisResult", "AnalysisSettings", "RunupAnalysis", "analyze",
+           "analyze_recording", "analyze_runup", "speed_from_tacho"]

@@ -13,7 +13,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from millvib.analysis.spectrum import amplitude_spectrum
-from millvib.errors import MillvibError
+from millvib.errors import ParameterError
 
 Array = NDArray[np.float64]
 
@@ -25,8 +25,8 @@ def check_band(band_hz: tuple[float, float], fs_hz: float, what: str = "band") -
     """A band [lo, hi] must satisfy 0 <= lo < hi <= fs/2 [Hz]."""
     lo, hi = (float(v) for v in band_hz)
     if not (np.isfinite(lo) and np.isfinite(hi)) or not 0 <= lo < hi <= fs_hz / 2 * (1 + 1e-9):
-        raise MillvibError(f"{what} = {lo:g} {hi:g}: allowed 0 <= LO < HI <= fs/2 = "
-                           f"{fs_hz / 2:g} Hz")
+        raise ParameterError(f"{what} = {lo:g} {hi:g}: allowed 0 <= LO < HI <= fs/2 = "
+                             f"{fs_hz / 2:g} Hz", "band")
 
 
 def bandpass(signal: ArrayLike, fs_hz: float, band_hz: tuple[float, float]) -> Array:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -29,8 +29,6 @@ from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
 from millvib.diagnosis.lines import (
-    DEFAULT_HARMONICS,
-    DEFAULT_SLIP,
     corrected,
     line_frequencies,
     search_lines,
@@ -38,12 +36,13 @@ from millvib.diagnosis.lines import (
 )
 from millvib.diagnosis.prewhiten import cepstral_prewhiten
 from millvib.diagnosis.result import AnalysisResult
+from millvib.diagnosis.settings import SEPARATIONS as SEPARATIONS
+from millvib.diagnosis.settings import AnalysisSettings, settings_from
 from millvib.diagnosis.severity import severity
-from millvib.diagnosis.signals import API_NAMES as API_READER_NAMES
 from millvib.diagnosis.signals import QUANTITIES, Recording, array_recording, read_recording
-from millvib.diagnosis.speed import DEFAULT_SPEED_TOLERANCE, MAX_SPEED_TOLERANCE, estimate_speed
-from millvib.diagnosis.verdict import COMPONENTS, SHAFT_BINS, grade_components
-from millvib.errors import MillvibError, is_int, is_real
+from millvib.diagnosis.speed import estimate_speed
+from millvib.diagnosis.verdict import SHAFT_BINS, grade_components
+from millvib.errors import MillvibError, Names, ParameterError, is_real
 from millvib.parameters import BearingGeometry, CompoundFault, MillStructure, Parameters
 
 #: Shortest recording: this many shaft revolutions and this many periods of each line.
@@ -57,14 +56,6 @@ FAMILIES = {"outer race": ("BPFO",), "inner race": ("BPFI",), "roller": ("2xBSF"
 #: least this fraction of the sampling rate (the kurtogram's levels 0 to 2: prewhitened
 #: transients are broadband, and a narrow band of a flat spectrum holds little of them).
 MIN_BAND_FRACTION = 1.0 / 8.0
-#: Ways to separate the periodic part before the envelope ("auto": "none" for a millvib
-#: simulation file, whose fault lines are strictly periodic, "cepstral" for anything else).
-SEPARATIONS = ("auto", "cepstral", "none")
-
-#: How the Python API names its arguments in error messages (the CLI names its flags).
-API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
-             "harmonics": "harmonics", "slip": "slip", "components": "components",
-             "speed_tolerance": "speed_tolerance", "separation": "separation"}
 
 
 def natural_frequencies(mill: MillStructure, bearing: BearingGeometry) -> tuple[float, ...]:
@@ -82,21 +73,27 @@ def analyze(
     fs: float | None = None,
     speed_rpm: float | None = None,
     *,
+    settings: AnalysisSettings | None = None,
     bearing: BearingGeometry | None = None,
     mill: MillStructure | None = None,
     natural_frequencies_hz: Sequence[float] | None = None,
     quantity: str | None = None,
     band: tuple[float, float] | None = None,
-    harmonics: int = DEFAULT_HARMONICS,
-    slip: float = DEFAULT_SLIP,
+    harmonics: int | None = None,
+    slip: float | None = None,
     components: Sequence[str] | None = None,
     column: str | None = None,
     scale: float | None = None,
     units: str | None = None,
-    speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
-    separation: str = "auto",
+    speed_tolerance: float | None = None,
+    separation: str | None = None,
 ) -> AnalysisResult:
     """Diagnose one recording of the work-roll bearing.
+
+    ``settings`` (an :class:`~millvib.diagnosis.settings.AnalysisSettings`, default its
+    defaults) holds the options of the analysis; ``band``, ``harmonics``, ``slip``,
+    ``components``, ``speed_tolerance`` and ``separation`` given as keywords replace its
+    fields (the same checks).
 
     ``signal`` is an array sampled at ``fs`` [Hz] or the path of a recording (CSV/TSV, WAV,
     a ``millvib simulate`` NetCDF/zarr file, ``.npy``; see :mod:`millvib.diagnosis.signals`).
@@ -114,17 +111,19 @@ def analyze(
     for sizing, whose features are line amplitudes) or "auto" (the default: "none" for a
     millvib simulation file, whose fault has no roller slip and so is strictly periodic, which
     prewhitening would remove with the shaft's lines; "cepstral" for every other recording).
-    Bad input raises MillvibError (a ValueError) naming the argument.
+    Bad input raises MillvibError (a ValueError) naming the argument; a bad value of one
+    argument, a :class:`~millvib.errors.ParameterError` whose ``key`` is its name.
     """
+    settings = settings_from(settings, band=band, harmonics=harmonics, slip=slip,
+                             components=components, speed_tolerance=speed_tolerance,
+                             separation=separation)
     if isinstance(signal, str | os.PathLike):
         rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
-                             quantity=quantity, names=API_READER_NAMES)
+                             quantity=quantity)
     else:
         rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity)
-    return analyze_recording(rec, speed_rpm, bearing=bearing, mill=mill,
-                             natural_frequencies_hz=natural_frequencies_hz, quantity=quantity,
-                             band=band, harmonics=harmonics, slip=slip, components=components,
-                             speed_tolerance=speed_tolerance, separation=separation)
+    return analyze_recording(rec, speed_rpm, settings, bearing=bearing, mill=mill,
+                             natural_frequencies_hz=natural_frequencies_hz, quantity=quantity)
 
 
 def _file_parts(rec: Recording) -> tuple[BearingGeometry | None, MillStructure | None]:
@@ -137,28 +136,27 @@ def _file_parts(rec: Recording) -> tuple[BearingGeometry | None, MillStructure |
 def analyze_recording(
     rec: Recording,
     speed_rpm: float | None,
+    settings: AnalysisSettings | None = None,
     *,
     bearing: BearingGeometry | None = None,
     mill: MillStructure | None = None,
     natural_frequencies_hz: Sequence[float] | None = None,
     quantity: str | None = None,
-    band: tuple[float, float] | None = None,
-    harmonics: int = DEFAULT_HARMONICS,
-    slip: float = DEFAULT_SLIP,
-    components: Sequence[str] | None = None,
-    names: dict[str, str] | None = None,
-    speed_tolerance: float = DEFAULT_SPEED_TOLERANCE,
-    separation: str = "auto",
+    names: Mapping[str, str] | None = None,
+    **options: Any,
 ) -> AnalysisResult:
-    """:func:`analyze` on a :class:`Recording`; ``names`` maps argument to the name used in
-    error messages (:data:`API_NAMES` by default)."""
-    nm = {**API_NAMES, **(names or {})}
+    """:func:`analyze` on a :class:`Recording` with ``settings`` (keywords ``options``
+    replace its fields, as for :func:`analyze`); ``names`` maps an argument's key to the
+    name its errors give it (default: the key)."""
+    nm = Names(names)
+    settings = settings_from(settings, **options)
     speed = rec.speed_rpm if speed_rpm is None else speed_rpm
     if speed is None:
-        raise MillvibError(f"{nm['speed']}: required (the roll speed [r/min]) for {rec.source}")
+        raise ParameterError(f"{nm['speed_rpm']}: required (the roll speed [r/min]) for "
+                             f"{rec.source}", "speed_rpm")
     if not is_real(speed) or not math.isfinite(speed) or speed <= 0:
-        raise MillvibError(f"{nm['speed']} = {speed!r}: must be a positive finite roll speed "
-                           f"[r/min]")
+        raise ParameterError(f"{nm['speed_rpm']} = {speed!r}: must be a positive finite roll "
+                             "speed [r/min]", "speed_rpm")
     speed = float(speed)
     for arg, value, cls in (("bearing", bearing, BearingGeometry),
                             ("mill", mill, MillStructure)):
@@ -171,31 +169,16 @@ def analyze_recording(
     if quantity is None:
         quantity = rec.quantity or "acceleration"
     elif quantity not in QUANTITIES:
-        raise MillvibError(f"{nm['quantity']} = {quantity!r}: allowed "
-                           f"{', '.join(QUANTITIES)}")
+        raise ParameterError(f"{nm['quantity']} = {quantity!r}: allowed "
+                             f"{', '.join(QUANTITIES)}", "quantity")
     elif rec.quantity is not None and quantity != rec.quantity:
-        raise MillvibError(f"{nm['quantity']} = {quantity!r}: {rec.source} holds "
-                           f"{rec.quantity}; leave it out or pick another column")
-    if not is_int(harmonics) or not 2 <= harmonics <= 50:
-        raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 2..50")
-    harmonics = int(harmonics)
-    if not is_real(slip) or not 0 <= slip <= 0.1:
-        raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
-    slip = float(slip)
-    if not is_real(speed_tolerance) or not 0 <= speed_tolerance <= MAX_SPEED_TOLERANCE:
-        raise MillvibError(f"{nm['speed_tolerance']} = {speed_tolerance!r}: allowed 0 <= "
-                           f"tolerance <= {MAX_SPEED_TOLERANCE:g} (a fraction of the speed; "
-                           "0 takes the speed as stated)")
-    if separation not in SEPARATIONS:
-        raise MillvibError(f"{nm['separation']} = {separation!r}: allowed "
-                           f"{', '.join(SEPARATIONS)}")
+        raise ParameterError(f"{nm['quantity']} = {quantity!r}: {rec.source} holds "
+                             f"{rec.quantity}; leave it out or pick another column", "quantity")
+    harmonics, slip, band = settings.harmonics, settings.slip, settings.band
+    separation = settings.separation
     if separation == "auto":
         separation = "none" if rec.parameters else "cepstral"
-    comps = list(COMPONENTS) if components is None else list(components)
-    unknown = [c for c in comps if c not in COMPONENTS]
-    if unknown or not comps:
-        raise MillvibError(f"{nm['components']} = {','.join(comps)!r}: allowed one or more of "
-                           f"{', '.join(COMPONENTS)}")
+    comps = settings.component_list
 
     x, fs = rec.values, rec.fs_hz
     fr = characteristic_frequencies(bearing, speed)
@@ -216,14 +199,12 @@ def analyze_recording(
         band_hz = (kg.best.lo_hz, kg.best.hi_hz)
         band_source = "kurtogram"
     else:
-        if len(band) != 2:
-            raise MillvibError(f"{nm['band']} = {band!r}: give two frequencies LO HI [Hz]")
-        env.check_band((float(band[0]), float(band[1])), fs, nm["band"])
-        band_hz = (float(band[0]), float(band[1]))
+        env.check_band(band, fs, nm["band"])
+        band_hz = band
         band_source = "given"
     fe, ae = env.envelope_spectrum(y, fs, band_hz)
 
-    est = estimate_speed((f, a), speed, float(speed_tolerance))
+    est = estimate_speed((f, a), speed, settings.speed_tolerance)
     if est.estimated_rpm != speed:
         fr = characteristic_frequencies(bearing, est.estimated_rpm)
         all_lines = line_frequencies(fr)
@@ -262,7 +243,7 @@ def analyze_recording(
         band_source=band_source, kurtogram=kg, lines=found, sidebands=side,
         verdicts=verdicts, indicators=indicators(x), severity=severity(x, fs, quantity),
         natural_frequencies_hz=natural, resonance=resonance, harmonics=harmonics,
-        slip=float(slip), parameters=params, notes=tuple(notes), grades=grades,
+        slip=slip, parameters=params, notes=tuple(notes), grades=grades,
         speed_rpm_estimated=est.estimated_rpm, speed_source=est.source,
         separation=separation)
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -45,7 +46,8 @@ from millvib.analysis.spectrum import PEAK_AMPLITUDE_METHOD, peak_amplitude
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.diagnosis import envelope as env
 from millvib.diagnosis.kurtogram import kurtogram
-from millvib.diagnosis.lines import DEFAULT_SLIP, LineResult, search_sidebands, search_window
+from millvib.diagnosis.lines import LineResult, search_sidebands, search_window
+from millvib.diagnosis.settings import AnalysisSettings, settings_from
 from millvib.diagnosis.signals import QUANTITIES, check_fs, check_samples
 from millvib.diagnosis.tacho import GLITCH_FRACTION as GLITCH_FRACTION
 from millvib.diagnosis.tacho import GLITCH_WINDOW as GLITCH_WINDOW
@@ -55,7 +57,7 @@ from millvib.diagnosis.tacho import check_speed as check_speed
 from millvib.diagnosis.tacho import speed_from_tacho as speed_from_tacho
 from millvib.diagnosis.tacho import tacho_speed_warning as tacho_speed_warning
 from millvib.diagnosis.verdict import COMPONENTS, RULE, ComponentVerdict, judge
-from millvib.errors import MillvibError, is_int, is_real
+from millvib.errors import MillvibError, Names, ParameterError
 from millvib.parameters import BearingGeometry
 
 if TYPE_CHECKING:
@@ -63,6 +65,9 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 
+#: The run-up analysis's defaults: 3 harmonics of each line (a run-up's order spectrum is
+#: read line by line; the steady analysis searches 5).
+RUNUP_SETTINGS = AnalysisSettings(harmonics=3)
 #: Fewest shaft revolutions in a run-up analysed.
 MIN_REVOLUTIONS = 12.0
 #: Line names searched, with the key of :func:`millvib.analysis.orders.line_orders`.
@@ -267,35 +272,37 @@ def analyze_runup(
     signal: ArrayLike,
     fs_hz: float,
     speed_rpm: ArrayLike,
+    settings: AnalysisSettings | None = None,
     *,
     bearing: BearingGeometry | None = None,
     quantity: str = "acceleration",
     natural_frequencies_hz: tuple[float, ...] | None = None,
     band: tuple[float, float] | None = None,
-    harmonics: int = 3,
-    slip: float = DEFAULT_SLIP,
+    harmonics: int | None = None,
+    slip: float | None = None,
     window_s: float | None = None,
     source: str = "signal",
-    names: dict[str, str] | None = None,
+    names: Mapping[str, str] | None = None,
 ) -> RunupAnalysis:
     """Analyse a run-up: ``signal`` sampled at ``fs_hz`` [Hz] with the roll speed
-    ``speed_rpm`` [r/min] at every sample, for ``bearing`` (default: the paper's). The order
-    spectra reach 1.2 x the highest harmonic searched; the speed-frequency map reaches the
-    larger of 1 kHz and 1.2 x the highest natural frequency (at most 0.45 fs); frames of
-    ``window_s`` [s] (default: the recording / 40, between 0.05 and 0.5 s). ``names`` maps
-    ``speed``/``band``/``quantity``/``harmonics``/``slip`` to the names used in errors."""
-    nm = {"speed": "speed_rpm", "band": "band", "quantity": "quantity",
-          "harmonics": "harmonics", "slip": "slip", **(names or {})}
+    ``speed_rpm`` [r/min] at every sample, for ``bearing`` (default: the paper's), with the
+    ``band``, ``harmonics`` and ``slip`` of ``settings`` (an
+    :class:`~millvib.diagnosis.settings.AnalysisSettings`; default :data:`RUNUP_SETTINGS`),
+    which the keywords of the same names replace. The order spectra reach 1.2 x the highest
+    harmonic searched; the speed-frequency map reaches the larger of 1 kHz and 1.2 x the
+    highest natural frequency (at most 0.45 fs); frames of ``window_s`` [s] (default: the
+    recording / 40, between 0.05 and 0.5 s). ``names`` maps an argument's key
+    (``speed_rpm``, ``band``, ``quantity``, ``harmonics``) to the name its errors give it."""
+    nm = Names(names)
+    settings = settings_from(RUNUP_SETTINGS if settings is None else settings, band=band,
+                             harmonics=harmonics, slip=slip)
     fs = check_fs(fs_hz, "fs")
     x = check_samples(signal, source)
-    speed = check_speed(speed_rpm, x.size, nm["speed"])
+    speed = check_speed(speed_rpm, x.size, nm["speed_rpm"])
     if quantity not in QUANTITIES:
-        raise MillvibError(f"{nm['quantity']} = {quantity!r}: allowed {', '.join(QUANTITIES)}")
-    if not is_int(harmonics) or not 1 <= harmonics <= 20:
-        raise MillvibError(f"{nm['harmonics']} = {harmonics!r}: allowed an integer 1..20")
-    if not is_real(slip) or not 0 <= slip <= 0.1:
-        raise MillvibError(f"{nm['slip']} = {slip!r}: allowed 0 <= slip <= 0.1 (a fraction)")
-    harmonics, slip = int(harmonics), float(slip)
+        raise ParameterError(f"{nm['quantity']} = {quantity!r}: allowed "
+                             f"{', '.join(QUANTITIES)}", "quantity")
+    harmonics, slip, band = settings.harmonics, settings.slip, settings.band
     bearing = bearing or BearingGeometry()
     if natural_frequencies_hz is None:
         from millvib.diagnosis.pipeline import natural_frequencies
@@ -307,10 +314,11 @@ def analyze_runup(
     angle = scipy.integrate.cumulative_trapezoid(2 * np.pi * speed / 60.0, t, initial=0.0)
     n_rev = float(angle[-1] / (2 * np.pi))
     if n_rev < MIN_REVOLUTIONS:
-        raise MillvibError(f"{nm['speed']}: the recording spans {n_rev:.3g} shaft revolutions "
-                           f"at these speeds ({float(speed.min()):.4g}-"
-                           f"{float(speed.max()):.4g}); at least {MIN_REVOLUTIONS:g} needed for "
-                           "order analysis (a speed in Hz or rev/s? give r/min: x 60)")
+        raise ParameterError(f"{nm['speed_rpm']}: the recording spans {n_rev:.3g} shaft "
+                             f"revolutions at these speeds ({float(speed.min()):.4g}-"
+                             f"{float(speed.max()):.4g}); at least {MIN_REVOLUTIONS:g} needed "
+                             "for order analysis (a speed in Hz or rev/s? give r/min: x 60)",
+                             "speed_rpm")
     all_orders = od.line_orders(bearing)
     orders = {n: all_orders[k] for n, k in ORDER_LINES.items()}
     max_order = 1.2 * harmonics * max(orders.values()) * (1 + slip) + 2.0
@@ -318,7 +326,7 @@ def analyze_runup(
     if max_order * f_hi > 0.45 * fs:
         raise MillvibError(f"fs = {fs:g} Hz: too low for order {max_order:.3g} at "
                            f"{speed.max():.0f} r/min ({max_order * f_hi:.4g} Hz); allowed: "
-                           f"fs above {max_order * f_hi / 0.45:.4g} Hz, or fewer --harmonics")
+                           f"fs above {max_order * f_hi / 0.45:.4g} Hz, or fewer {nm['harmonics']}")
 
     top = min(0.45 * fs, max(1000.0, 1.2 * max(natural, default=0.0)))
     win = window_s if window_s is not None else min(0.5, max(0.05, x.size / fs / 40))
@@ -329,7 +337,7 @@ def analyze_runup(
         kg = kurtogram(x, fs, min_width_hz=width)
         band_hz, band_source = (kg.best.lo_hz, kg.best.hi_hz), "kurtogram"
     else:
-        band_hz = (float(band[0]), float(band[1]))
+        band_hz = band
         env.check_band(band_hz, fs, nm["band"])
         band_source = "given"
     se = env.squared_envelope(env.bandpass(x, fs, band_hz))

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from millvib.diagnosis.readers import (
     ALL_SUFFIXES,
-    API_NAMES,
-    CLI_NAMES,
     MAX_SAMPLES,
     MIN_SAMPLES,
     QUANTITIES,
@@ -24,7 +22,7 @@ from millvib.diagnosis.readers import (
     resolve_units,
 )
 
-__all__ = ["ALL_SUFFIXES", "API_NAMES", "CLI_NAMES", "MAX_SAMPLES", "MIN_SAMPLES",
+__all__ = ["ALL_SUFFIXES", "MAX_SAMPLES", "MIN_SAMPLES",
            "QUANTITIES", "TIME_GRID_TOLERANCE", "UNITS", "Recording", "array_recording",
            "check_channel_format", "check_fs", "check_live", "check_samples", "fs_from_time",
            "read_recording", "read_text_column", "resolve_units"]

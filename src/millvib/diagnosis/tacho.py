@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from millvib.analysis import orders as od
 from millvib.diagnosis.signals import check_fs
-from millvib.errors import MillvibError, MillvibWarning
+from millvib.errors import MillvibError, MillvibWarning, ParameterError
 
 Array = NDArray[np.float64]
 
@@ -25,15 +25,15 @@ def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -
     try:
         s = np.asarray(speed_rpm, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise MillvibError(f"{what}: must be numbers (roll speed [r/min])") from None
+        raise ParameterError(f"{what}: must be numbers (roll speed [r/min])", "speed_rpm") from None
     if s.size != n_samples:
-        raise MillvibError(f"{what}: {s.size} values for {n_samples} samples; allowed: one "
-                           "speed per sample")
+        raise ParameterError(f"{what}: {s.size} values for {n_samples} samples; allowed: one "
+                             "speed per sample", "speed_rpm")
     bad = ~np.isfinite(s) | (s <= 0)
     if bad.any():
         i = int(np.argmax(bad))
-        raise MillvibError(f"{what}: value {s[i]:g} at row {i + 1} ({int(bad.sum())} such); "
-                           "allowed: positive finite roll speeds [r/min]")
+        raise ParameterError(f"{what}: value {s[i]:g} at row {i + 1} ({int(bad.sum())} such); "
+                             "allowed: positive finite roll speeds [r/min]", "speed_rpm")
     if s.size >= GLITCH_WINDOW:
         import scipy.ndimage
 
@@ -41,11 +41,11 @@ def check_speed(speed_rpm: ArrayLike, n_samples: int, what: str = "speed_rpm") -
         jump = np.abs(s - local) > GLITCH_FRACTION * local
         if jump.any():
             i = int(np.argmax(jump))
-            raise MillvibError(
-                f"{what}: value {s[i]:g} at row {i + 1} stands apart from its neighbours "
-                f"(about {local[i]:.4g}; {int(jump.sum())} such rows): a glitch in the speed "
-                f"channel? allowed: a speed that changes by less than "
-                f"{100 * GLITCH_FRACTION:g} % from one sample to the next")
+            raise ParameterError(
+                  f"{what}: value {s[i]:g} at row {i + 1} stands apart from its neighbours "
+                  f"(about {local[i]:.4g}; {int(jump.sum())} such rows): a glitch in the speed "
+                  f"channel? allowed: a speed that changes by less than "
+                  f"{100 * GLITCH_FRACTION:g} % from one sample to the next", "speed_rpm")
     return s
 
 

@@ -12,10 +12,12 @@ Modules:
 - ``refine``: the best candidate simulated again (window phases, a finer step, the pit
   aspect held fixed elsewhere in its range) and its analysis.
 - ``result``: :class:`IdentifyResult` with its JSON, xarray and figure views.
+- ``settings``: :class:`FitSettings`, the search's options, checked once.
 - ``core``: :func:`identify`, which chains the steps above.
 """
 
 from millvib.identify.core import DEFAULT_BUDGET, identify
 from millvib.identify.result import FitWarning, IdentifyResult
+from millvib.identify.settings import FitSettings
 
-__all__ = ["DEFAULT_BUDGET", "FitWarning", "IdentifyResult", "identify"]
+__all__ = ["DEFAULT_BUDGET", "FitSettings", "FitWarning", "IdentifyResult", "identify"]

@@ -29,9 +29,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
-from millvib.diagnosis.signals import API_NAMES as READER_API_NAMES
+from millvib.diagnosis.settings import AnalysisSettings, settings_from
 from millvib.diagnosis.signals import Recording, array_recording, read_recording
-from millvib.errors import MillvibError, as_int, as_real, is_int, is_real
+from millvib.errors import MillvibError, Names, ParameterError, as_real, is_real
 from millvib.identify import features as ft
 from millvib.identify.refine import (
     NUISANCE_ASPECT_FACTOR,
@@ -42,16 +42,18 @@ from millvib.identify.refine import (
 )
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
+from millvib.identify.settings import DEFAULT_BUDGET as DEFAULT_BUDGET
+from millvib.identify.settings import DEFAULT_MAX_BUDGET as DEFAULT_MAX_BUDGET
+from millvib.identify.settings import MAX_BUDGET as MAX_BUDGET
+from millvib.identify.settings import MIN_BUDGET as MIN_BUDGET
+from millvib.identify.settings import FitSettings
 from millvib.identify.space import apply, base_aspect, make_space
 from millvib.identify.uncertainty import POOR_FIT_PFA, assess, feature_noise, poor_fit_limit
 from millvib.parameters import Parameters, SolverSettings
 
-DEFAULT_BUDGET = 300
-MIN_BUDGET = 8
-MAX_BUDGET = 100_000
-#: Default most simulations a fit may run (``max_budget``, ``--max-budget``): a few minutes
-#: on a small machine; a larger ``budget`` needs ``max_budget`` raised as well.
-DEFAULT_MAX_BUDGET = 2000
+#: The analysis of a fit: 5 harmonics, a 1 % slip window (the defaults of
+#: :class:`~millvib.diagnosis.settings.AnalysisSettings`).
+IDENTIFY_SETTINGS = AnalysisSettings()
 #: RK4 steps of the compiled engine per second on one core, for the estimate of a fit's work
 #: (a fit's batches run some 1e6 steps a second on one core of a 2-core machine).
 STEPS_PER_CORE_S = 1.0e6
@@ -69,34 +71,31 @@ RESOLVED_AREA_MM2 = 8.75 * math.pi * 0.2 ** 2
 #: Share of the budget of the global design.
 GLOBAL_SHARE = 0.6
 
-API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
-             "harmonics": "harmonics", "slip": "slip", "components": "components",
-             "free": "free", "bounds": "bounds", "budget": "budget", "window": "window_s"}
-
-
 def identify(
     signal: ArrayLike | str | os.PathLike[str] | Recording,
     fs: float | None = None,
     speed_rpm: float | None = None,
     *,
+    fit: FitSettings | None = None,
+    settings: AnalysisSettings | None = None,
     free: Sequence[str] | str | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    budget: int = DEFAULT_BUDGET,
+    budget: int | None = None,
     params: Parameters | None = None,
     quantity: str | None = None,
     column: str | None = None,
     scale: float | None = None,
     units: str | None = None,
     band: tuple[float, float] | None = None,
-    harmonics: int = 5,
-    slip: float = 0.01,
+    harmonics: int | None = None,
+    slip: float | None = None,
     window_s: float | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     threads: int | None = None,
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
     names: Mapping[str, str] | None = None,
-    max_budget: int = DEFAULT_MAX_BUDGET,
+    max_budget: int | None = None,
     notify: Callable[[str], None] | None = None,
 ) -> IdentifyResult:
     """Fit the mill model to a recording and estimate the free parameters.
@@ -104,29 +103,40 @@ def identify(
     ``signal`` is an array sampled at ``fs`` [Hz], a recording's path (the formats of
     :func:`millvib.analyze`, with its ``column``, ``scale`` and ``units``) or a
     :class:`~millvib.diagnosis.signals.Recording`;
-    ``speed_rpm`` the roll speed [r/min]. ``free`` names the parameters fitted (default
+    ``speed_rpm`` the roll speed [r/min]. ``fit`` (a
+    :class:`~millvib.identify.settings.FitSettings`) holds the search's options and
+    ``settings`` (an :class:`~millvib.diagnosis.settings.AnalysisSettings`) the analysis's
+    ``band``, ``harmonics`` and ``slip``; the keywords of the same names replace their
+    fields. ``free`` names the parameters fitted (default
     ``outer_width_mm``, ``inner_area_mm2``; also ``preload_z0_mm``, ``preload_y0_mm``,
     ``inner_aspect``, ``contact_angle_deg``), ``bounds`` maps a free key to (lo, hi) in its
     units; ``budget`` caps the number of simulations. ``params`` gives the mill, bearing,
     preload and the pit aspect a/b kept fixed (default: the paper's). ``client`` is a
     dask.distributed Client to evaluate on (default: the local cores, ``threads``);
     ``progress(done, budget)`` is called after each batch. Bad input raises MillvibError
-    naming the argument (``names`` renames them, e.g. to CLI flags).
+    naming the argument (a :class:`~millvib.errors.ParameterError` with its ``key``;
+    ``names`` renames the keys, e.g. to CLI flags).
 
     Work is bounded: before the first simulation the fit's work is estimated (``budget``
     simulations of the fit window's RK4 steps) and handed to ``notify`` (one line), and a
     ``budget`` above ``max_budget`` (default :data:`DEFAULT_MAX_BUDGET`) is refused with
     that estimate.
     """
-    nm = {**API_NAMES, "max_budget": "max_budget", **(names or {})}
-    budget = as_int(budget, nm["budget"])
-    max_budget = as_int(max_budget, nm["max_budget"])
-    if not MIN_BUDGET <= budget <= MAX_BUDGET:
-        raise MillvibError(f"{nm['budget']} = {budget!r}: allowed an integer "
-                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
-    if not MIN_BUDGET <= max_budget <= MAX_BUDGET:
-        raise MillvibError(f"{nm['max_budget']} = {max_budget!r}: allowed an integer "
-                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
+    nm = Names(names)
+    if fit is not None and not isinstance(fit, FitSettings):
+        raise TypeError(f"fit: expected a millvib.FitSettings (or None), got "
+                        f"{type(fit).__name__}")
+    try:
+        fit = (FitSettings() if fit is None else fit).replace(
+            free=free, bounds=bounds, budget=budget, max_budget=max_budget, window_s=window_s,
+            seed=seed)
+        settings = settings_from(IDENTIFY_SETTINGS if settings is None else settings,
+                                 band=band, harmonics=harmonics, slip=slip)
+    except ParameterError as exc:
+        raise ParameterError(exc.named(nm), exc.key) from None
+    free, bounds, budget, max_budget = fit.free, fit.bounds, fit.budget, fit.max_budget
+    window_s, seed = fit.window_s, fit.seed
+    band, harmonics, slip = settings.band, settings.harmonics, settings.slip
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got "
                         f"{type(progress).__name__}")
@@ -138,29 +148,18 @@ def identify(
         raise TypeError(f"client: expected a dask.distributed Client (or None), got "
                         f"{type(client).__name__}; connect one with "
                         "millvib.sweep.connect_dask(address)")
-    if free is not None and not isinstance(free, str) and not (
-            isinstance(free, Sequence) and all(isinstance(k, str) for k in free)):
-        raise TypeError(f"{nm['free']}: expected parameter names (a list of str, or one "
-                        f"comma-separated str), got {type(free).__name__}")
-    if bounds is not None and not isinstance(bounds, Mapping):
-        raise TypeError(f"{nm['bounds']}: expected a mapping {{key: (lo, hi)}}, got "
-                        f"{type(bounds).__name__}")
     if speed_rpm is not None:
-        speed_rpm = as_real(speed_rpm, nm["speed"], "a roll speed [r/min] (a number)")
-    # numpy scalars are numbers: passed on as Python ones (the analysis checks the values)
+        speed_rpm = as_real(speed_rpm, nm["speed_rpm"], "a roll speed [r/min] (a number)")
+    # numpy scalars are numbers: passed on as Python ones (the readers check the values)
     if fs is not None and is_real(fs):
         fs = float(fs)
-    if is_int(harmonics):
-        harmonics = int(harmonics)
-    if is_real(slip):
-        slip = float(slip)
     if scale is not None and is_real(scale):
         scale = float(scale)
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
         rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
-                             quantity=quantity, names=READER_API_NAMES)
+                             quantity=quantity)
     else:
         rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity,
                               names={"fs": nm["fs"]})
@@ -169,10 +168,10 @@ def identify(
     elif not isinstance(params, Parameters):
         raise TypeError(f"params: expected a millvib.Parameters, got {type(params).__name__}")
     race = ["outer race", "inner race"]
-    full = analyze_recording(rec, speed_rpm, bearing=params.bearing, mill=params.mill,
-                             quantity=quantity, band=band, harmonics=harmonics, slip=slip,
-                             components=race, names=nm, separation="none",
-                             speed_tolerance=0.0)
+    full = analyze_recording(rec, speed_rpm, settings.replace(
+                                 components=race, separation="none", speed_tolerance=0.0),
+                             bearing=params.bearing, mill=params.mill, quantity=quantity,
+                             names=nm)
     speed = full.speed_rpm
     params = params.with_speed(speed)
     space = make_space(params, free, bounds, nm)
@@ -182,22 +181,22 @@ def identify(
             f"the fault lines were not found where expected: no BPFO or BPFI harmonics above "
             f"the detection threshold at {speed:g} r/min (BPFO {full.frequencies.bpfo:.2f} Hz,"
             f" BPFI {full.frequencies.bpfi:.2f} Hz); a healthy bearing looks like this, "
-            f"otherwise check {nm['speed']} and the bearing")
+            f"otherwise check {nm['speed_rpm']} and the bearing")
 
     n, starts = _windows(rec, full, window_s, nm)
     x = rec.values
-    settings = ft.AnalysisSettings(
+    window = ft.WindowAnalysis(
         speed_rpm=speed, fs_hz=rec.fs_hz, quantity=full.quantity,
         band_hz=_fit_band(full.band_hz, rec.fs_hz, band is not None),
-        harmonics=harmonics, slip=float(slip), bearing=params.bearing, mill=params.mill,
+        harmonics=harmonics, slip=slip, bearing=params.bearing, mill=params.mill,
         natural_frequencies_hz=full.natural_frequencies_hz)
-    window_results = [settings.analyse(x[s:s + n]) for s in starts]
-    other = _speed_check(settings, x[starts[0]:starts[0] + n], window_results[0])
+    window_results = [window.analyse(x[s:s + n]) for s in starts]
+    other = _speed_check(window, x[starts[0]:starts[0] + n], window_results[0])
     if other is not None:
         notes.append(
             f"the fault lines were not found where expected at {speed:g} r/min: the BPFO and "
             f"BPFI harmonics of this recording line up best at {other:.4g} r/min; check "
-            f"{nm['speed']}")
+            f"{nm['speed_rpm']}")
     names_f = ft.feature_names(window_results[0])
     levels = np.median([ft.detection_levels(r) for r in window_results], axis=0)
     wf = np.array([ft.feature_vector(r, levels, names_f) for r in window_results])
@@ -210,13 +209,13 @@ def identify(
     noise = float(np.median([ft.noise_std(x[s:s + n]) for s in starts]))
     sim = SolverSettings(dt_s=_fit_step(params, space), min_window_s=n / rec.fs_hz,
                          min_window_revolutions=0.0, backend="fast")
-    problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
+    problem = Problem(base=params, keys=space.keys, settings=sim, analysis=window,
                       n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
     work = _work_estimate(params, sim, budget)
     if budget > max_budget:
-        raise MillvibError(f"{nm['budget']} = {budget}: more simulations than "
-                           f"{nm['max_budget']} = {max_budget} allows ({work}); give a smaller "
-                           f"{nm['budget']} or raise {nm['max_budget']}")
+        raise ParameterError(f"{nm['budget']} = {budget}: more simulations than "
+                             f"{nm['max_budget']} = {max_budget} allows ({work}); give a "
+                             f"smaller {nm['budget']} or raise {nm['max_budget']}", "budget")
     if notify is not None:
         notify(f"fit: {work}")
     ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
@@ -262,7 +261,7 @@ def identify(
                      f"{limit:.3g} that the recording's noise reaches with probability "
                      f"{POOR_FIT_PFA:g} ({unc.dof} degrees of freedom); the model with these "
                      f"free parameters and bounds does not explain it (a narrow basin of the "
-                     f"misfit missed: raise {nm['budget']}; or a wrong {nm['speed']}, another "
+                     f"misfit missed: raise {nm['budget']}; or a wrong {nm['speed_rpm']}, another "
                      f"bearing or mill, or a fault outside {nm['bounds']}), and the ranges "
                      f"do not hold")
     for i, k in enumerate(space.keys):
@@ -322,7 +321,7 @@ def _line_score(result: Any) -> float:
     return float(np.mean(snr)) if snr else 0.0
 
 
-def _speed_check(settings: ft.AnalysisSettings, x: np.ndarray, at_speed: Any
+def _speed_check(settings: ft.WindowAnalysis, x: np.ndarray, at_speed: Any
                  ) -> float | None:
     """The speed [r/min] within +/- :data:`SPEED_SCAN` at which the race lines of ``x``
     stand out most (mean SNR of their harmonics), when that is not the given speed (more
@@ -373,8 +372,8 @@ def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str,
     if window_s is not None:
         if not isinstance(window_s, int | float) or not math.isfinite(window_s) or not (
                 need <= window_s <= duration):
-            raise MillvibError(f"{nm['window']} = {window_s!r}: allowed {need:.4g} s (5 shaft "
-                               f"revolutions) to the recording's {duration:.4g} s")
+            raise ParameterError(f"{nm['window_s']} = {window_s!r}: allowed {need:.4g} s (5 shaft "
+                                 f"revolutions) to the recording's {duration:.4g} s", "window_s")
         w = float(window_s)
     else:
         w = min(duration, WINDOW_MARGIN * need)

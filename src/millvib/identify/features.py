@@ -60,7 +60,7 @@ SIDEBAND_ORDERS = (-1, 1)
 
 
 @dataclass(frozen=True)
-class AnalysisSettings:
+class WindowAnalysis:
     """How every window is analysed: the same for the recording and the candidates.
 
     ``band_hz`` is the demodulation band [Hz] (the kurtogram's choice on the whole

@@ -70,7 +70,7 @@ class Problem:
     base: Parameters
     keys: tuple[str, ...]
     settings: SolverSettings  #: its steady window is n_samples / fs_hz long
-    analysis: ft.AnalysisSettings
+    analysis: ft.WindowAnalysis
     n_samples: int
     levels: Array  #: detection levels of the recording's line features
     names: tuple[str, ...]  #: feature names

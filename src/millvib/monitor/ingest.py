@@ -167,7 +167,8 @@ def analyse_file(path: str, options: Options) -> dict[str, Any]:
         warnings.simplefilter("always")
         rec = read_recording(p, column=options.column, fs_hz=options.fs_hz,
                              scale=options.scale, units=options.units,
-                             quantity=options.quantity, max_samples=options.max_samples)
+                             quantity=options.quantity, max_samples=options.max_samples,
+                             names=options.names or None)
         result = analyze_recording(rec, options.speed_rpm, bearing=bearing, mill=mill,
                                    quantity=options.quantity, band=options.band,
                                    names=options.names or None)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -49,18 +50,12 @@ from millvib.diagnosis.readers.text import (
 )
 from millvib.diagnosis.readers.units import UNITS, check_quantity, resolve_units
 from millvib.diagnosis.readers.wav import WAV_SUFFIXES, read_wav
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, Names, ParameterError
 
 #: Suffixes of every input format.
 ALL_SUFFIXES = TEXT_SUFFIXES + WAV_SUFFIXES + MAT_SUFFIXES + RESULT_SUFFIXES + NPY_SUFFIXES
-#: How the readers name their arguments: the command line's flags ...
-CLI_NAMES = {"fs": "--fs", "column": "--column", "scale": "--scale", "units": "--units",
-             "quantity": "--quantity", "max_samples": "--max-samples"}
-#: ... and the Python API's arguments.
-API_NAMES = {"fs": "fs", "column": "column", "scale": "scale", "units": "units",
-             "quantity": "quantity", "max_samples": "max_samples"}
 
-__all__ = ["ALL_SUFFIXES", "API_NAMES", "CLI_NAMES", "MAX_SAMPLES", "MIN_SAMPLES",
+__all__ = ["ALL_SUFFIXES", "MAX_SAMPLES", "MIN_SAMPLES",
            "QUANTITIES", "TIME_GRID_TOLERANCE", "UNITS", "Array", "Recording",
            "array_recording", "check_channel_format", "check_fs", "check_live",
            "check_samples", "fs_from_time", "read_recording", "read_text_column",
@@ -71,16 +66,16 @@ def _check_scale(scale: Any, flag: str) -> float | None:
     if scale is None:
         return None
     if isinstance(scale, bool) or not isinstance(scale, int | float | np.integer | np.floating):
-        raise MillvibError(f"{flag} = {scale!r}: must be a number (the factor from file "
-                           "values to the units)")
+        raise ParameterError(f"{flag} = {scale!r}: must be a number (the factor from file "
+                             "values to the units)", "scale")
     s = float(scale)
     if not math.isfinite(s) or s == 0:
-        raise MillvibError(f"{flag} = {s:g}: must be a finite non-zero factor")
+        raise ParameterError(f"{flag} = {s:g}: must be a finite non-zero factor", "scale")
     return s
 
 
 def _scaled(rec: Recording, raw: Array, scale: float | None, units: str | None,
-            quantity: str | None, nm: dict[str, str]) -> Recording:
+            quantity: str | None, nm: Names) -> Recording:
     """The checked samples times ``scale`` and the SI factor of ``units``."""
     check_live(raw, rec.source)
     factor, notes = 1.0, list(rec.notes)
@@ -101,7 +96,7 @@ def _scaled(rec: Recording, raw: Array, scale: float | None, units: str | None,
                      rec.start_s, tuple(notes))
 
 
-def _counts(p: Path, what: str, nm: dict[str, str]) -> MillvibError:
+def _counts(p: Path, what: str, nm: Names) -> MillvibError:
     cli = nm["scale"].startswith("-")
     example = (f"{nm['scale']} 0.0001 {nm['units']} g" if cli
                else f"{nm['scale']}=0.0001, {nm['units']}='g'")
@@ -115,7 +110,7 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
                    fs_hz: float | None = None, scale: float | None = None,
                    skip_columns: tuple[str, ...] = (), *, units: str | None = None,
                    quantity: str | None = None, max_samples: float | None = None,
-                   names: dict[str, str] | None = None) -> Recording:
+                   names: Mapping[str, str] | None = None) -> Recording:
     """Read a recording of any supported format (chosen by the suffix) and check it.
 
     ``fs_hz`` [Hz] is needed where the file has no time base (text without a time column,
@@ -127,9 +122,10 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     are counts and need ``scale`` or ``units``. ``skip_columns`` are text columns never taken
     as the default signal column (a speed or tacho channel; they also let a ``millvib runup``
     file be read). ``max_samples`` bounds the channel's length (:data:`MAX_SAMPLES`).
-    ``names`` maps argument to the name used in messages (:data:`CLI_NAMES` by default).
+    ``names`` maps an argument's key (``fs``, ``column``, ``scale``, ``units``,
+    ``quantity``, ``max_samples``) to the name its errors give it (default: the key).
     """
-    nm = {**CLI_NAMES, **(names or {})}
+    nm = Names(names)
     p = Path(path)
     if fs_hz is not None:
         fs_hz = check_fs(fs_hz, nm["fs"])
@@ -142,8 +138,8 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     if isinstance(column, int | np.integer) and not isinstance(column, bool):
         column = str(int(column))  # a channel or column number given as a number
     if column is not None and not isinstance(column, str):
-        raise MillvibError(f"{nm['column']} = {column!r}: must be a name, or a channel or "
-                           "column number")
+        raise ParameterError(f"{nm['column']} = {column!r}: must be a name, or a channel or "
+                             "column number", "column")
     suffix = p.suffix.lower()
     if suffix not in ALL_SUFFIXES:
         raise MillvibError(f"{p}: unknown format {suffix or '(no suffix)'!r}; allowed: "
@@ -164,9 +160,10 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
     elif suffix in RESULT_SUFFIXES:
         rec = read_result(p, column, fs_hz, skip_columns, limit, nm)
         if units is not None and rec.parameters is not None:
-            raise MillvibError(f"{nm['units']} = {units!r}: {p} is a millvib result file and "
-                               f"carries its own units ({QUANTITIES.get(rec.quantity or '', '?')}"
-                               f"); leave {nm['units']} out")
+            raise ParameterError(f"{nm['units']} = {units!r}: {p} is a millvib result file "
+                                 f"and carries its own units "
+                                 f"({QUANTITIES.get(rec.quantity or '', '?')}); leave "
+                                 f"{nm['units']} out", "units")
     else:
         rec, integer = read_npy(p, column, fs_hz, limit, nm)
         if integer and s is None and units is None:
@@ -177,10 +174,10 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
 
 def array_recording(signal: ArrayLike, fs: Any, *, scale: float | None = None,
                     units: str | None = None, quantity: str | None = None,
-                    names: dict[str, str] | None = None) -> Recording:
+                    names: Mapping[str, str] | None = None) -> Recording:
     """A :class:`Recording` of samples given as an array (the Python API), checked, scaled
     and converted as :func:`read_recording` does for a file."""
-    nm = {**API_NAMES, **(names or {})}
+    nm = Names(names)
     s = _check_scale(scale, nm["scale"])
     if units is not None:
         resolve_units(units, nm["units"])

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from millvib.diagnosis.readers.core import Recording, check_count, check_file
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 NPY_SUFFIXES = (".npy",)
 
@@ -18,7 +18,7 @@ def read_npy(path: Path, column: str | None, fs_hz: float | None, max_samples: i
     """A ``.npy`` array: 1-D, or 2-D with ``column`` the column number (from 0). Returns the
     recording and whether its values are integers (counts)."""
     check_file(path)
-    fs_flag, col_flag = names.get("fs", "--fs"), names.get("column", "--column")
+    fs_flag, col_flag = names.get("fs", "fs"), names.get("column", "column")
     with path.open("rb") as fh:
         magic = fh.read(6)
     if magic[:4] == b"PK\x03\x04":
@@ -54,17 +54,18 @@ def read_npy(path: Path, column: str | None, fs_hz: float | None, max_samples: i
     if data.ndim == 2:
         col = 0 if column is None else (int(column) if column.isdigit() else -1)
         if not 0 <= col < data.shape[1]:
-            raise MillvibError(f"{col_flag} = {column!r}: {path} has {data.shape[1]} columns; "
-                               f"allowed: 0..{data.shape[1] - 1}")
+            raise ParameterError(f"{col_flag} = {column!r}: {path} has {data.shape[1]} columns; "
+                                 f"allowed: 0..{data.shape[1] - 1}", "column")
         check_count(data.shape[0], max_samples, str(path), names.get("max_samples",
-                                                                      "--max-samples"))
+                                                                      "max_samples"))
         data = data[:, col]
         name = f"column {col}"
     elif data.ndim == 1:
         if column not in (None, "0"):
-            raise MillvibError(f"{col_flag} = {column!r}: {path} holds one signal; leave it out")
+            raise ParameterError(f"{col_flag} = {column!r}: {path} holds one signal; leave it "
+                                 "out", "column")
         check_count(data.shape[0], max_samples, str(path), names.get("max_samples",
-                                                                      "--max-samples"))
+                                                                      "max_samples"))
         name = "array"
     else:
         raise MillvibError(f"{path}: has shape {data.shape}; allowed: one signal (1-D) or "

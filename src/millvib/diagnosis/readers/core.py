@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 Array = NDArray[np.float64]
 
@@ -57,13 +57,16 @@ class Recording:
 def check_fs(fs_hz: Any, what: str = "fs") -> float:
     """A sampling rate must be a positive finite number [Hz]."""
     if isinstance(fs_hz, bool | str | bytes):
-        raise MillvibError(f"{what} = {fs_hz!r}: must be a sampling rate in Hz (a number)")
+        raise ParameterError(f"{what} = {fs_hz!r}: must be a sampling rate in Hz (a number)",
+                             "fs")
     try:
         fs = float(fs_hz)
     except (TypeError, ValueError):
-        raise MillvibError(f"{what} = {fs_hz!r}: must be a sampling rate in Hz") from None
+        raise ParameterError(f"{what} = {fs_hz!r}: must be a sampling rate in Hz",
+                             "fs") from None
     if not math.isfinite(fs) or fs <= 0:
-        raise MillvibError(f"{what} = {fs_hz!r}: must be a positive finite sampling rate [Hz]")
+        raise ParameterError(f"{what} = {fs_hz!r}: must be a positive finite sampling rate "
+                             "[Hz]", "fs")
     return fs
 
 
@@ -71,12 +74,12 @@ def check_max_samples(max_samples: Any, what: str = "max_samples") -> int:
     """The size limit: a whole number >= :data:`MIN_SAMPLES`."""
     if isinstance(max_samples, bool) or not isinstance(max_samples, int | np.integer):
         if not (isinstance(max_samples, float | np.floating) and float(max_samples).is_integer()):
-            raise MillvibError(f"{what} = {max_samples!r}: allowed a whole number of samples "
-                               f">= {MIN_SAMPLES}")
+            raise ParameterError(f"{what} = {max_samples!r}: allowed a whole number of samples "
+                               f">= {MIN_SAMPLES}", "max_samples")
     n = int(max_samples)
     if n < MIN_SAMPLES:
-        raise MillvibError(f"{what} = {max_samples!r}: allowed a whole number of samples "
-                           f">= {MIN_SAMPLES}")
+        raise ParameterError(f"{what} = {max_samples!r}: allowed a whole number of samples "
+                           f">= {MIN_SAMPLES}", "max_samples")
     return n
 
 
@@ -164,8 +167,8 @@ def check_fs_agrees(fs_hz: float | None, fs_file: float, flag: str, where: str) 
     """Refuse a sampling rate given as ``flag`` that contradicts the one the file carries in
     ``where`` (its time base, header or variable) [Hz]; None (not given) passes."""
     if fs_hz is not None and abs(fs_hz - fs_file) > FS_AGREEMENT * fs_file:
-        raise MillvibError(f"{flag} = {fs_hz:g}: contradicts {where} ({fs_file:.6g} Hz); "
-                           f"leave {flag} out")
+        raise ParameterError(f"{flag} = {fs_hz:g}: contradicts {where} ({fs_file:.6g} Hz); "
+                             f"leave {flag} out", "fs")
 
 
 def check_file(p: Path) -> None:
@@ -186,7 +189,7 @@ def check_file(p: Path) -> None:
         raise MillvibError(f"{p}: is not readable (permission denied)")
 
 
-def check_count(n: float, max_samples: int, what: str, flag: str = "--max-samples") -> None:
+def check_count(n: float, max_samples: int, what: str, flag: str = "max_samples") -> None:
     """Refuse, before reading it, a channel of about ``n`` samples beyond the limit."""
     if n > max_samples:
         shown = f"{n:.0f}" if n < 1e6 else f"{n:.3g}"

@@ -24,7 +24,7 @@ from millvib.diagnosis.readers.core import (
     check_fs_agrees,
     fs_from_time,
 )
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 RESULT_SUFFIXES = (".nc", ".zarr")
 _UNIT_QUANTITY = {"m/s^2": "acceleration", "m/s": "velocity", "m": "displacement"}
@@ -91,7 +91,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
     """A result file of millvib, or one series of another NetCDF/zarr file."""
     from millvib.io import read_dataset
 
-    col_flag = names.get("column", "--column")
+    col_flag = names.get("column", "column")
     opened = _open_lazily(path)
     if opened is None:
         read_dataset(path)  # raises, naming what is wrong with the file
@@ -110,7 +110,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
                 f"with --speed-column speed_rpm (its speed at every sample)")
         if "time" in ds.sizes:
             check_count(int(ds.sizes["time"]), max_samples, str(path),
-                        names.get("max_samples", "--max-samples"))
+                        names.get("max_samples", "max_samples"))
     finally:
         ds.close()
     ds = read_dataset(path)
@@ -121,8 +121,8 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
         name = "a2" if column is None else column
         series = [str(v) for v in ds.data_vars if ds[v].dims == ("time",) and v not in skip]
         if name not in series:
-            raise MillvibError(f"{col_flag} = {name!r}: no such time series in {path}; "
-                               f"allowed: {', '.join(series)}")
+            raise ParameterError(f"{col_flag} = {name!r}: no such time series in {path}; "
+                                 f"allowed: {', '.join(series)}", "column")
         t = np.asarray(ds["time"].values, dtype=float)
         fs = fs_from_time(t, f"{path}, time coordinate")
         start = 0.0 if kind == RUNUP_KIND else float(ds.attrs.get("settle_s", 0.0))
@@ -137,7 +137,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
         ds.close()
     notes = (f"steady window from {start:.4g} s (the settling part of the run is left out)",) \
         if start > 0 else ()
-    fs_flag = names.get("fs", "--fs")
+    fs_flag = names.get("fs", "fs")
     check_fs_agrees(fs_hz, fs, fs_flag, f"the time coordinate of {path}")
     return Recording(x, fs, f"{path}, variable {name!r}", name, f"time coordinate of {path}",
                      quantity=quantity, speed_rpm=speed, parameters=params, start_s=start,
@@ -146,7 +146,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
 
 def _read_foreign(path: Path, ds: Any, engine: str, column: str | None, fs_hz: float | None,
                   max_samples: int, names: dict[str, str]) -> Recording:
-    col_flag, fs_flag = names.get("column", "--column"), names.get("fs", "--fs")
+    col_flag, fs_flag = names.get("column", "column"), names.get("fs", "fs")
     what = {"zarr": "zarr store", "netcdf3": "NetCDF-3 (classic) file",
             "netcdf4": "NetCDF-4 file"}[engine]
     listing = _series_listing(ds)
@@ -156,17 +156,17 @@ def _read_foreign(path: Path, ds: Any, engine: str, column: str | None, fs_hz: f
                            f"{col_flag} NAME (and {fs_flag} HZ unless its coordinate is a "
                            "time in s)")
     if column not in ds.variables:
-        raise MillvibError(f"{col_flag} = {column!r}: no such variable in {path}; 1-D "
-                           f"variables: {listing}")
+        raise ParameterError(f"{col_flag} = {column!r}: no such variable in {path}; 1-D "
+                             f"variables: {listing}", "column")
     var = ds[column]
     if var.dtype.kind == "c":
-        raise MillvibError(f"{col_flag} = {column!r}: holds complex numbers; a vibration "
-                           "signal is real")
+        raise ParameterError(f"{col_flag} = {column!r}: holds complex numbers; a vibration "
+                             "signal is real", "column")
     if var.ndim != 1 or var.dtype.kind not in "iuf":
-        raise MillvibError(f"{col_flag} = {column!r}: has dims {var.dims} and type "
-                           f"{var.dtype}; allowed: a 1-D numeric variable ({listing})")
+        raise ParameterError(f"{col_flag} = {column!r}: has dims {var.dims} and type "
+                             f"{var.dtype}; allowed: a 1-D numeric variable ({listing})", "column")
     check_count(int(var.size), max_samples, f"{path}, variable {column!r}",
-                names.get("max_samples", "--max-samples"))
+                names.get("max_samples", "max_samples"))
     dim = var.dims[0]
     fs_source = fs_flag
     if dim in ds.coords and dim != column:

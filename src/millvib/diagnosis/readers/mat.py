@@ -167,12 +167,12 @@ def read_mat(path: Path, column: str | None, fs_hz: float | None, max_samples: i
     from millvib.diagnosis.readers.core import check_fs
 
     check_file(path)
-    fs_flag, col_flag = names.get("fs", "--fs"), names.get("column", "--column")
+    fs_flag, col_flag = names.get("fs", "fs"), names.get("column", "column")
     reader: Any = _V73(path) if _is_v73(path) else _V5(path)
     try:
         v = _pick(path, reader.variables, column, col_flag)
         check_count(int(np.prod(v.shape)), max_samples, f"{path}, variable {v.name!r}",
-                    names.get("max_samples", "--max-samples"))
+                    names.get("max_samples", "max_samples"))
         speed_var = _speed_variable(reader.variables, v)
         fs_vars = [w for w in reader.variables if w.name.lower() in FS_NAMES and w.scalar]
         wanted = [v.name] + ([speed_var.name] if speed_var else []) + \

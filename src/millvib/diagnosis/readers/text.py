@@ -34,7 +34,7 @@ from millvib.diagnosis.readers.core import (
     fs_from_time,
     looks_numeric,
 )
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 TEXT_SUFFIXES = (".csv", ".tsv", ".txt")
 #: A time column without a unit in its name giving a slower rate is taken for one not in
@@ -238,7 +238,7 @@ def read_text_column(path: str | os.PathLike[str], name: str, flag: str,
         from millvib.diagnosis.readers.datasets import read_runup_channel
 
         return read_runup_channel(p, name, flag)
-    table = read_table(p, limit, "--max-samples")
+    table = read_table(p, limit, "max_samples")
     if name not in table.names:
         raise MillvibError(f"{flag} = {name!r}: no such column in {p}; allowed: one of "
                            f"{', '.join(table.names)}")
@@ -252,8 +252,8 @@ def read_text(path: Path, column: str | None, fs_hz: float | None,
     """CSV (comma, or semicolon) or TSV (tab); the default column is the first that is
     neither a time column nor named in ``skip``."""
     nm = names_ or {}
-    fs_flag, col_flag = nm.get("fs", "--fs"), nm.get("column", "--column")
-    table = read_table(path, max_samples, nm.get("max_samples", "--max-samples"))
+    fs_flag, col_flag = nm.get("fs", "fs"), nm.get("column", "column")
+    table = read_table(path, max_samples, nm.get("max_samples", "max_samples"))
     names = table.names
     time_cols = [i for i, n in enumerate(names) if is_time(n)]
     values_cols = [i for i, n in enumerate(names) if not is_time(n) and n not in skip]
@@ -264,8 +264,8 @@ def read_text(path: Path, column: str | None, fs_hz: float | None,
     elif column in names:
         pick = names.index(column)
     else:
-        raise MillvibError(f"{col_flag} = {column!r}: no such column in {path}; columns: "
-                           f"{', '.join(names)}")
+        raise ParameterError(f"{col_flag} = {column!r}: no such column in {path}; columns: "
+                             f"{', '.join(names)}", "column")
     wanted = [pick] + ([time_cols[0]] if time_cols and time_cols[0] != pick else [])
     what = f"{path}, column {names[pick]!r}"
     data = load_columns(table, wanted, what)

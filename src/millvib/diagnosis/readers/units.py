@@ -8,7 +8,9 @@ what was measured. Factors are exact by definition: the standard gravity g = 9.8
 
 from __future__ import annotations
 
-from millvib.errors import MillvibError
+from collections.abc import Mapping
+
+from millvib.errors import ParameterError
 
 G = 9.80665  #: standard gravity [m/s^2]
 INCH = 0.0254  #: [m]
@@ -42,26 +44,28 @@ _LISTING = "; ".join(
     for q in ("acceleration", "velocity", "displacement"))
 
 
-def resolve_units(units: object, what: str = "--units") -> tuple[str, float]:
+def resolve_units(units: object, what: str = "units") -> tuple[str, float]:
     """(quantity, factor to SI) of a unit name (case and the spellings of :data:`ALIASES`
     aside); anything else is refused naming ``what`` and the units allowed."""
     if not isinstance(units, str):
-        raise MillvibError(f"{what} = {units!r}: allowed a unit name: {_LISTING}")
+        raise ParameterError(f"{what} = {units!r}: allowed a unit name: {_LISTING}", "units")
     key = units.strip()
     key = ALIASES.get(key, ALIASES.get(key.lower(), key))
     if key not in UNITS and key.lower() in UNITS:
         key = key.lower()
     if key not in UNITS:
-        raise MillvibError(f"{what} = {units!r}: unknown unit; allowed: {_LISTING}")
+        raise ParameterError(f"{what} = {units!r}: unknown unit; allowed: {_LISTING}",
+                             "units")
     return UNITS[key]
 
 
-def check_quantity(quantity: str | None, units: str | None, names: dict[str, str]) -> None:
+def check_quantity(quantity: str | None, units: str | None, names: Mapping[str, str]) -> None:
     """A ``quantity`` given beside ``units`` must be the one the units measure."""
     if quantity is None or units is None:
         return
     implied, _ = resolve_units(units, names["units"])
     if quantity != implied:
-        raise MillvibError(f"{names['quantity']} = {quantity!r}: contradicts "
-                           f"{names['units']} = {units!r}, a unit of {implied}; leave "
-                           f"{names['quantity']} out (the units say what was measured)")
+        raise ParameterError(f"{names['quantity']} = {quantity!r}: contradicts "
+                             f"{names['units']} = {units!r}, a unit of {implied}; leave "
+                             f"{names['quantity']} out (the units say what was measured)",
+                             "quantity")

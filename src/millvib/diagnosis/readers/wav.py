@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from millvib.diagnosis.readers.core import Recording, check_count, check_file
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 WAV_SUFFIXES = (".wav",)
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
@@ -106,15 +106,15 @@ def read_wav(path: Path, column: str | None, max_samples: int,
     counts for integer PCM, values for float."""
     check_file(path)
     hdr = read_header(path)
-    col_flag = names.get("column", "--column")
+    col_flag = names.get("column", "column")
     channel = 0
     if column is not None:
         if not column.isdigit() or int(column) >= hdr.channels:
-            raise MillvibError(f"{col_flag} = {column!r}: {path} has {hdr.channels} channel(s); "
-                               f"allowed: 0..{hdr.channels - 1}")
+            raise ParameterError(f"{col_flag} = {column!r}: {path} has {hdr.channels} channel(s); "
+                                 f"allowed: 0..{hdr.channels - 1}", "column")
         channel = int(column)
     check_count(hdr.frames, max_samples, f"{path} ({hdr.channels} channel(s) at "
-                f"{hdr.rate_hz} Hz)", names.get("max_samples", "--max-samples"))
+                f"{hdr.rate_hz} Hz)", names.get("max_samples", "max_samples"))
     notes: list[str] = []
     if hdr.claimed_frames > hdr.frames:
         notes.append(f"the header of {path} claims {hdr.claimed_frames} samples per channel "

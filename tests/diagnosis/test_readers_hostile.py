@@ -14,7 +14,7 @@ from wav_bytes import rf64_bytes, wav_bytes, write
 
 import millvib
 from millvib.diagnosis.signals import read_recording
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 from millvib.io import SCHEMA_VERSION, write_dataset
 
 FS, SPEED = 25600.0, 1200.0
@@ -269,8 +269,11 @@ def test_a_foreign_netcdf_or_zarr(name, engine, what, tmp_path, millvib_main):
     rec = read_recording(p, column="acc")  # its coordinate t in s gives the rate
     np.testing.assert_array_equal(rec.values, x)
     assert rec.fs_hz == pytest.approx(10000.0) and rec.quantity == "acceleration"
-    with pytest.raises(MillvibError, match=r"--column = 'nope': no such variable .* acc \(t"):
+    # the Python API names the argument by its key; the command line by its flag (above)
+    with pytest.raises(ParameterError, match=r"^column = 'nope': no such variable .* acc \(t") \
+            as err:
         read_recording(p, column="nope")
+    assert err.value.key == "column" and "--" not in str(err.value)
     r = millvib_main(["plot", p, "--out", tmp_path / "f.png"])
     assert r.code == 2 and "schema version None" not in r.stderr
     assert "damaged" not in r.stderr
@@ -283,7 +286,7 @@ def test_foreign_without_time_coordinate_needs_fs(tmp_path):
     p = tmp_path / "plain.nc"
     xr.Dataset({"acc": ("n", _x(4096))}).to_netcdf(p, engine="h5netcdf")
     with pytest.raises(MillvibError, match=r"no time coordinate in s or ms; give the sampling "
-                                           r"rate with --fs HZ"):
+                                           r"rate with fs HZ"):
         read_recording(p, column="acc")
     assert read_recording(p, column="acc", fs_hz=5000.0).fs_hz == 5000.0
 

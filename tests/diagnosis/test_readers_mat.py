@@ -12,7 +12,7 @@ import pytest
 import scipy.io
 
 from millvib.diagnosis.signals import read_recording
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 REAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "realdata"
 ORIGINALS = [("105", "cwru_105_inner.npy", 1797.0), ("130", "cwru_130_outer.npy", 1796.0)]
@@ -60,23 +60,25 @@ def test_v5_one_vector_with_fs_and_speed(tmp_path):
     rec = read_recording(p)
     np.testing.assert_array_equal(rec.values, x)
     assert rec.fs_hz == 20000.0 and rec.speed_rpm == 1450.0 and rec.column == "acc"
-    with pytest.raises(MillvibError, match=r"--fs = 10000: contradicts variable 'Fs'"):
+    with pytest.raises(ParameterError, match=r"^fs = 10000: contradicts variable 'Fs'") as err:
         read_recording(p, fs_hz=10000.0)
+    assert err.value.key == "fs"
 
 
 def test_v5_several_candidates_are_named(tmp_path):
     p = tmp_path / "two.mat"
     scipy.io.savemat(p, {"a": _signal(), "b": _signal(seed=1), "n": 3.0})
     with pytest.raises(MillvibError, match=r"several signals: a \(1x4096 double\), b "
-                                           r"\(1x4096 double\); pick one with --column"):
+                                           r"\(1x4096 double\); pick one with column"):
         read_recording(p, fs_hz=1000.0)
     rec = read_recording(p, column="b", fs_hz=1000.0)
     np.testing.assert_array_equal(rec.values, _signal(seed=1))
-    with pytest.raises(MillvibError, match=r"--column = 'n': n \(1x1 double\) is not a "
-                                           r"numeric vector"):
+    with pytest.raises(ParameterError, match=r"^column = 'n': n \(1x1 double\) is not a "
+                                             r"numeric vector"):
         read_recording(p, column="n", fs_hz=1000.0)
-    with pytest.raises(MillvibError, match=r"--column = 'c': no such variable"):
+    with pytest.raises(ParameterError, match=r"^column = 'c': no such variable") as err:
         read_recording(p, column="c", fs_hz=1000.0)
+    assert err.value.key == "column"
 
 
 def test_v5_refusals(tmp_path):

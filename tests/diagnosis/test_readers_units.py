@@ -12,7 +12,7 @@ from wav_bytes import wav_bytes, write
 
 import millvib
 from millvib.diagnosis.signals import read_recording, resolve_units
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 FS, SPEED = 25600.0, 1200.0
 
@@ -33,7 +33,7 @@ def test_unit_table(unit, quantity, factor):
 
 
 def test_unknown_unit_is_refused_with_the_list():
-    with pytest.raises(MillvibError, match=r"--units = 'furlong': unknown unit; allowed: "
+    with pytest.raises(ParameterError, match=r"^units = 'furlong': unknown unit; allowed: "
                                            r"acceleration g, mg, m/s2, .*"
                                            r"displacement m, mm, um, in, mil$"):
         resolve_units("furlong")

@@ -58,7 +58,7 @@ class FitSettings:
                 raise ParameterError(f"{key} = {value!r}: allowed an integer "
                                      f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)", key)
         w = self.window_s  # its range depends on the recording: checked with it
-        object.__setattr__(self, "free", None if free is None or isinstance(free, str)
+        object.__setattr__(self, "free", free if free is None or isinstance(free, str)
                            else tuple(free))
         object.__setattr__(self, "bounds", None if bounds is None else dict(bounds))
         object.__setattr__(self, "budget", budget)

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from millvib.diagnosis.readers.core import Recording, check_count, check_file, check_fs_agrees
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 MAT_SUFFIXES = (".mat",)
 #: Names of a scalar sampling rate [Hz], compared without case.
@@ -127,15 +127,15 @@ def _pick(path: Path, variables: list[Variable], column: str | None, flag: str) 
     listing = ", ".join(v.describe() for v in variables) or "none"
     if column is not None:
         if column not in by_name:
-            raise MillvibError(f"{flag} = {column!r}: no such variable in {path}; variables: "
-                               f"{listing}")
+            raise ParameterError(f"{flag} = {column!r}: no such variable in {path}; variables: "
+                                 f"{listing}", "column")
         v = by_name[column]
         if v.mclass.startswith("complex"):
-            raise MillvibError(f"{flag} = {column!r}: holds complex numbers; a vibration "
-                               "signal is real")
+            raise ParameterError(f"{flag} = {column!r}: holds complex numbers; a vibration "
+                                 "signal is real", "column")
         if not v.vector:
-            raise MillvibError(f"{flag} = {column!r}: {v.describe()} is not a numeric "
-                               f"vector (one channel); variables: {listing}")
+            raise ParameterError(f"{flag} = {column!r}: {v.describe()} is not a numeric "
+                                 f"vector (one channel); variables: {listing}", "column")
         return v
     de = [v for v in variables if v.name.endswith("_DE_time") and v.vector]
     if len(de) == 1:

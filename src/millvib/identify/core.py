@@ -29,22 +29,31 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from millvib.diagnosis import analyze_recording
-from millvib.diagnosis.signals import API_NAMES as READER_API_NAMES
+from millvib.diagnosis.settings import AnalysisSettings, settings_from
 from millvib.diagnosis.signals import Recording, array_recording, read_recording
-from millvib.errors import MillvibError, ResolutionWarning, as_int, as_real, is_int, is_real
+from millvib.errors import MillvibError, Names, ParameterError, as_real, is_real
 from millvib.identify import features as ft
+from millvib.identify.refine import (
+    NUISANCE_ASPECT_FACTOR,
+    PHASES,
+    analyse_best,
+    nuisance_ranges,
+    phase_features,
+)
 from millvib.identify.result import FitWarning, IdentifyResult
 from millvib.identify.search import Evaluator, Problem, evaluate_points, global_search, polish
+from millvib.identify.settings import DEFAULT_BUDGET as DEFAULT_BUDGET
+from millvib.identify.settings import DEFAULT_MAX_BUDGET as DEFAULT_MAX_BUDGET
+from millvib.identify.settings import MAX_BUDGET as MAX_BUDGET
+from millvib.identify.settings import MIN_BUDGET as MIN_BUDGET
+from millvib.identify.settings import FitSettings
 from millvib.identify.space import apply, base_aspect, make_space
 from millvib.identify.uncertainty import POOR_FIT_PFA, assess, feature_noise, poor_fit_limit
 from millvib.parameters import Parameters, SolverSettings
 
-DEFAULT_BUDGET = 300
-MIN_BUDGET = 8
-MAX_BUDGET = 100_000
-#: Default most simulations a fit may run (``max_budget``, ``--max-budget``): a few minutes
-#: on a small machine; a larger ``budget`` needs ``max_budget`` raised as well.
-DEFAULT_MAX_BUDGET = 2000
+#: The analysis of a fit: 5 harmonics, a 1 % slip window (the defaults of
+#: :class:`~millvib.diagnosis.settings.AnalysisSettings`).
+IDENTIFY_SETTINGS = AnalysisSettings()
 #: RK4 steps of the compiled engine per second on one core, for the estimate of a fit's work
 #: (a fit's batches run some 1e6 steps a second on one core of a 2-core machine).
 STEPS_PER_CORE_S = 1.0e6
@@ -53,8 +62,6 @@ WINDOW_MARGIN = 1.2
 MAX_WINDOWS = 8
 #: Highest frequency of the fit's demodulation band, as a fraction of the sampling rate.
 BAND_TOP = 0.4
-#: Step of the discretisation check, relative to the fit's step.
-FINE_STEP = 0.5
 #: Relative range of the speed check, and how much clearer [dB] the lines must be there.
 SPEED_SCAN = 0.3
 SPEED_SCAN_MARGIN_DB = 3.0
@@ -63,40 +70,32 @@ RESOLVED_OUTER_MM = 0.5
 RESOLVED_AREA_MM2 = 8.75 * math.pi * 0.2 ** 2
 #: Share of the budget of the global design.
 GLOBAL_SHARE = 0.6
-#: The pit aspect a/b held fixed (not free) is known only to within this factor either way:
-#: the ranges of the free parameters include where the estimate moves over that range.
-NUISANCE_ASPECT_FACTOR = 1.25
-#: Window phases tried at the best candidate (:func:`millvib.identify.uncertainty.assess`).
-PHASES = 6
-
-API_NAMES = {"fs": "fs", "speed": "speed_rpm", "band": "band", "quantity": "quantity",
-             "harmonics": "harmonics", "slip": "slip", "components": "components",
-             "free": "free", "bounds": "bounds", "budget": "budget", "window": "window_s"}
-
 
 def identify(
     signal: ArrayLike | str | os.PathLike[str] | Recording,
     fs: float | None = None,
     speed_rpm: float | None = None,
     *,
+    fit: FitSettings | None = None,
+    settings: AnalysisSettings | None = None,
     free: Sequence[str] | str | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    budget: int = DEFAULT_BUDGET,
+    budget: int | None = None,
     params: Parameters | None = None,
     quantity: str | None = None,
     column: str | None = None,
     scale: float | None = None,
     units: str | None = None,
     band: tuple[float, float] | None = None,
-    harmonics: int = 5,
-    slip: float = 0.01,
+    harmonics: int | None = None,
+    slip: float | None = None,
     window_s: float | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     threads: int | None = None,
     client: Any = None,
     progress: Callable[[int, int], None] | None = None,
     names: Mapping[str, str] | None = None,
-    max_budget: int = DEFAULT_MAX_BUDGET,
+    max_budget: int | None = None,
     notify: Callable[[str], None] | None = None,
 ) -> IdentifyResult:
     """Fit the mill model to a recording and estimate the free parameters.
@@ -104,29 +103,40 @@ def identify(
     ``signal`` is an array sampled at ``fs`` [Hz], a recording's path (the formats of
     :func:`millvib.analyze`, with its ``column``, ``scale`` and ``units``) or a
     :class:`~millvib.diagnosis.signals.Recording`;
-    ``speed_rpm`` the roll speed [r/min]. ``free`` names the parameters fitted (default
+    ``speed_rpm`` the roll speed [r/min]. ``fit`` (a
+    :class:`~millvib.identify.settings.FitSettings`) holds the search's options and
+    ``settings`` (an :class:`~millvib.diagnosis.settings.AnalysisSettings`) the analysis's
+    ``band``, ``harmonics`` and ``slip``; the keywords of the same names replace their
+    fields. ``free`` names the parameters fitted (default
     ``outer_width_mm``, ``inner_area_mm2``; also ``preload_z0_mm``, ``preload_y0_mm``,
     ``inner_aspect``, ``contact_angle_deg``), ``bounds`` maps a free key to (lo, hi) in its
     units; ``budget`` caps the number of simulations. ``params`` gives the mill, bearing,
     preload and the pit aspect a/b kept fixed (default: the paper's). ``client`` is a
     dask.distributed Client to evaluate on (default: the local cores, ``threads``);
     ``progress(done, budget)`` is called after each batch. Bad input raises MillvibError
-    naming the argument (``names`` renames them, e.g. to CLI flags).
+    naming the argument (a :class:`~millvib.errors.ParameterError` with its ``key``;
+    ``names`` renames the keys, e.g. to CLI flags).
 
     Work is bounded: before the first simulation the fit's work is estimated (``budget``
     simulations of the fit window's RK4 steps) and handed to ``notify`` (one line), and a
     ``budget`` above ``max_budget`` (default :data:`DEFAULT_MAX_BUDGET`) is refused with
     that estimate.
     """
-    nm = {**API_NAMES, "max_budget": "max_budget", **(names or {})}
-    budget = as_int(budget, nm["budget"])
-    max_budget = as_int(max_budget, nm["max_budget"])
-    if not MIN_BUDGET <= budget <= MAX_BUDGET:
-        raise MillvibError(f"{nm['budget']} = {budget!r}: allowed an integer "
-                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
-    if not MIN_BUDGET <= max_budget <= MAX_BUDGET:
-        raise MillvibError(f"{nm['max_budget']} = {max_budget!r}: allowed an integer "
-                           f"{MIN_BUDGET}..{MAX_BUDGET} (simulations)")
+    nm = Names(names)
+    if fit is not None and not isinstance(fit, FitSettings):
+        raise TypeError(f"fit: expected a millvib.FitSettings (or None), got "
+                        f"{type(fit).__name__}")
+    try:
+        fit = (FitSettings() if fit is None else fit).replace(
+            free=free, bounds=bounds, budget=budget, max_budget=max_budget, window_s=window_s,
+            seed=seed)
+        settings = settings_from(IDENTIFY_SETTINGS if settings is None else settings,
+                                 band=band, harmonics=harmonics, slip=slip)
+    except ParameterError as exc:
+        raise ParameterError(exc.named(nm), exc.key) from None
+    free, bounds, budget, max_budget = fit.free, fit.bounds, fit.budget, fit.max_budget
+    window_s, seed = fit.window_s, fit.seed
+    band, harmonics, slip = settings.band, settings.harmonics, settings.slip
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got "
                         f"{type(progress).__name__}")
@@ -138,29 +148,18 @@ def identify(
         raise TypeError(f"client: expected a dask.distributed Client (or None), got "
                         f"{type(client).__name__}; connect one with "
                         "millvib.sweep.connect_dask(address)")
-    if free is not None and not isinstance(free, str) and not (
-            isinstance(free, Sequence) and all(isinstance(k, str) for k in free)):
-        raise TypeError(f"{nm['free']}: expected parameter names (a list of str, or one "
-                        f"comma-separated str), got {type(free).__name__}")
-    if bounds is not None and not isinstance(bounds, Mapping):
-        raise TypeError(f"{nm['bounds']}: expected a mapping {{key: (lo, hi)}}, got "
-                        f"{type(bounds).__name__}")
     if speed_rpm is not None:
-        speed_rpm = as_real(speed_rpm, nm["speed"], "a roll speed [r/min] (a number)")
-    # numpy scalars are numbers: passed on as Python ones (the analysis checks the values)
+        speed_rpm = as_real(speed_rpm, nm["speed_rpm"], "a roll speed [r/min] (a number)")
+    # numpy scalars are numbers: passed on as Python ones (the readers check the values)
     if fs is not None and is_real(fs):
         fs = float(fs)
-    if is_int(harmonics):
-        harmonics = int(harmonics)
-    if is_real(slip):
-        slip = float(slip)
     if scale is not None and is_real(scale):
         scale = float(scale)
     if isinstance(signal, Recording):
         rec = signal
     elif isinstance(signal, str | os.PathLike):
         rec = read_recording(signal, column=column, fs_hz=fs, scale=scale, units=units,
-                             quantity=quantity, names=READER_API_NAMES)
+                             quantity=quantity)
     else:
         rec = array_recording(signal, fs, scale=scale, units=units, quantity=quantity,
                               names={"fs": nm["fs"]})
@@ -169,10 +168,10 @@ def identify(
     elif not isinstance(params, Parameters):
         raise TypeError(f"params: expected a millvib.Parameters, got {type(params).__name__}")
     race = ["outer race", "inner race"]
-    full = analyze_recording(rec, speed_rpm, bearing=params.bearing, mill=params.mill,
-                             quantity=quantity, band=band, harmonics=harmonics, slip=slip,
-                             components=race, names=nm, separation="none",
-                             speed_tolerance=0.0)
+    full = analyze_recording(rec, speed_rpm, settings.replace(
+                                 components=race, separation="none", speed_tolerance=0.0),
+                             bearing=params.bearing, mill=params.mill, quantity=quantity,
+                             names=nm)
     speed = full.speed_rpm
     params = params.with_speed(speed)
     space = make_space(params, free, bounds, nm)
@@ -182,22 +181,22 @@ def identify(
             f"the fault lines were not found where expected: no BPFO or BPFI harmonics above "
             f"the detection threshold at {speed:g} r/min (BPFO {full.frequencies.bpfo:.2f} Hz,"
             f" BPFI {full.frequencies.bpfi:.2f} Hz); a healthy bearing looks like this, "
-            f"otherwise check {nm['speed']} and the bearing")
+            f"otherwise check {nm['speed_rpm']} and the bearing")
 
     n, starts = _windows(rec, full, window_s, nm)
     x = rec.values
-    settings = ft.AnalysisSettings(
+    window = ft.WindowAnalysis(
         speed_rpm=speed, fs_hz=rec.fs_hz, quantity=full.quantity,
         band_hz=_fit_band(full.band_hz, rec.fs_hz, band is not None),
-        harmonics=harmonics, slip=float(slip), bearing=params.bearing, mill=params.mill,
+        harmonics=harmonics, slip=slip, bearing=params.bearing, mill=params.mill,
         natural_frequencies_hz=full.natural_frequencies_hz)
-    window_results = [settings.analyse(x[s:s + n]) for s in starts]
-    other = _speed_check(settings, x[starts[0]:starts[0] + n], window_results[0])
+    window_results = [window.analyse(x[s:s + n]) for s in starts]
+    other = _speed_check(window, x[starts[0]:starts[0] + n], window_results[0])
     if other is not None:
         notes.append(
             f"the fault lines were not found where expected at {speed:g} r/min: the BPFO and "
             f"BPFI harmonics of this recording line up best at {other:.4g} r/min; check "
-            f"{nm['speed']}")
+            f"{nm['speed_rpm']}")
     names_f = ft.feature_names(window_results[0])
     levels = np.median([ft.detection_levels(r) for r in window_results], axis=0)
     wf = np.array([ft.feature_vector(r, levels, names_f) for r in window_results])
@@ -210,13 +209,13 @@ def identify(
     noise = float(np.median([ft.noise_std(x[s:s + n]) for s in starts]))
     sim = SolverSettings(dt_s=_fit_step(params, space), min_window_s=n / rec.fs_hz,
                          min_window_revolutions=0.0, backend="fast")
-    problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
+    problem = Problem(base=params, keys=space.keys, settings=sim, analysis=window,
                       n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
     work = _work_estimate(params, sim, budget)
     if budget > max_budget:
-        raise MillvibError(f"{nm['budget']} = {budget}: more simulations than "
-                           f"{nm['max_budget']} = {max_budget} allows ({work}); give a smaller "
-                           f"{nm['budget']} or raise {nm['max_budget']}")
+        raise ParameterError(f"{nm['budget']} = {budget}: more simulations than "
+                             f"{nm['max_budget']} = {max_budget} allows ({work}); give a "
+                             f"smaller {nm['budget']} or raise {nm['max_budget']}", "budget")
     if notify is not None:
         notify(f"fit: {work}")
     ev = Evaluator(problem, space, target, sigma, budget, client=client, threads=threads,
@@ -227,7 +226,7 @@ def identify(
     jac = polish(ev)
     ev.budget += reserve
     costs = ev.costs()
-    phases = _phase_features(ev, int(np.argmin(costs)),
+    phases = phase_features(ev, int(np.argmin(costs)),
                              min(reserve + ev.left, PHASES + 1) - 1)
     if phases is not None and len(phases) >= 2 and np.all(np.isfinite(phases)):
         # the candidate is one realisation (window phase, noise): its own scatter adds in
@@ -241,7 +240,7 @@ def identify(
     unc = assess(ev, jac, phases, wf)
     best_theta = ev.thetas[unc.best]
     low, high = np.array(unc.low), np.array(unc.high)
-    nuisance = _nuisance_ranges(ev, problem, jac, unc.best)
+    nuisance = nuisance_ranges(ev, problem, jac, unc.best)
     for shifted in nuisance:
         low, high = np.minimum(low, shifted), np.maximum(high, shifted)
     if nuisance:
@@ -262,7 +261,7 @@ def identify(
                      f"{limit:.3g} that the recording's noise reaches with probability "
                      f"{POOR_FIT_PFA:g} ({unc.dof} degrees of freedom); the model with these "
                      f"free parameters and bounds does not explain it (a narrow basin of the "
-                     f"misfit missed: raise {nm['budget']}; or a wrong {nm['speed']}, another "
+                     f"misfit missed: raise {nm['budget']}; or a wrong {nm['speed_rpm']}, another "
                      f"bearing or mill, or a fault outside {nm['bounds']}), and the ranges "
                      f"do not hold")
     for i, k in enumerate(space.keys):
@@ -271,7 +270,7 @@ def identify(
                          f"{nm['bounds']} {k}=LO:HI")
     for text in notes:
         warnings.warn(text, FitWarning, stacklevel=2)
-    best_fit = _analyse_best(problem, best_theta)
+    best_fit = analyse_best(problem, best_theta)
     return IdentifyResult(
         keys=space.keys, bounds=tuple(zip(space.lo, space.hi, strict=True)),
         estimate=estimate, identifiable=dict(zip(space.keys, unc.identifiable, strict=True)),
@@ -284,37 +283,6 @@ def identify(
         noise_std=noise, recording=full, recording_window=window_results[0],
         best_fit=best_fit, base_parameters=dataclasses.asdict(params),
         warnings=tuple(notes))
-
-
-def _nuisance_ranges(ev: Evaluator, problem: Problem, jac: np.ndarray | None, best: int
-                     ) -> list[np.ndarray]:
-    """Where the estimate moves when a parameter held fixed but not known is elsewhere in
-    its plausible range: the pit aspect a/b (when the inner area is free and the aspect is
-    not) at the config's value divided and multiplied by :data:`NUISANCE_ASPECT_FACTOR`.
-    The best candidate is simulated at each (two simulations beyond the budget) and the
-    change of its residuals projected through the Jacobian, du = -pinv(J) dr, as for the
-    window phases; returns the shifted estimates (physical units), empty without a usable
-    Jacobian or when the aspect is free."""
-    keys = problem.keys
-    if "inner_area_mm2" not in keys or "inner_aspect" in keys or jac is None or not np.all(
-            np.isfinite(jac)):
-        return []
-    theta = ev.thetas[best]
-    a0 = base_aspect(problem.base)
-    r0 = ev.residuals(ev.feats[best])
-    pinv = np.linalg.pinv(jac)
-    out = []
-    for aspect in (a0 / NUISANCE_ASPECT_FACTOR, a0 * NUISANCE_ASPECT_FACTOR):
-        try:
-            base = apply(problem.base, ("inner_aspect",), (aspect,))
-        except (MillvibError, ValueError):  # a pit longer than the roller
-            continue
-        f = evaluate_points(dataclasses.replace(problem, base=base), [theta], ev.threads)[0]
-        if not np.all(np.isfinite(f)):
-            continue
-        du = -pinv @ (ev.residuals(f) - r0)
-        out.append(ev.space.from_unit(np.clip(ev.units[best] + du, 0.0, 1.0))[0])
-    return out
 
 
 def _work_estimate(params: Parameters, sim: SolverSettings, budget: int) -> str:
@@ -353,7 +321,7 @@ def _line_score(result: Any) -> float:
     return float(np.mean(snr)) if snr else 0.0
 
 
-def _speed_check(settings: ft.AnalysisSettings, x: np.ndarray, at_speed: Any
+def _speed_check(settings: ft.WindowAnalysis, x: np.ndarray, at_speed: Any
                  ) -> float | None:
     """The speed [r/min] within +/- :data:`SPEED_SCAN` at which the race lines of ``x``
     stand out most (mean SNR of their harmonics), when that is not the given speed (more
@@ -404,8 +372,8 @@ def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str,
     if window_s is not None:
         if not isinstance(window_s, int | float) or not math.isfinite(window_s) or not (
                 need <= window_s <= duration):
-            raise MillvibError(f"{nm['window']} = {window_s!r}: allowed {need:.4g} s (5 shaft "
-                               f"revolutions) to the recording's {duration:.4g} s")
+            raise ParameterError(f"{nm['window_s']} = {window_s!r}: allowed {need:.4g} s (5 shaft "
+                                 f"revolutions) to the recording's {duration:.4g} s", "window_s")
         w = float(window_s)
     else:
         w = min(duration, WINDOW_MARGIN * need)
@@ -415,70 +383,6 @@ def _windows(rec: Recording, full: Any, window_s: float | None, nm: Mapping[str,
         return n, [0]
     count = min(MAX_WINDOWS, max(2, int(2 * total / n) - 1))
     return n, [round(float(s)) for s in np.linspace(0, total - n, count)]
-
-
-def _phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
-    """Features of the best candidate with its window started later by fractions of a
-    shaft revolution (golden-ratio steps: cage and inner ring at other phases) and another
-    realisation of the added noise, and once on a :data:`FINE_STEP` times finer step (the
-    fit's discretisation error, which the recording does not share). These are
-    simulations and count against the budget (stage "phase")."""
-    if count < 1:
-        return None
-    from millvib.operating import settling_time
-
-    pr = ev.problem
-    p = pr.params_of(ev.thetas[best])
-    if p is None:
-        return None
-    rev = 60.0 / p.operation.speed_rpm
-    settle = settling_time(p)
-    out = []
-    for j in range(1, count + 1):
-        shift = rev * ((j * 0.6180339887498949) % 1.0)
-        st = dataclasses.replace(pr.settings, settle_s=settle + shift)
-        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j,
-                                                add_noise=True),
-                            [ev.thetas[best]],
-                            ev.threads)[0]
-        ev.units.append(ev.units[best])
-        ev.thetas.append(ev.thetas[best])
-        ev.feats.append(f)
-        ev.stages.append("phase")
-        out.append(f)
-    # the fit's own discretisation: the same candidate on a finer step
-    st = dataclasses.replace(pr.settings, dt_s=FINE_STEP * (pr.settings.dt_s or 0.0))
-    out.append(evaluate_points(dataclasses.replace(pr, settings=st), [ev.thetas[best]],
-                               ev.threads)[0])
-    ev.units.append(ev.units[best])
-    ev.thetas.append(ev.thetas[best])
-    ev.feats.append(out[-1])
-    ev.stages.append("fine step")
-    if ev.progress is not None:
-        ev.progress(ev.count, ev.budget)
-    return np.array(out)
-
-
-def _analyse_best(problem: Problem, theta: np.ndarray) -> Any:
-    """Analysis of the best candidate's window (one more simulation, for the views)."""
-    from millvib.integrate import kernels
-    from millvib.mill import model
-    from millvib.simulate import plan_run
-
-    p = problem.params_of(theta)
-    if p is None:
-        return None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResolutionWarning)  # see _fit_step
-        plan = plan_run(p, problem.settings)
-    noise = problem.noise()
-
-    def reduce(_: int, x2: np.ndarray, a2: np.ndarray) -> Any:
-        q = ft.quantity_of(x2, a2, plan.dt_s, problem.analysis.quantity)
-        x = ft.to_recording_rate(q, plan.dt_s, problem.analysis.fs_hz, problem.n_samples)
-        return problem.analysis.analyse(x + problem.noise_std * noise)
-
-    return kernels.map_batch([model.prepare(p)], [plan], reduce, threads=1)[0]
 
 
 __all__ = ["DEFAULT_BUDGET", "evaluate_points", "identify"]

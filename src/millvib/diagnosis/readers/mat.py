@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from millvib.diagnosis.readers.core import Recording, check_count, check_file, check_fs_agrees
-from millvib.errors import MillvibError
+from millvib.errors import MillvibError, ParameterError
 
 MAT_SUFFIXES = (".mat",)
 #: Names of a scalar sampling rate [Hz], compared without case.
@@ -127,15 +127,15 @@ def _pick(path: Path, variables: list[Variable], column: str | None, flag: str) 
     listing = ", ".join(v.describe() for v in variables) or "none"
     if column is not None:
         if column not in by_name:
-            raise MillvibError(f"{flag} = {column!r}: no such variable in {path}; variables: "
-                               f"{listing}")
+            raise ParameterError(f"{flag} = {column!r}: no such variable in {path}; variables: "
+                                 f"{listing}", "column")
         v = by_name[column]
         if v.mclass.startswith("complex"):
-            raise MillvibError(f"{flag} = {column!r}: holds complex numbers; a vibration "
-                               "signal is real")
+            raise ParameterError(f"{flag} = {column!r}: holds complex numbers; a vibration "
+                                 "signal is real", "column")
         if not v.vector:
-            raise MillvibError(f"{flag} = {column!r}: {v.describe()} is not a numeric "
-                               f"vector (one channel); variables: {listing}")
+            raise ParameterError(f"{flag} = {column!r}: {v.describe()} is not a numeric "
+                                 f"vector (one channel); variables: {listing}", "column")
         return v
     de = [v for v in variables if v.name.endswith("_DE_time") and v.vector]
     if len(de) == 1:
@@ -167,12 +167,12 @@ def read_mat(path: Path, column: str | None, fs_hz: float | None, max_samples: i
     from millvib.diagnosis.readers.core import check_fs
 
     check_file(path)
-    fs_flag, col_flag = names.get("fs", "--fs"), names.get("column", "--column")
+    fs_flag, col_flag = names.get("fs", "fs"), names.get("column", "column")
     reader: Any = _V73(path) if _is_v73(path) else _V5(path)
     try:
         v = _pick(path, reader.variables, column, col_flag)
         check_count(int(np.prod(v.shape)), max_samples, f"{path}, variable {v.name!r}",
-                    names.get("max_samples", "--max-samples"))
+                    names.get("max_samples", "max_samples"))
         speed_var = _speed_variable(reader.variables, v)
         fs_vars = [w for w in reader.variables if w.name.lower() in FS_NAMES and w.scalar]
         wanted = [v.name] + ([speed_var.name] if speed_var else []) + \

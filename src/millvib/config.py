@@ -19,6 +19,8 @@ from pydantic import ValidationError
 
 from millvib.errors import ConfigError, MillvibError, format_validation_error
 from millvib.parameters import (
+    AREA_KEYS,
+    ASPECT_LIMIT,
     INNER_AXIAL_PER_K_MM,
     INNER_CIRCUMFERENTIAL_PER_K_MM,
     PRESETS,
@@ -28,63 +30,36 @@ from millvib.parameters import (
     Operation,
     Parameters,
     SolverSettings,
+    declarations,
+    declared,
 )
 
+
+def _key_docs() -> dict[str, dict[str, str]]:
+    """The meaning of every config key, in template order, from the fields' declarations:
+    ``[mill]`` and ``[bearing]`` their fields, ``[fault]`` a preset, the pit sizes and the
+    area form, ``[run]`` the operating point, the formulation, the backend and the solver
+    settings."""
+    table = declarations()
+
+    def section(name: str, skip: tuple[str, ...] = ()) -> dict[str, str]:
+        return {d.name: d.description for d in table.values()
+                if d.section == name and d.name not in skip}
+
+    settings = section("settings")
+    return {
+        "mill": section("mill"),
+        "bearing": section("bearing"),
+        "fault": {"severity": f"preset: {', '.join(PRESETS)}; keys below override it",
+                  **section("fault", skip=("label",)),
+                  **{key: doc for key, (doc, _) in AREA_KEYS.items()}},
+        "run": {**section("operation"), "formulation": table["formulation"].description,
+                "backend": settings.pop("backend"), **settings},
+    }
+
+
 #: One line of documentation for every key of the config, in template order.
-KEY_DOCS: dict[str, dict[str, str]] = {
-    "mill": {
-        "m1": "back-up roll equivalent mass [kg]",
-        "m2": "work roll + bearing inner ring equivalent mass [kg]",
-        "m3": "bearing outer ring + chock equivalent mass [kg]",
-        "k0": "work roll - strip stiffness [N/m]",
-        "k1": "back-up roll - frame stiffness [N/m]",
-        "k2": "back-up roll - work roll stiffness [N/m]",
-        "k3": "chock - frame stiffness [N/m]",
-        "c1": "back-up roll - frame damping [N*s/m]",
-        "c2": "back-up roll - work roll damping [N*s/m]",
-        "c3": "chock - frame damping [N*s/m]",
-    },
-    "bearing": {
-        "outer_diameter_mm": "bearing outer diameter do [mm]",
-        "bore_diameter_mm": "bearing bore di [mm]",
-        "outer_race_diameter_mm": "outer raceway mean diameter D0 [mm]",
-        "roller_diameter_mm": "roller mean diameter Db [mm]",
-        "roller_length_mm": "effective roller length Le [mm]",
-        "rollers": "number of rollers Z per row (integer >= 3)",
-        "contact_angle_deg": "contact angle alpha [deg], 0 <= alpha < 45 (13 deg 8' 21\")",
-        "pitch_diameter_mm": "pitch diameter dm [mm]; leave out for (do + di)/2",
-        "rows": "roller rows acting in parallel (the factor 8 of eq. 21)",
-        "stiffness_coefficient": "line-contact stiffness constant of eq. (9)",
-    },
-    "fault": {
-        "severity": f"preset: {', '.join(PRESETS)}; keys below override it",
-        "outer_width_mm": "outer pit width b [mm] (0: no outer pit)",
-        "inner_axial_mm": "inner pit semi-axis a along the roller [mm]",
-        "inner_circumferential_mm": "inner pit semi-axis b along the raceway [mm]",
-        "inner_area_mm2": "inner pit area S [mm^2], instead of the two semi-axes",
-        "inner_aspect": "a/b used with inner_area_mm2 (default 2.5/3.5)",
-    },
-    "run": {
-        "speed_rpm": "roll speed n [r/min]",
-        "preload_y0_mm": "initial horizontal contact deformation y0 of eq. (20) [mm]",
-        "preload_z0_mm": "initial axial contact deformation z0 of eq. (20) [mm]",
-        "inner_fault_start_deg": "inner pit angle at t = 0 from 3 o'clock [deg]",
-        "formulation": "contact model of eq. (20): \"paper\" (as printed) or \"consistent\"",
-        "backend": "\"reference\" (readable numpy) or \"fast\" (compiled)",
-        "dt_s": "time step [s]; leave out for the resolution rule",
-        "duration_s": "total simulated time from rest [s]; leave out for settle + window",
-        "settle_s": "initial time discarded before analysis [s]; leave out for the "
-                    "operating-point rule (0.3 s without a static load)",
-        "steps_per_event": "resolution rule: at least N steps per fault passage (a fixed "
-                           "step: 2N)",
-        "steps_per_period": "resolution rule: at least N steps and 2N output samples per "
-                            "highest natural period (a fixed step: 2N steps)",
-        "min_window_s": "shortest steady window when duration_s is not given [s]",
-        "min_window_revolutions": "... and at least this many roll revolutions",
-        "max_steps": "refuse a run of more RK4 steps than this (work limit)",
-        "max_memory_mb": "refuse a run whose stored time series needs more [MiB]",
-    },
-}
+KEY_DOCS: dict[str, dict[str, str]] = _key_docs()
 
 #: Example values shown (commented out) for keys whose default is "not set".
 _EXAMPLES = {"pitch_diameter_mm": "805.0", "dt_s": "2e-5", "duration_s": "1.3",
@@ -307,73 +282,43 @@ def config_template() -> str:
     return "\n".join(lines) + "\n"
 
 
-def _bounds(info: Any) -> list[str]:
-    """Human-readable bounds of a pydantic field (including inside ``X | None``)."""
-    import typing
-
-    import annotated_types as at
-
-    found: list[str] = []
-    metas = list(getattr(info, "metadata", []))
-    for arg in typing.get_args(getattr(info, "annotation", None)):
-        metas += list(getattr(arg, "metadata", []))
-        for inner in typing.get_args(arg)[1:]:
-            metas += list(getattr(inner, "metadata", []))
-    for m in metas:
-        for cls, sym, attr in ((at.Gt, ">", "gt"), (at.Ge, ">=", "ge"), (at.Lt, "<", "lt"),
-                               (at.Le, "<=", "le")):
-            if isinstance(m, cls):
-                found.append(f"{sym} {getattr(m, attr):g}")
-    return found
-
-
 def parameter_ranges() -> list[tuple[str, str, str, str]]:
-    """(key, default, allowed values, meaning) of every config key, in template order."""
-    import typing
-
-    classes: dict[str, list[Any]] = {
-        "mill": [MillStructure], "bearing": [BearingGeometry],
-        "run": [Operation, SolverSettings],
-    }
+    """(key, default, allowed values, meaning) of every config key, in template order: the
+    bounds and meaning from each field's declaration; the fault keys add the cross-checks
+    against the bearing."""
     rows: list[tuple[str, str, str, str]] = []
     for section, docs in KEY_DOCS.items():
         for key, doc in docs.items():
-            default, allowed = "", "finite number"
-            for cls in classes.get(section, []):
-                info = cls.__pydantic_fields__.get(key)
-                if info is None:
-                    continue
-                default = "not set" if info.default is None else _toml_value(info.default)
-                ann = info.annotation
-                literal = [a for a in typing.get_args(ann)] if typing.get_origin(
-                    ann) is typing.Literal else []
-                if literal:
-                    allowed = " or ".join(f'"{v}"' for v in literal)
-                else:
-                    kind = "integer" if ann is int else "finite number"
-                    bounds = _bounds(info)
-                    allowed = kind + (" " + ", ".join(bounds) if bounds else "")
-                    if type(None) in typing.get_args(ann):
-                        allowed += ", or not set"
             if section == "fault":
-                allowed, default = _FAULT_RANGES[key]
-            if key == "formulation":
-                allowed, default = '"paper" or "consistent"', '"paper"'
+                allowed, default = _fault_range(key)
+            else:
+                d = declared(f"{section}.{key}")
+                default = "not set" if d.default is None else _toml_value(d.default)
+                allowed = d.allowed()
             rows.append((f"{section}.{key}", default, allowed, doc))
     return rows
 
 
-_FAULT_RANGES = {
-    "severity": (f"one of {', '.join(PRESETS)}", '"de1"'),
-    "outer_width_mm": ("finite number >= 0, < roller_diameter_mm, <= 1000", "1.0 (de1)"),
-    "inner_axial_mm": ("finite number >= 0, <= roller_length_mm / 2, <= 1000", "2.5 (de1)"),
-    "inner_circumferential_mm": ("finite number >= 0, < outer_race_diameter_mm / 2, <= 1000",
-                                 "3.5 (de1)"),
-    "inner_area_mm2": ("finite number >= 0, <= pi * a_max * a_max / aspect with a_max = "
-                       "min(roller_length_mm / 2, aspect * outer_race_diameter_mm / 2) (not "
-                       "with the semi-axes)", "not set"),
-    "inner_aspect": ("finite number > 0, < 1e6 (only with inner_area_mm2)", "2.5/3.5"),
-}
+#: The fault keys' cross-checks against the bearing, after the declared lower bound.
+_FAULT_CROSS = {"outer_width_mm": "< roller_diameter_mm",
+                "inner_axial_mm": "<= roller_length_mm / 2",
+                "inner_circumferential_mm": "< outer_race_diameter_mm / 2"}
+
+
+def _fault_range(key: str) -> tuple[str, str]:
+    """(allowed, default) of a ``[fault]`` key."""
+    if key == "severity":
+        return f"one of {', '.join(PRESETS)}", '"de1"'
+    if key in _FAULT_CROSS:
+        lo, hi = declared(f"fault.{key}").bounds()
+        default = getattr(CompoundFault.preset("de1"), key)
+        return f"finite number {lo}, {_FAULT_CROSS[key]}, {hi}", f"{default!r} (de1)"
+    if key == "inner_area_mm2":
+        return ("finite number >= 0, <= pi * a_max * a_max / aspect with a_max = "
+                "min(roller_length_mm / 2, aspect * outer_race_diameter_mm / 2) (not "
+                "with the semi-axes)", "not set")
+    return (f"finite number > 0, < {_toml_value(ASPECT_LIMIT)} (only with inner_area_mm2)",
+            "2.5/3.5")
 
 
 def ranges_markdown() -> str:

@@ -14,7 +14,18 @@ if TYPE_CHECKING:  # only for annotations: importing errors stays cheap
 
 
 class MillvibError(ValueError):
-    """Bad input or an impossible request; the message is one line meant for the user."""
+    """Bad input or an impossible request; the message is one line meant for the user.
+
+    ``key`` names the parameter, config key or flag the message is about (the message starts
+    with it), where there is one: ``MillvibError("severity = 'de9': ...", key="severity")``.
+    """
+
+    key: str | None = None
+
+    def __init__(self, *args: object, key: str | None = None) -> None:
+        super().__init__(*args)
+        if key is not None:
+            self.key = key  # in __dict__, so that it survives pickling
 
 
 class ConfigError(MillvibError):

@@ -9,14 +9,25 @@ The defaults are the paper's mill (Table 1), bearing (Table 2) and severity de1 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
-from typing import Annotated, Literal
+import types
+import typing
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal
 
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 from pydantic.dataclasses import dataclass
 
-from millvib.errors import MillvibError, as_real, require_type
+from millvib.errors import (
+    MillvibError,
+    as_real,
+    format_validation_error,
+    is_int,
+    is_real,
+    require_type,
+)
 from millvib.limits import (
     DEFAULT_MAX_MEMORY_MB,
     DEFAULT_MAX_STEPS,
@@ -45,6 +56,13 @@ Step = Annotated[float, Field(ge=1e-12, le=1.0, allow_inf_nan=False)]  # [s]
 Duration = Annotated[float, Field(ge=1e-4, le=1e7, allow_inf_nan=False)]  # [s]
 Settle = Annotated[float, Field(ge=0.0, le=1e7, allow_inf_nan=False)]  # [s]
 
+
+def _declare(description: str, unit: str) -> Any:
+    """The rest of a parameter's declaration besides its type and bounds: its meaning (one
+    line, shown by ``millvib config ranges`` and the config template) and its unit (``"1"``
+    for a count or a ratio, ``""`` for a text choice)."""
+    return Field(description=description, json_schema_extra={"unit": unit})
+
 #: Contact angle of the paper's bearing, 13 deg 8' 21" (Table 2) [deg].
 PAPER_CONTACT_ANGLE_DEG = 13.0 + 8.0 / 60.0 + 21.0 / 3600.0
 
@@ -61,16 +79,18 @@ class MillStructure:
     k3 chock to frame [N/m]; c1, c2, c3 the matching dampings [N*s/m].
     """
 
-    m1: Mass = 7.59e4
-    m2: Mass = 1.596e4
-    m3: Mass = 6.34e3
-    k0: Stiffness = 2.566e10
-    k1: Stiffness = 3.241e10
-    k2: Stiffness = 5.948e10
-    k3: Stiffness = 1.184e11
-    c1: Damping = 3e6
-    c2: Damping = 5e5
-    c3: Damping = 3e5
+    m1: Annotated[Mass, _declare("back-up roll equivalent mass [kg]", "kg")] = 7.59e4
+    m2: Annotated[Mass, _declare(
+        "work roll + bearing inner ring equivalent mass [kg]", "kg")] = 1.596e4
+    m3: Annotated[Mass, _declare("bearing outer ring + chock equivalent mass [kg]", "kg")] = 6.34e3
+    k0: Annotated[Stiffness, _declare("work roll - strip stiffness [N/m]", "N/m")] = 2.566e10
+    k1: Annotated[Stiffness, _declare("back-up roll - frame stiffness [N/m]", "N/m")] = 3.241e10
+    k2: Annotated[Stiffness, _declare(
+        "back-up roll - work roll stiffness [N/m]", "N/m")] = 5.948e10
+    k3: Annotated[Stiffness, _declare("chock - frame stiffness [N/m]", "N/m")] = 1.184e11
+    c1: Annotated[Damping, _declare("back-up roll - frame damping [N*s/m]", "N*s/m")] = 3e6
+    c2: Annotated[Damping, _declare("back-up roll - work roll damping [N*s/m]", "N*s/m")] = 5e5
+    c3: Annotated[Damping, _declare("chock - frame damping [N*s/m]", "N*s/m")] = 3e5
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -83,18 +103,27 @@ class BearingGeometry:
     [N/mm^(10/9) per mm^(8/9) of contact length].
     """
 
-    outer_diameter_mm: Diameter = 900.0
-    bore_diameter_mm: Diameter = 710.0
-    outer_race_diameter_mm: Diameter = 845.0
-    roller_diameter_mm: RollerSize = 49.8
-    roller_length_mm: RollerSize = 53.64
-    rollers: Annotated[int, Field(ge=3, le=1000)] = 42
-    contact_angle_deg: Annotated[float, Field(ge=0, lt=45, allow_inf_nan=False)] = (
+    outer_diameter_mm: Annotated[Diameter, _declare(
+        "bearing outer diameter do [mm]", "mm")] = 900.0
+    bore_diameter_mm: Annotated[Diameter, _declare("bearing bore di [mm]", "mm")] = 710.0
+    outer_race_diameter_mm: Annotated[Diameter, _declare(
+        "outer raceway mean diameter D0 [mm]", "mm")] = 845.0
+    roller_diameter_mm: Annotated[RollerSize, _declare(
+        "roller mean diameter Db [mm]", "mm")] = 49.8
+    roller_length_mm: Annotated[RollerSize, _declare(
+        "effective roller length Le [mm]", "mm")] = 53.64
+    rollers: Annotated[int, Field(ge=3, le=1000), _declare(
+        "number of rollers Z per row (integer >= 3)", "1")] = 42
+    contact_angle_deg: Annotated[float, Field(ge=0, lt=45, allow_inf_nan=False), _declare(
+        "contact angle alpha [deg], 0 <= alpha < 45 (13 deg 8' 21\")", "deg")] = (
         PAPER_CONTACT_ANGLE_DEG
     )
-    pitch_diameter_mm: Diameter | None = None
-    rows: Annotated[int, Field(ge=1, le=64)] = 8
-    stiffness_coefficient: ContactConstant = 8.06e4
+    pitch_diameter_mm: Annotated[Diameter | None, _declare(
+        "pitch diameter dm [mm]; leave out for (do + di)/2", "mm")] = None
+    rows: Annotated[int, Field(ge=1, le=64), _declare(
+        "roller rows acting in parallel (the factor 8 of eq. 21)", "1")] = 8
+    stiffness_coefficient: Annotated[ContactConstant, _declare(
+        "line-contact stiffness constant of eq. (9)", "N/mm^(10/9) per mm^(8/9)")] = 8.06e4
 
     @model_validator(mode="after")
     def _check_geometry(self) -> BearingGeometry:
@@ -202,7 +231,85 @@ def describe_fault(outer_width_mm: float, inner_axial_mm: float,
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?"
 _DESCRIPTION = re.compile(rf"(?:outer {_NUMBER} mm)?(?: \+ )?(?:inner {_NUMBER}x{_NUMBER} mm)?"
                           r"|no pit")
-_SIZES = re.compile(rf"({_NUMBER})/({_NUMBER})/({_NUMBER})")
+_SIZE = re.compile(_NUMBER, re.IGNORECASE)
+
+#: Keys that give the inner pit by its area instead of its two semi-axes (config ``[fault]``,
+#: identify's free parameters; :meth:`CompoundFault.from_area`): meaning and unit.
+AREA_KEYS: dict[str, tuple[str, str]] = {
+    "inner_area_mm2": ("inner pit area S [mm^2], instead of the two semi-axes", "mm^2"),
+    "inner_aspect": ("a/b used with inner_area_mm2 (default 2.5/3.5)", "1"),
+}
+
+#: Upper bound (exclusive) of the inner pit's axis ratio a/b given with its area.
+ASPECT_LIMIT = 1e6
+
+#: The forms of one fault in text (:func:`parse_fault_text`).
+FAULT_FORMS = (f"presets {', '.join(PRESETS)}, or explicit sizes OUTER/A/B in mm (outer pit "
+               "width, inner semi-axes along the roller and the raceway), e.g. 2/2.5/3.5")
+
+
+class FaultTextError(MillvibError):
+    """Fault text that names no fault: ``key`` is the key or flag it was given for, ``why``
+    what is wrong with it (the message is ``key = 'text': why; allowed: ...``)."""
+
+    def __init__(self, key: str, text: str, why: str, allowed: str | None = FAULT_FORMS
+                 ) -> None:
+        tail = f"; allowed: {allowed}" if allowed else ""
+        super().__init__(f"{key} = {text!r}: {why}{tail}", key=key)
+        self.text, self.why = text, why
+
+    def __reduce__(self) -> tuple[Any, ...]:  # may be raised in a worker process
+        return (_fault_text_error, (self.args[0], self.key, self.text, self.why))
+
+
+def _fault_text_error(message: str, key: str, text: str, why: str) -> FaultTextError:
+    exc = FaultTextError(key, text, why, None)
+    exc.args = (message,)
+    return exc
+
+
+def parse_fault_text(text: str, key: str = "severity", *, shown: str | None = None,
+                     allowed: str = FAULT_FORMS, name_item: bool = False) -> CompoundFault:
+    """The one reader of a fault written as text: a preset name (``"de3"``, ``"in2"``,
+    ``"healthy"``, any case, surrounding blanks ignored) or explicit sizes ``"OUTER/A/B"``
+    [mm] (outer pit width, inner semi-axes along the roller and the raceway); the label is
+    the preset name or the sizes (``"2/2.5/3.5"``).
+
+    Errors are a :class:`FaultTextError` naming ``key`` and ``shown`` (the whole text the
+    user wrote, default ``text``) with ``allowed``; ``name_item`` quotes the item or size at
+    fault in the reason (for a list, where the text holds several)."""
+    if not isinstance(text, str):
+        raise FaultTextError(key, str(text), "must be text", allowed)
+    whole = text if shown is None else shown
+    item = text.strip()
+    if "/" in item:
+        parts = [part.strip() for part in item.split("/")]
+        if len(parts) != 3:
+            why = "must give three sizes OUTER/A/B"
+            raise FaultTextError(key, whole, f"{item!r} {why}" if name_item else why, allowed)
+        for part in parts:
+            if not _SIZE.fullmatch(part):
+                why = f"{part!r} is not a number" if name_item else "sizes must be numbers"
+                raise FaultTextError(key, whole, why, allowed)
+        sizes = [float(part) for part in parts]
+        try:
+            return CompoundFault(outer_width_mm=sizes[0], inner_axial_mm=sizes[1],
+                                 inner_circumferential_mm=sizes[2],
+                                 label="/".join(f"{v:g}" for v in sizes))
+        except ValidationError as exc:
+            raise FaultTextError(key, whole, format_validation_error(exc), None) from None
+    if preset_sizes(item) is None:
+        why = f"unknown severity {item!r}" if name_item else "unknown severity"
+        raise FaultTextError(key, whole, why, allowed)
+    return CompoundFault.preset(item)
+
+
+def _size_text(label: str) -> tuple[float, float, float] | None:
+    """The sizes of a label written ``OUTER/A/B`` [mm] (no blanks), else None."""
+    parts = label.split("/")
+    if len(parts) != 3 or not all(_SIZE.fullmatch(p) and p.strip() == p for p in parts):
+        return None
+    return (float(parts[0]), float(parts[1]), float(parts[2]))
 
 
 def _names_other_sizes(label: str, sizes: tuple[float, float, float]) -> bool:
@@ -214,10 +321,8 @@ def _names_other_sizes(label: str, sizes: tuple[float, float, float]) -> bool:
         return preset_sizes(key) != sizes
     if label and _DESCRIPTION.fullmatch(label):
         return label != describe_fault(*sizes)
-    m = _SIZES.fullmatch(label.strip())
-    if m:
-        return tuple(float(v) for v in m.groups()) != sizes
-    return False
+    given = _size_text(label.strip())
+    return given is not None and given != sizes
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -234,10 +339,14 @@ class CompoundFault:
     text is kept as the caller's own name for the fault.
     """
 
-    outer_width_mm: PitSize = 1.0
-    inner_axial_mm: PitSize = INNER_AXIAL_PER_K_MM
-    inner_circumferential_mm: PitSize = INNER_CIRCUMFERENTIAL_PER_K_MM
-    label: str | None = None
+    outer_width_mm: Annotated[PitSize, _declare(
+        "outer pit width b [mm] (0: no outer pit)", "mm")] = 1.0
+    inner_axial_mm: Annotated[PitSize, _declare(
+        "inner pit semi-axis a along the roller [mm]", "mm")] = INNER_AXIAL_PER_K_MM
+    inner_circumferential_mm: Annotated[PitSize, _declare(
+        "inner pit semi-axis b along the raceway [mm]", "mm")] = INNER_CIRCUMFERENTIAL_PER_K_MM
+    label: Annotated[str | None, _declare(
+        "the fault's name in result files, tables and figures", "")] = None
 
     @model_validator(mode="after")
     def _describe(self) -> CompoundFault:
@@ -271,8 +380,8 @@ class CompoundFault:
         sizes = preset_sizes(name)
         if sizes is None:
             raise MillvibError(
-                f"severity = {name!r}: unknown preset; allowed: {', '.join(PRESETS)}"
-            )
+                f"severity = {name!r}: unknown preset; allowed: {', '.join(PRESETS)}",
+                key="severity")
         return cls(outer_width_mm=sizes[0], inner_axial_mm=sizes[1],
                    inner_circumferential_mm=sizes[2], label=name.strip().lower())
 
@@ -286,9 +395,11 @@ class CompoundFault:
     ) -> CompoundFault:
         """Inner pit from its area S [mm^2] and the axis ratio a/b (default 2.5/3.5)."""
         if not (math.isfinite(inner_area_mm2) and inner_area_mm2 >= 0):
-            raise MillvibError(f"inner_area_mm2 = {inner_area_mm2}: must be a finite number >= 0")
-        if not (math.isfinite(aspect) and 0 < aspect < 1e6):
-            raise MillvibError(f"inner_aspect = {aspect}: must be a finite number > 0, < 1e6")
+            raise MillvibError(f"inner_area_mm2 = {inner_area_mm2}: must be a finite number >= 0",
+                               key="inner_area_mm2")
+        if not (math.isfinite(aspect) and 0 < aspect < ASPECT_LIMIT):
+            raise MillvibError(f"inner_aspect = {aspect}: must be a finite number > 0, < 1e6",
+                               key="inner_aspect")
         b = math.sqrt(inner_area_mm2 / (math.pi * aspect))
         return cls(outer_width_mm=outer_width_mm, inner_axial_mm=aspect * b,
                    inner_circumferential_mm=b, label=label)
@@ -300,10 +411,14 @@ class Operation:
     y0 (horizontal) and z0 (axial) of eq. (20) [mm], and the angle of the inner pit centre at
     t = 0, measured from 3 o'clock [deg]."""
 
-    speed_rpm: Speed = 100.0
-    preload_y0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.0
-    preload_z0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)] = 0.02
-    inner_fault_start_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
+    speed_rpm: Annotated[Speed, _declare("roll speed n [r/min]", "r/min")] = 100.0
+    preload_y0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False), _declare(
+        "initial horizontal contact deformation y0 of eq. (20) [mm]", "mm")] = 0.0
+    preload_z0_mm: Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False), _declare(
+        "initial axial contact deformation z0 of eq. (20) [mm]", "mm")] = 0.02
+    inner_fault_start_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False),
+                                     _declare("inner pit angle at t = 0 from 3 o'clock [deg]",
+                                              "deg")] = 0.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -319,7 +434,8 @@ class Parameters:
     bearing: BearingGeometry = dataclasses.field(default_factory=BearingGeometry)
     fault: CompoundFault = dataclasses.field(default_factory=CompoundFault)
     operation: Operation = dataclasses.field(default_factory=Operation)
-    formulation: Formulation = "paper"
+    formulation: Annotated[Formulation, _declare(
+        "contact model of eq. (20): \"paper\" (as printed) or \"consistent\"", "")] = "paper"
 
     @model_validator(mode="after")
     def _check_fault_fits(self) -> Parameters:
@@ -350,6 +466,41 @@ class Parameters:
             self, operation=dataclasses.replace(self.operation, speed_rpm=speed)
         )
 
+    def with_values(self, values: Mapping[str, object]) -> Parameters:
+        """A copy with parameters set by key, validated once: ``{"bearing.contact_angle_deg":
+        12.0, "preload_z0_mm": 0.03}``. A key is ``section.field`` (sections ``mill``,
+        ``bearing``, ``fault``, ``operation``; ``run.`` for ``operation.``), a field name
+        that only one section has, ``formulation``, or a whole section (``"fault"``: a
+        :class:`CompoundFault`). Numbers are taken as the field's type (an integral float
+        for an integer field). Errors are one-line :class:`MillvibError` whose ``key`` is the
+        key given."""
+        changes: dict[str, dict[str, Any]] = {}
+        whole: dict[str, Any] = {}
+        given: dict[str, str] = {}
+        for key, value in values.items():
+            if key in PARAMETER_SECTIONS and isinstance(value, PARAMETER_SECTIONS[key]):
+                whole[key] = value
+                given[key] = key
+                continue
+            d = declared(key)
+            if d.section not in (*PARAMETER_SECTIONS, ""):
+                raise MillvibError(f"{key}: not a parameter of the problem (a "
+                                   f"{d.owner.__name__} setting)", key=key)
+            given[d.name] = key
+            if d.section == "":
+                whole[d.name] = d.coerce(value)
+            else:
+                changes.setdefault(d.section, {})[d.name] = d.coerce(value)
+        try:
+            for section, fields in changes.items():
+                base = whole.get(section, getattr(self, section))
+                whole[section] = dataclasses.replace(base, **fields)
+            return dataclasses.replace(self, **whole)
+        except ValidationError as exc:
+            message = format_validation_error(exc)
+            named = message.split(" ", 1)[0].rstrip(":").rsplit(".", 1)[-1]
+            raise MillvibError(message, key=given.get(named, next(iter(given)))) from None
+
     def with_fault(self, fault: CompoundFault) -> Parameters:
         """A copy with another fault."""
         if not isinstance(fault, CompoundFault):
@@ -375,17 +526,30 @@ class SolverSettings:
     starts.
     """
 
-    dt_s: Step | None = None
-    duration_s: Duration | None = None
-    settle_s: Settle | None = None
-    steps_per_event: Annotated[int, Field(ge=1, le=10_000)] = 10
-    steps_per_period: Annotated[int, Field(ge=4, le=100_000)] = 20
-    min_window_s: Duration = 1.0
-    min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False)] = 2.0
-    backend: Backend = "fast"
-    max_steps: Annotated[int, Field(ge=1, le=MAX_STEPS_CEILING)] = DEFAULT_MAX_STEPS
-    max_memory_mb: Annotated[float, Field(gt=0, le=MAX_MEMORY_MB_CEILING,
-                                          allow_inf_nan=False)] = DEFAULT_MAX_MEMORY_MB
+    dt_s: Annotated[Step | None, _declare(
+        "time step [s]; leave out for the resolution rule", "s")] = None
+    duration_s: Annotated[Duration | None, _declare(
+        "total simulated time from rest [s]; leave out for settle + window", "s")] = None
+    settle_s: Annotated[Settle | None, _declare(
+        "initial time discarded before analysis [s]; leave out for the operating-point rule "
+        "(0.3 s without a static load)", "s")] = None
+    steps_per_event: Annotated[int, Field(ge=1, le=10_000), _declare(
+        "resolution rule: at least N steps per fault passage (a fixed step: 2N)", "1")] = 10
+    steps_per_period: Annotated[int, Field(ge=4, le=100_000), _declare(
+        "resolution rule: at least N steps and 2N output samples per highest natural period "
+        "(a fixed step: 2N steps)", "1")] = 20
+    min_window_s: Annotated[Duration, _declare(
+        "shortest steady window when duration_s is not given [s]", "s")] = 1.0
+    min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False),
+                                      _declare("... and at least this many roll revolutions",
+                                               "1")] = 2.0
+    backend: Annotated[Backend, _declare(
+        "\"reference\" (readable numpy) or \"fast\" (compiled)", "")] = "fast"
+    max_steps: Annotated[int, Field(ge=1, le=MAX_STEPS_CEILING), _declare(
+        "refuse a run of more RK4 steps than this (work limit)", "1")] = DEFAULT_MAX_STEPS
+    max_memory_mb: Annotated[float, Field(gt=0, le=MAX_MEMORY_MB_CEILING, allow_inf_nan=False),
+                             _declare("refuse a run whose stored time series needs more [MiB]",
+                                      "MiB")] = DEFAULT_MAX_MEMORY_MB
 
     @model_validator(mode="after")
     def _check_times(self) -> SolverSettings:
@@ -405,3 +569,165 @@ def require_params(params: object, name: str = "params") -> None:
     """TypeError naming the argument unless ``params`` is a :class:`Parameters`."""
     require_type(params, Parameters, name, "a millvib.Parameters (for a preset: "
                  "Parameters(fault=CompoundFault.preset('de1')))")
+
+
+# --- declarations: every parameter's meaning, unit and bounds, read from its field
+
+#: The sections of :class:`Parameters` that hold parameters, by attribute name.
+PARAMETER_SECTIONS: dict[str, type] = {"mill": MillStructure, "bearing": BearingGeometry,
+                                       "fault": CompoundFault, "operation": Operation}
+
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+@dataclasses.dataclass(frozen=True)
+class Declared:
+    """One parameter as its field declares it: ``key`` (``section.field``; the section is
+    ``""`` for a field of :class:`Parameters` itself, ``settings`` for
+    :class:`SolverSettings`), meaning, unit, kind, bounds (``lo``/``hi``, None for none;
+    ``*_open`` for a strict bound), whether it may be left unset, the allowed texts of a
+    choice, and the default."""
+
+    key: str
+    section: str
+    name: str
+    owner: type
+    description: str
+    unit: str
+    kind: Literal["integer", "number", "text"]
+    lo: float | None
+    hi: float | None
+    lo_open: bool
+    hi_open: bool
+    optional: bool
+    choices: tuple[str, ...]
+    default: Any
+
+    def bounds(self) -> list[str]:
+        """The bounds as text, e.g. ``[">= 0", "< 45"]``."""
+        out = []
+        if self.lo is not None:
+            out.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
+        if self.hi is not None:
+            out.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
+        return out
+
+    def allowed(self) -> str:
+        """What a value may be, in words: ``finite number >= 0, < 45``."""
+        if self.choices:
+            return " or ".join(f'"{v}"' for v in self.choices)
+        if self.kind == "text":
+            return "text" + (", or not set" if self.optional else "")
+        text = ("integer" if self.kind == "integer" else "finite number") + (
+            " " + ", ".join(self.bounds()) if self.bounds() else "")
+        return text + (", or not set" if self.optional else "")
+
+    def admits(self, value: float) -> bool:
+        """Whether the number ``value`` lies within the bounds."""
+        if not math.isfinite(value):
+            return False
+        if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
+            return False
+        return not (self.hi is not None and (value >= self.hi if self.hi_open
+                                             else value > self.hi))
+
+    def check_range(self, lo: float, hi: float, what: str) -> None:
+        """Refuse a range [lo, hi] (``what`` names it) that leaves the bounds."""
+        if not (self.admits(lo) and self.admits(hi)):
+            raise MillvibError(f"{what} {self.name} = {lo:g}:{hi:g}: outside the declared "
+                               f"range of {self.key} ({self.allowed()})", key=self.name)
+
+    def coerce(self, value: object) -> object:
+        """A number as the field's type: a float for a number, an int for an integer (an
+        integral float accepted); anything else is left to the validation."""
+        if self.kind == "integer" and is_int(value):
+            return int(value)  # type: ignore[call-overload]
+        if self.kind == "integer" and is_real(value) and float(value).is_integer():  # type: ignore[arg-type]
+            return int(float(value))  # type: ignore[arg-type]
+        if self.kind == "number" and is_real(value):
+            return float(value)  # type: ignore[arg-type]
+        return value
+
+    def check(self, value: object, key: str | None = None) -> object:
+        """``value`` (coerced) validated against this field alone; a one-line
+        :class:`MillvibError` naming ``key`` (default the field's name) otherwise."""
+        key = self.name if key is None else key
+        value = self.coerce(value)
+        try:
+            return _adapter(self.owner, self.name).validate_python(value)
+        except ValidationError as exc:
+            raise MillvibError(format_validation_error(exc, prefix=key), key=key) from None
+
+
+@functools.cache
+def _adapter(owner: type, name: str) -> TypeAdapter[Any]:
+    info = owner.__pydantic_fields__[name]  # type: ignore[attr-defined]
+    return TypeAdapter(Annotated[info.annotation, *info.metadata],  # type: ignore[arg-type]
+                       config=ConfigDict(strict=True, allow_inf_nan=False))
+
+
+def _declare_field(section: str, owner: type, name: str) -> Declared:
+    info = owner.__pydantic_fields__[name]  # type: ignore[attr-defined]
+    ann = info.annotation
+    union = typing.get_origin(ann) in (typing.Union, types.UnionType)
+    args = typing.get_args(ann) if union else ()
+    optional = type(None) in args
+    metas = list(info.metadata)
+    core = ann
+    for arg in args:
+        metas += list(getattr(arg, "metadata", []))
+        for inner in typing.get_args(arg)[1:]:
+            metas += list(getattr(inner, "metadata", []))
+        if arg is not type(None):
+            core = typing.get_args(arg)[0] if typing.get_origin(arg) is Annotated else arg
+    bounds: dict[str, float] = {}
+    for m in metas:
+        for attr, _ in _BOUNDS:
+            if getattr(m, attr, None) is not None:
+                bounds[attr] = float(getattr(m, attr))
+    choices = tuple(typing.get_args(core)) if typing.get_origin(core) is Literal else ()
+    kind: Literal["integer", "number", "text"] = (
+        "integer" if core is int else "number" if core is float else "text")
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    return Declared(
+        key=f"{section}.{name}" if section else name, section=section, name=name, owner=owner,
+        description=info.description or "", unit=str(extra.get("unit", "")), kind=kind,
+        lo=bounds.get("gt", bounds.get("ge")), hi=bounds.get("lt", bounds.get("le")),
+        lo_open="gt" in bounds, hi_open="lt" in bounds, optional=optional, choices=choices,
+        default=info.default)
+
+
+@functools.cache
+def declarations() -> dict[str, Declared]:
+    """Every declared parameter by key: the fields of the :data:`PARAMETER_SECTIONS`
+    (``bearing.rollers``), of :class:`Parameters` itself (``formulation``) and of
+    :class:`SolverSettings` (``settings.dt_s``), in declaration order."""
+    owners: list[tuple[str, type]] = [*PARAMETER_SECTIONS.items(), ("", Parameters),
+                                      ("settings", SolverSettings)]
+    out: dict[str, Declared] = {}
+    for section, owner in owners:
+        for name in owner.__pydantic_fields__:  # type: ignore[attr-defined]
+            if section == "" and name in PARAMETER_SECTIONS:
+                continue
+            d = _declare_field(section, owner, name)
+            out[d.key] = d
+    return out
+
+
+def declared(key: str) -> Declared:
+    """The declaration of ``key``: ``section.field``, ``run.field`` (a config key: the
+    operating point, ``formulation`` or a solver setting) or a field name only one section
+    has. A :class:`MillvibError` naming the key for anything else."""
+    table = declarations()
+    if key in table:
+        return table[key]
+    section, _, name = key.rpartition(".")
+    if section == "run":
+        for candidate in (f"operation.{name}", name, f"settings.{name}"):
+            if candidate in table:
+                return table[candidate]
+    elif not section:
+        found = [d for d in table.values() if d.name == name]
+        if len(found) == 1:
+            return found[0]
+    raise MillvibError(f"{key}: unknown parameter; allowed: {', '.join(table)}", key=key)

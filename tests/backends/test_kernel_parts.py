@@ -4,6 +4,7 @@ membership at the one discontinuity of the force (the inner pit entering the loa
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -106,3 +107,23 @@ def test_pack_layout() -> None:
     assert p[kernels.P_IN_HALF] == 2.0 * c.inner_circumferential_mm / c.outer_race_diameter_mm
     healthy = kernels.pack(constants("healthy"))
     assert healthy[kernels.P_OUTER] == 0.0 and healthy[kernels.P_INNER] == 0.0
+
+
+def test_packed_layout_covers_every_constant_once() -> None:
+    from millvib.integrate import packing
+
+    fields = [f.name for f in dataclasses.fields(model.ModelConstants)]
+    names = fields + list(packing.DERIVED)
+    assert sorted(packing.SLOT.values()) == list(range(packing.N_PACKED))  # contiguous
+    assert len(set(packing.SLOT)) == len(names) == packing.N_PACKED  # one slot each
+    assert set(packing.SLOT) == set(names)
+    slots = [v for k, v in vars(packing).items() if k.startswith("P_")]
+    assert len(set(slots)) == len(slots)  # no two P_ names share a slot
+    # Each field travels as itself: a constants object with distinct values per field.
+    c = constants("de2", 700.0, formulation="consistent")
+    values = {f: float(i + 2) for i, f in enumerate(fields)}
+    odd = dataclasses.replace(c, **values)
+    with np.errstate(invalid="ignore"):  # the pit widths of these sizes are not needed
+        p = kernels.pack(odd)
+    for name, value in values.items():
+        assert p[packing.SLOT[name]] == value, name

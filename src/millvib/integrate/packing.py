@@ -3,6 +3,8 @@ speed schedule's table, and the numerical constants the compiled parts share."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -13,31 +15,54 @@ from millvib.mill.model import M_TO_MM, ModelConstants, SpeedSchedule
 
 Array = NDArray[np.float64]
 
-P_M1, P_M2, P_M3 = 0, 1, 2  #: masses m1, m2, m3 [kg]
-P_K0, P_K1, P_K2, P_K3 = 3, 4, 5, 6  #: stiffnesses k0..k3 [N/m]
-P_C1, P_C2, P_C3 = 7, 8, 9  #: dampings c1..c3 [N*s/m]
-P_Z = 10  #: roller count Z (an integer stored as float)
-P_ROWS = 11  #: roller rows N_rows acting in parallel, eq. (21)
-P_COS_A, P_SIN_A = 12, 13  #: cos(alpha), sin(alpha) of the contact angle
-P_LE = 14  #: roller effective length Le [mm]
-P_DB = 15  #: roller mean diameter Db [mm]
-P_D0 = 16  #: outer raceway mean diameter D0 [mm]
-P_A_IN, P_B_IN = 17, 18  #: inner pit semi-axes a (axial), b_i (circumferential) [mm]
-P_OMEGA_S, P_OMEGA_C = 19, 20  #: roll and cage angular speeds, eqs. (5), (23) [rad/s]
-P_IN_START = 21  #: inner pit angle at t = 0 [rad]
-P_Y0, P_Z0 = 22, 23  #: initial contact deformations y0, z0 [mm]
-P_CONSISTENT = 24  #: 1.0 for the "consistent" formulation of eq. (20), 0.0 for "paper"
-P_COEF = 25  #: constant of the line-contact law, eq. (9) [N/mm^(10/9) per mm^(8/9)]
-P_K_HEALTHY = 26  #: roller stiffness with L_ej = Le, eq. (12) [N/mm^(10/9)]
-P_OUT_HALF = 27  #: half angular width of the outer pit phi_do/2, eq. (13); 0 if none [rad]
-P_OUT_R0 = 28  #: outer raceway radius r0 = D0/2 [mm]
-P_IN_HALF = 29  #: half angular width of the inner pit phi_di/2, eq. (7); 0 if none [rad]
-P_OUTER = 30  #: 1.0 if there is an outer pit
-P_INNER = 31  #: 1.0 if there is an inner pit
-P_OUT_CENTRE = 32  #: centre of the outer pit, faults.OUTER_FAULT_CENTRE [rad]
-P_ZONE_LO, P_ZONE_HI = 33, 34  #: load zone of the inner pit, faults.LOAD_ZONE [rad]
-P_M_TO_MM = 35  #: metres to millimetres for u = x2 - x3 in eq. (20), model.M_TO_MM
-N_PACKED = 36
+#: The derived numbers packed after the fields of ModelConstants, with their meaning.
+DERIVED: dict[str, str] = {
+    "cos_alpha": "cos(alpha) of the contact angle",
+    "sin_alpha": "sin(alpha) of the contact angle",
+    "k_healthy": "roller stiffness with L_ej = Le, eq. (12) [N/mm^(10/9)]",
+    "out_half": "half angular width of the outer pit phi_do/2, eq. (13); 0 if none [rad]",
+    "out_r0": "outer raceway radius r0 = D0/2 [mm]",
+    "in_half": "half angular width of the inner pit phi_di/2, eq. (7); 0 if none [rad]",
+    "outer": "1.0 if there is an outer pit",
+    "inner": "1.0 if there is an inner pit",
+    "out_centre": "centre of the outer pit, faults.OUTER_FAULT_CENTRE [rad]",
+    "zone_lo": "start of the load zone of the inner pit, faults.LOAD_ZONE [rad]",
+    "zone_hi": "end of the load zone of the inner pit, faults.LOAD_ZONE [rad]",
+    "m_to_mm": "metres to millimetres for u = x2 - x3 in eq. (20), model.M_TO_MM",
+}
+#: The packed layout: every field of ModelConstants in declaration order (an int or bool
+#: as a float: "consistent" is 1.0 for the "consistent" formulation of eq. (20)), then
+#: :data:`DERIVED`. The slot of a name is its position here.
+LAYOUT: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(ModelConstants)) + tuple(
+    DERIVED)
+SLOT: dict[str, int] = {name: i for i, name in enumerate(LAYOUT)}
+N_PACKED = len(LAYOUT)
+
+# The slots the compiled code reads, as module-level ints (compile-time constants to numba).
+P_M1, P_M2, P_M3 = SLOT["m1"], SLOT["m2"], SLOT["m3"]  #: masses [kg]
+P_K0, P_K1, P_K2, P_K3 = SLOT["k0"], SLOT["k1"], SLOT["k2"], SLOT["k3"]  #: [N/m]
+P_C1, P_C2, P_C3 = SLOT["c1"], SLOT["c2"], SLOT["c3"]  #: dampings [N*s/m]
+P_Z = SLOT["rollers"]  #: roller count Z (an integer stored as float)
+P_ROWS = SLOT["rows"]  #: roller rows N_rows acting in parallel, eq. (21)
+P_COS_A, P_SIN_A = SLOT["cos_alpha"], SLOT["sin_alpha"]
+P_LE = SLOT["roller_length_mm"]  #: roller effective length Le [mm]
+P_DB = SLOT["roller_diameter_mm"]  #: roller mean diameter Db [mm]
+P_D0 = SLOT["outer_race_diameter_mm"]  #: outer raceway mean diameter D0 [mm]
+P_A_IN, P_B_IN = SLOT["inner_axial_mm"], SLOT["inner_circumferential_mm"]  #: a, b_i [mm]
+P_OMEGA_S, P_OMEGA_C = SLOT["omega_s_rad_s"], SLOT["omega_c_rad_s"]  #: eqs. (5), (23)
+P_IN_START = SLOT["inner_start_rad"]  #: inner pit angle at t = 0 [rad]
+P_Y0, P_Z0 = SLOT["y0_mm"], SLOT["z0_mm"]  #: initial contact deformations y0, z0 [mm]
+P_CONSISTENT = SLOT["consistent"]  #: 1.0 for "consistent", 0.0 for "paper"
+P_COEF = SLOT["coefficient"]  #: constant of the line-contact law, eq. (9)
+P_K_HEALTHY = SLOT["k_healthy"]
+P_OUT_HALF = SLOT["out_half"]
+P_OUT_R0 = SLOT["out_r0"]
+P_IN_HALF = SLOT["in_half"]
+P_OUTER = SLOT["outer"]
+P_INNER = SLOT["inner"]
+P_OUT_CENTRE = SLOT["out_centre"]
+P_ZONE_LO, P_ZONE_HI = SLOT["zone_lo"], SLOT["zone_hi"]
+P_M_TO_MM = SLOT["m_to_mm"]
 
 #: Smallest contact deformation the contact law resolves [mm]: 0 < delta < DELTA_FLOOR_MM
 #: is evaluated at DELTA_FLOOR_MM (an absolute error below 1e-300 mm^(10/9)). Large
@@ -66,7 +91,7 @@ S_T, S_WS, S_AS, S_ANG_S, S_WC, S_AC, S_ANG_C = 0, 1, 2, 3, 4, 5, 6
 
 
 def pack(c: ModelConstants) -> Array:
-    """The model constants as the float64 vector of the ``P_*`` layout.
+    """The model constants as the float64 vector of :data:`LAYOUT`.
 
     Derived numbers (cos/sin of alpha, the healthy roller stiffness of eq. 12, the pit half
     widths of eqs. 7 and 13) are computed here with the reference's own functions, so both
@@ -75,19 +100,9 @@ def pack(c: ModelConstants) -> Array:
     disk-cached kernel.
     """
     p = np.zeros(N_PACKED)
-    p[P_M1], p[P_M2], p[P_M3] = c.m1, c.m2, c.m3
-    p[P_K0], p[P_K1], p[P_K2], p[P_K3] = c.k0, c.k1, c.k2, c.k3
-    p[P_C1], p[P_C2], p[P_C3] = c.c1, c.c2, c.c3
-    p[P_Z] = c.rollers
-    p[P_ROWS] = c.rows
+    for i, f in enumerate(dataclasses.fields(c)):
+        p[i] = float(getattr(c, f.name))
     p[P_COS_A], p[P_SIN_A] = np.cos(c.alpha_rad), np.sin(c.alpha_rad)
-    p[P_LE], p[P_DB], p[P_D0] = c.roller_length_mm, c.roller_diameter_mm, c.outer_race_diameter_mm
-    p[P_A_IN], p[P_B_IN] = c.inner_axial_mm, c.inner_circumferential_mm
-    p[P_OMEGA_S], p[P_OMEGA_C] = c.omega_s_rad_s, c.omega_c_rad_s
-    p[P_IN_START] = c.inner_start_rad
-    p[P_Y0], p[P_Z0] = c.y0_mm, c.z0_mm
-    p[P_CONSISTENT] = 1.0 if c.consistent else 0.0
-    p[P_COEF] = c.coefficient
     p[P_K_HEALTHY] = contact.roller_stiffness(np.array([c.roller_length_mm]), c.coefficient)[0]
     r0 = 0.5 * c.outer_race_diameter_mm
     p[P_OUT_R0] = r0

@@ -14,7 +14,7 @@ from decimal import Decimal, InvalidOperation
 from typing import Any
 
 from millvib.errors import MillvibError
-from millvib.parameters import PRESETS, CompoundFault
+from millvib.parameters import PRESETS, CompoundFault, parse_fault_text
 
 # The sweep package (numpy, xarray) loads when a grid is parsed, not when the command line
 # starts: the functions below import what they use from it.
@@ -119,22 +119,7 @@ def _level(name: str, flag: str, text: str) -> tuple[str, int]:
 
 
 def _one_fault(item: str, flag: str, text: str) -> CompoundFault:
-    from millvib.sweep import SweepValueError, parse_fault
-
-    if "/" in item:
-        parts = item.split("/")
-        if len(parts) != 3:
-            raise _refuse(flag, text, f"{item!r} must give three sizes OUTER/A/B",
-                          _SEVERITY_FORMS)
-        for p in parts:
-            _number(p, flag, text, _SEVERITY_FORMS)
-    elif item.strip().lower() != "healthy":
-        _level(item, flag, text)
-    try:
-        return parse_fault(item, "severity")
-    except SweepValueError as exc:
-        why = exc.rest.partition(f"{item!r}: ")[2] or exc.rest
-        raise MillvibError(f"{flag} = {text!r}: {why}") from None
+    return parse_fault_text(item, flag, shown=text, allowed=_SEVERITY_FORMS, name_item=True)
 
 
 def parse_severities(text: str, flag: str = "--severities") -> tuple[CompoundFault, ...]:

@@ -8,7 +8,6 @@ their share of the design.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -18,18 +17,41 @@ from numpy.typing import NDArray
 
 from millvib.errors import MillvibError
 from millvib.parameters import (
+    AREA_KEYS,
+    ASPECT_LIMIT,
     INNER_AXIAL_PER_K_MM,
     INNER_CIRCUMFERENTIAL_PER_K_MM,
     CompoundFault,
+    Declared,
     Parameters,
+    declared,
 )
 
 Array = NDArray[np.float64]
 
-#: Parameters that can be free, with their units for messages.
-UNITS = {"outer_width_mm": "mm", "inner_area_mm2": "mm^2", "preload_z0_mm": "mm",
-         "preload_y0_mm": "mm", "inner_aspect": "", "contact_angle_deg": "deg"}
+#: Free parameters that are declared fields, by free key.
+DECLARED: dict[str, Declared] = {key: declared(full) for key, full in (
+    ("outer_width_mm", "fault.outer_width_mm"), ("preload_z0_mm", "operation.preload_z0_mm"),
+    ("preload_y0_mm", "operation.preload_y0_mm"),
+    ("contact_angle_deg", "bearing.contact_angle_deg"))}
+
+
+def _shown_unit(unit: str) -> str:
+    return "" if unit == "1" else unit
+
+
+#: Parameters that can be free, with their units for messages (from their declarations).
+UNITS = {"outer_width_mm": DECLARED["outer_width_mm"].unit,
+         "inner_area_mm2": AREA_KEYS["inner_area_mm2"][1],
+         "preload_z0_mm": DECLARED["preload_z0_mm"].unit,
+         "preload_y0_mm": DECLARED["preload_y0_mm"].unit,
+         "inner_aspect": _shown_unit(AREA_KEYS["inner_aspect"][1]),
+         "contact_angle_deg": DECLARED["contact_angle_deg"].unit}
 KEYS = tuple(UNITS)
+#: The axis ratios a/b searched: a subrange of (0, ASPECT_LIMIT) wide enough for any pit
+#: a recording can tell apart.
+ASPECT_RANGE = (0.05, 20.0)
+assert 0.0 < ASPECT_RANGE[0] < ASPECT_RANGE[1] < ASPECT_LIMIT
 DEFAULT_FREE = ("outer_width_mm", "inner_area_mm2")
 #: Largest inner pit area searched by default: Table 3's de6, 8.75*pi*10^2 mm^2.
 DEFAULT_MAX_AREA_MM2 = 8.75 * math.pi * 100.0
@@ -43,29 +65,36 @@ def base_aspect(params: Parameters) -> float:
 
 
 def physical_range(key: str, params: Parameters) -> tuple[float, float, bool]:
-    """(lo, hi, hi_open) of a free parameter for the bearing of ``params``."""
+    """(lo, hi, hi_open) of a free parameter for the bearing of ``params``: the declared
+    bounds of its field, narrowed by the bearing where a cross-check applies (the outer pit
+    narrower than the roller, the inner pit no longer than the roller)."""
     b = params.bearing
-    if key == "outer_width_mm":
-        return 0.0, b.roller_diameter_mm, True
+    if key == "outer_width_mm":  # declared 0..1000, and < roller_diameter_mm
+        d = DECLARED[key]
+        assert d.lo is not None and d.hi is not None
+        return d.lo, min(d.hi, b.roller_diameter_mm), True
     if key == "inner_area_mm2":
         a_max = b.roller_length_mm / 2.0  # 2a <= roller length
         return 0.0, math.pi * a_max * a_max / base_aspect(params), False
-    if key in ("preload_z0_mm", "preload_y0_mm"):
-        return -1.0, 1.0, False
     if key == "inner_aspect":
-        return 0.05, 20.0, False
-    if key == "contact_angle_deg":
-        return 0.0, 45.0, True
+        return ASPECT_RANGE[0], ASPECT_RANGE[1], False
+    if key in DECLARED:
+        d = DECLARED[key]
+        assert d.lo is not None and d.hi is not None
+        return d.lo, d.hi, d.hi_open
     raise KeyError(key)
 
 
 def default_range(key: str, params: Parameters) -> tuple[float, float]:
+    """The range searched when none is given: a subrange of :func:`physical_range` chosen
+    for the mill (pits up to de6's, z0 up to twice the given one, the contact angle within 8
+    deg of the given one)."""
     _, hi, _ = physical_range(key, params)
     op = params.operation
     return {
         "outer_width_mm": (0.0, min(8.0, 0.5 * hi)),
         "inner_area_mm2": (0.0, min(DEFAULT_MAX_AREA_MM2, hi)),
-        "preload_z0_mm": (0.0, max(0.1, 2.0 * op.preload_z0_mm)),
+        "preload_z0_mm": (0.0, min(hi, max(0.1, 2.0 * op.preload_z0_mm))),
         "preload_y0_mm": (-0.05, 0.05),
         "inner_aspect": (0.3, 3.0),
         "contact_angle_deg": (max(0.0, params.bearing.contact_angle_deg - 8.0),
@@ -163,7 +192,7 @@ def apply(params: Parameters, keys: Sequence[str], values: Sequence[float]) -> P
     outer = f.outer_width_mm
     area = f.inner_area_mm2
     aspect = base_aspect(params)
-    op, bearing = params.operation, params.bearing
+    changes: dict[str, object] = {}
     for key, v in zip(keys, values, strict=True):
         v = float(v)
         if key == "outer_width_mm":
@@ -172,12 +201,8 @@ def apply(params: Parameters, keys: Sequence[str], values: Sequence[float]) -> P
             area = v
         elif key == "inner_aspect":
             aspect = v
-        elif key == "preload_z0_mm":
-            op = dataclasses.replace(op, preload_z0_mm=v)
-        elif key == "preload_y0_mm":
-            op = dataclasses.replace(op, preload_y0_mm=v)
-        elif key == "contact_angle_deg":
-            bearing = dataclasses.replace(bearing, contact_angle_deg=v)
+        elif key in DECLARED:
+            changes[DECLARED[key].key] = v
     fault = CompoundFault.from_area(outer, area, aspect) if area > 0 else CompoundFault(
         outer_width_mm=outer, inner_axial_mm=0.0, inner_circumferential_mm=0.0)
-    return dataclasses.replace(params, fault=fault, operation=op, bearing=bearing)
+    return params.with_values({**changes, "fault": fault})

@@ -19,12 +19,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.errors import MillvibError
-from millvib.parameters import CompoundFault, Parameters, preset_sizes
+from millvib.parameters import (
+    AREA_KEYS,
+    CompoundFault,
+    Declared,
+    Parameters,
+    declared,
+    preset_sizes,
+)
 
 Array = NDArray[np.float64]
 
-#: The keys of the unknowns, with their units for the report.
-UNITS = {"preload_z0_mm": "mm", "preload_y0_mm": "mm", "inner_aspect": "", "rows": ""}
+#: The unknowns that are declared fields, by key.
+DECLARED: dict[str, Declared] = {key: declared(full) for key, full in (
+    ("preload_z0_mm", "operation.preload_z0_mm"), ("preload_y0_mm", "operation.preload_y0_mm"),
+    ("rows", "bearing.rows"))}
+#: The keys of the unknowns, with their units for the report (from their declarations; a
+#: count or ratio shows none).
+UNITS = {key: "" if unit == "1" else unit for key, unit in (
+    ("preload_z0_mm", DECLARED["preload_z0_mm"].unit),
+    ("preload_y0_mm", DECLARED["preload_y0_mm"].unit),
+    ("inner_aspect", AREA_KEYS["inner_aspect"][1]), ("rows", DECLARED["rows"].unit))}
 #: The largest inner pit of the presets (de6, in6): its area S = pi*a*b [mm^2].
 LARGEST_PIT_MM2 = math.pi * math.prod(preset_sizes("de6")[1:])  # type: ignore[index]
 
@@ -39,6 +54,10 @@ class Unknown:
     hi: float
     log: bool = False
     integer: bool = False
+
+    def __post_init__(self) -> None:
+        if self.key in DECLARED:  # a search box within the field's declared bounds
+            DECLARED[self.key].check_range(self.lo, self.hi, "calibration range")
 
     def value(self, u: float) -> float:
         """The value at ``u`` in [0, 1]."""
@@ -86,20 +105,18 @@ def with_unknowns(params: Parameters, keys: Sequence[str], values: Sequence[floa
                   ) -> tuple[Parameters, float]:
     """``params`` with the preloads and rows set, and the pit aspect a/b to apply to the
     presets (see :func:`fault`)."""
-    op, bearing = params.operation, params.bearing
     aspect = default_values(params, ["inner_aspect"])[0]
+    changes: dict[str, object] = {}
     for key, v in zip(keys, values, strict=True):
-        if key == "preload_z0_mm":
-            op = dataclasses.replace(op, preload_z0_mm=float(v))
-        elif key == "preload_y0_mm":
-            op = dataclasses.replace(op, preload_y0_mm=float(v))
-        elif key == "rows":
-            bearing = dataclasses.replace(bearing, rows=round(v))
+        if key == "rows":
+            changes[DECLARED[key].key] = round(v)
+        elif key in DECLARED:
+            changes[DECLARED[key].key] = float(v)
         elif key == "inner_aspect":
             aspect = float(v)
         else:
             raise MillvibError(f"calibration unknown {key!r}: allowed {', '.join(UNITS)}")
-    return dataclasses.replace(params, operation=op, bearing=bearing), aspect
+    return params.with_values(changes), aspect
 
 
 def fault(preset: str, aspect: float) -> CompoundFault:

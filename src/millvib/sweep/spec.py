@@ -24,11 +24,13 @@ from millvib.errors import MillvibError, format_validation_error, require_type
 from millvib.integrate.plan import NUMERICS_REVISION
 from millvib.parameters import (
     INNER_SERIES,
-    PRESETS,
     SEVERITIES,
     CompoundFault,
+    FaultTextError,
     Parameters,
     SolverSettings,
+    declared,
+    parse_fault_text,
 )
 from millvib.simulate import DEFAULT_SETTLE_S
 from millvib.version import __version__
@@ -52,7 +54,7 @@ class SweepValueError(MillvibError):
     message starts with it), so that a front end can show its own spelling (a flag)."""
 
     def __init__(self, parameter: str, message: str) -> None:
-        super().__init__(f"{parameter}{message}")
+        super().__init__(f"{parameter}{message}", key=parameter)
         self.parameter = parameter
         self.rest = message
 
@@ -69,20 +71,23 @@ class AxisInfo:
     integer: bool = False
 
 
-#: The parameters a sweep can vary, in the order they are documented.
+def _declared_axis(name: str, long_name: str) -> AxisInfo:
+    """The axis of a declared parameter: unit and kind from its field's declaration."""
+    d = declared(name)
+    return AxisInfo(d.unit, long_name, integer=d.kind == "integer")
+
+
+#: The parameters a sweep can vary, in the order they are documented; every one but
+#: ``severity`` (a whole fault) is a declared parameter, whose bounds its values must keep.
 AXES: dict[str, AxisInfo] = {
-    "speed_rpm": AxisInfo("r/min", "roll speed n"),
+    "speed_rpm": _declared_axis("speed_rpm", "roll speed n"),
     "severity": AxisInfo("1", "compound fault (preset name, or outer width/inner semi-axes "
                               "a/b [mm])"),
-    "rollers": AxisInfo("1", "number of rollers Z", integer=True),
-    "contact_angle_deg": AxisInfo("deg", "contact angle alpha"),
-    "preload_y0_mm": AxisInfo("mm", "initial horizontal contact deformation y0"),
-    "preload_z0_mm": AxisInfo("mm", "initial axial contact deformation z0"),
+    "rollers": _declared_axis("rollers", "number of rollers Z"),
+    "contact_angle_deg": _declared_axis("contact_angle_deg", "contact angle alpha"),
+    "preload_y0_mm": _declared_axis("preload_y0_mm", "initial horizontal contact deformation y0"),
+    "preload_z0_mm": _declared_axis("preload_z0_mm", "initial axial contact deformation z0"),
 }
-
-#: The forms of one fault in text.
-FAULT_FORMS = (f"presets {', '.join(PRESETS)}, or explicit sizes OUTER/A/B in mm (outer pit "
-               "width, inner semi-axes along the roller and the raceway), e.g. 2/2.5/3.5")
 
 
 def fault_label(fault: CompoundFault) -> str:
@@ -103,31 +108,10 @@ def preset_level(name: str) -> tuple[str, int] | None:
 def parse_fault(text: str, parameter: str = "severity") -> CompoundFault:
     """One fault from a preset name (``"de3"``, ``"healthy"``) or sizes ``"OUTER/A/B"``
     [mm]; the label is the preset name or the sizes. Errors name ``parameter``."""
-    item = text.strip()
-    if "/" in item:
-        parts = item.split("/")
-        if len(parts) != 3:
-            raise SweepValueError(parameter, f" = {text!r}: must give three sizes OUTER/A/B; "
-                                  f"allowed: {FAULT_FORMS}")
-        try:
-            sizes = [float(p) for p in parts]
-        except ValueError:
-            raise SweepValueError(parameter, f" = {text!r}: sizes must be numbers; allowed: "
-                                  f"{FAULT_FORMS}") from None
-        try:
-            return CompoundFault(outer_width_mm=sizes[0], inner_axial_mm=sizes[1],
-                                 inner_circumferential_mm=sizes[2],
-                                 label="/".join(f"{s:g}" for s in sizes))
-        except ValidationError as exc:
-            raise SweepValueError(parameter, f" = {text!r}: {format_validation_error(exc)}"
-                                  ) from None
-    if item.lower() == "healthy":
-        return CompoundFault.preset("healthy")
-    level = preset_level(item)
-    if level is None:
-        raise SweepValueError(parameter, f" = {text!r}: unknown severity; allowed: "
-                              f"{FAULT_FORMS}")
-    return CompoundFault.preset(f"{level[0]}{level[1]}")
+    try:
+        return parse_fault_text(text, parameter)
+    except FaultTextError as exc:
+        raise SweepValueError(parameter, str(exc)[len(parameter):]) from None
 
 
 def _as_int(value: Any) -> int:
@@ -176,6 +160,13 @@ class Axis:
                        for v in self.values):
                 raise SweepValueError(self.name, ": values must be finite numbers")
             object.__setattr__(self, "values", tuple(_as_float(v) for v in self.values))
+        if self.name != "severity":
+            bounds = declared(self.name)
+            for v in self.values:
+                try:
+                    bounds.check(v, self.name)
+                except MillvibError as exc:
+                    raise SweepValueError(self.name, f" value {v:g}: {exc}") from None
         if len(self.values) > MAX_AXIS_VALUES:
             raise SweepValueError(self.name, f": {len(self.values)} values, more than "
                                   f"{MAX_AXIS_VALUES}")
@@ -198,21 +189,13 @@ class Axis:
 
 
 def _apply(params: Parameters, name: str, value: AxisValue) -> Parameters:
-    """``params`` with one swept parameter set, via :func:`dataclasses.replace`."""
-    op, bearing = params.operation, params.bearing
+    """``params`` with one swept parameter set (:meth:`Parameters.with_values`)."""
     if name == "severity":
         assert isinstance(value, CompoundFault)
-        return dataclasses.replace(params, fault=value)
-    assert not isinstance(value, CompoundFault)
-    if name in ("speed_rpm", "preload_y0_mm", "preload_z0_mm"):
-        return dataclasses.replace(
-            params, operation=dataclasses.replace(op, **{name: float(value)}))
-    if name == "rollers":
-        return dataclasses.replace(params, bearing=dataclasses.replace(bearing, rollers=int(value)))
-    if name == "contact_angle_deg":
-        return dataclasses.replace(
-            params, bearing=dataclasses.replace(bearing, contact_angle_deg=float(value)))
-    raise SweepValueError("sweep axis", f" {name!r}: unknown; allowed: {', '.join(AXES)}")
+        return params.with_fault(value)
+    if name not in AXES:
+        raise SweepValueError("sweep axis", f" {name!r}: unknown; allowed: {', '.join(AXES)}")
+    return params.with_values({name: value})
 
 
 @dataclass(frozen=True)
@@ -271,10 +254,11 @@ class SweepSpec:
             value = axis.values[int(k)]
             try:
                 params = _apply(params, axis.name, value)
-            except ValidationError as exc:
+            except (ValidationError, MillvibError) as exc:
                 shown = fault_label(value) if isinstance(value, CompoundFault) else f"{value:g}"
-                raise SweepValueError(axis.name, f" value {shown}: "
-                                      f"{format_validation_error(exc)}") from None
+                text = format_validation_error(exc) if isinstance(exc, ValidationError) else (
+                    str(exc))
+                raise SweepValueError(axis.name, f" value {shown}: {text}") from None
         return params
 
     def points(self) -> list[Parameters]:

@@ -74,7 +74,8 @@ def _build(cls: Any, section: str, values: dict[str, Any]) -> Any:
     try:
         return cls(**values)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, prefix=section)) from None
+        message = format_validation_error(exc, prefix=section)
+        raise ConfigError(message, key=message.split(" ", 1)[0].rstrip(":")) from None
     except TypeError as exc:  # pragma: no cover - pydantic reports unknown keys itself
         raise ConfigError(f"{section}: {exc}") from None
 
@@ -97,7 +98,7 @@ def fault_from_section(values: dict[str, Any], section: str = "fault",
     try:
         base = CompoundFault.preset(severity) if severity is not None else CompoundFault()
     except MillvibError as exc:
-        raise ConfigError(f"{section}.{exc}") from None
+        raise ConfigError(f"{section}.{exc}", key=f"{section}.severity") from None
     area = values.pop("inner_area_mm2", None)
     aspect = values.pop("inner_aspect", None)
     if area is not None:

@@ -172,9 +172,13 @@ def test_digest_follows_the_numerics_revision(monkeypatch: pytest.MonkeyPatch) -
 
 def test_invalid_point_names_the_parameter() -> None:
     # The library names the parameter; the command line maps it to its flag (test_sweep_cli).
-    spec = SweepSpec(base=Parameters(), settings=dataclasses.replace(TINY, duration_s=0.2),
-                     axes=(Axis("rollers", (34, 2)),))
+    # A value outside the field's declared bounds is refused with the axis.
     with pytest.raises(MillvibError, match=r"^rollers value 2: rollers = 2: .*3"):
+        Axis("rollers", (34, 2))
+    # One within the bounds that does not fit the base's bearing, when the point is built.
+    spec = SweepSpec(base=Parameters(), settings=dataclasses.replace(TINY, duration_s=0.2),
+                     axes=(Axis("rollers", (34, 90)),))
+    with pytest.raises(MillvibError, match=r"^rollers value 90: rollers = 90: .*fit"):
         plan_sweep(spec)
 
 

@@ -208,3 +208,13 @@ def test_fault_text_names_the_item_of_a_list() -> None:
         parse_fault_text("2/q/1", "--severities", shown="de1,2/q/1", name_item=True,
                          allowed="the forms")
     assert str(info.value) == "--severities = 'de1,2/q/1': 'q' is not a number; allowed: the forms"
+
+
+def test_config_errors_carry_the_key() -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_config({"bearing": {"contact_angle_deg": 45.0}})
+    assert info.value.key == "bearing.contact_angle_deg"
+    with pytest.raises(ConfigError) as info:
+        parse_config({"fault": {"severity": "de9"}})
+    assert info.value.key == "fault.severity"
+    assert str(info.value).startswith("fault.severity = 'de9': unknown preset")

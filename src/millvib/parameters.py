@@ -714,6 +714,14 @@ def declarations() -> dict[str, Declared]:
     return out
 
 
+@functools.cache
+def _by_name() -> dict[str, tuple[Declared, ...]]:
+    out: dict[str, tuple[Declared, ...]] = {}
+    for d in declarations().values():
+        out[d.name] = (*out.get(d.name, ()), d)
+    return out
+
+
 def declared(key: str) -> Declared:
     """The declaration of ``key``: ``section.field``, ``run.field`` (a config key: the
     operating point, ``formulation`` or a solver setting) or a field name only one section
@@ -727,7 +735,7 @@ def declared(key: str) -> Declared:
             if candidate in table:
                 return table[candidate]
     elif not section:
-        found = [d for d in table.values() if d.name == name]
+        found = _by_name().get(name, ())
         if len(found) == 1:
             return found[0]
     raise MillvibError(f"{key}: unknown parameter; allowed: {', '.join(table)}", key=key)

@@ -19,6 +19,8 @@ class MillvibError(ValueError):
 
     ``key`` names the parameter, config key or flag the message is about (the message starts
     with it), where there is one: ``MillvibError("severity = 'de9': ...", key="severity")``.
+    The command line shows the error with its flag in place of the key
+    (:meth:`named`, :data:`millvib.cli.flags.FLAGS`).
     """
 
     key: str | None = None
@@ -28,29 +30,28 @@ class MillvibError(ValueError):
         if key is not None:
             self.key = key  # in __dict__, so that it survives pickling
 
+    def named(self, names: Mapping[str, str]) -> str:
+        """The message with its leading key replaced by ``names[key]`` (a flag of the command
+        line, say); unchanged where there is no key, ``names`` has no such key or the
+        message does not begin with it."""
+        text = str(self)
+        name = None if self.key is None else names.get(self.key)
+        if name is None or self.key is None or not re.match(
+                rf"{re.escape(self.key)}(?![\w.-])", text):
+            return text
+        return name + text[len(self.key):]
+
 
 class ParameterError(MillvibError):
-    """A bad value of one parameter of the Python API; ``key`` is that parameter's name
-    (``"harmonics"``, ``"fs"``, ``"column"``), which the message names as the caller wrote it.
-    The command line shows the same error with its flag in place of the key
-    (:data:`millvib.cli.flags.FLAGS`)."""
+    """A bad value of one parameter of the Python API; ``key`` (required here) is that
+    parameter's name (``"harmonics"``, ``"fs"``, ``"column"``), which the message names as the
+    caller wrote it."""
 
     def __init__(self, message: str, key: str) -> None:
-        super().__init__(message)
-        self.key = key
+        super().__init__(message, key=key)
 
     def __reduce__(self) -> tuple[Any, ...]:  # picklable (dask workers send errors back)
         return (type(self), (str(self), self.key))
-
-    def named(self, names: Mapping[str, str]) -> str:
-        """The message with its leading key replaced by ``names[key]`` (a flag of the command
-        line, say); unchanged where ``names`` has no such key or the message does not begin
-        with it."""
-        text = str(self)
-        name = names.get(self.key)
-        if name is None or not re.match(rf"{re.escape(self.key)}(?![\w.-])", text):
-            return text
-        return name + text[len(self.key):]
 
 
 class Names(dict[str, str]):

@@ -9,7 +9,7 @@ arguments, and :func:`flag_message` rewrites the key of any other parameter erro
 
 from __future__ import annotations
 
-from millvib.errors import MillvibError, ParameterError
+from millvib.errors import MillvibError
 
 #: Parameter key -> flag, for every command that reads a recording, analyses or fits it.
 FLAGS = {
@@ -27,11 +27,9 @@ FLAGS = {
 
 
 def flag_message(exc: MillvibError) -> str:
-    """The message of ``exc`` as the command line shows it: a parameter error's key that
-    leads its message replaced by its flag."""
-    if isinstance(exc, ParameterError):
-        return exc.named(FLAGS)
-    return str(exc)
+    """The message of ``exc`` as the command line shows it: the key that leads its message
+    (an error's ``key``) replaced by its flag."""
+    return exc.named(FLAGS)
 
 
 __all__ = ["FLAGS", "flag_message"]

@@ -47,6 +47,8 @@ class ParameterError(MillvibError):
     parameter's name (``"harmonics"``, ``"fs"``, ``"column"``), which the message names as the
     caller wrote it."""
 
+    key: str
+
     def __init__(self, message: str, key: str) -> None:
         super().__init__(message, key=key)
 

@@ -12,7 +12,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -150,6 +150,8 @@ class SimulationResult:
     bearing_force: Array  #: F_b at each sample [N]
     elapsed_s: float = float("nan")  #: wall time of the integration [s]
     warnings: tuple[str, ...] = ()  #: why the result may not mean what it seems (see summary)
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = "run"
 
     @property
     def time(self) -> Array:
@@ -273,6 +275,10 @@ class SimulationResult:
         d, a = self.displacement(), self.indicators()
         return {"x2_mean_m": d["mean_m"], "x2_p2p_m": d["p2p_m"], "a2_peak_m_s2": a.peak,
                 "a2_rms_m_s2": a.rms, "a2_crest": a.crest, "a2_kurtosis": a.kurtosis}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``millvib simulate --json`` (:meth:`summary` with its defaults)."""
+        return self.summary()
 
     def to_xarray(self) -> xr.Dataset:
         """The whole run as an xarray Dataset (see :mod:`millvib.io`)."""

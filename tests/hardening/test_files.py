@@ -84,7 +84,7 @@ def test_failed_write_leaves_no_file(run_file: Path, tmp_path: Path,
         Path(str(path)).write_bytes(b"half")  # something written, then the failure
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("millvib.io.write_netcdf", fail)
+    monkeypatch.setattr("millvib.io.netcdf.write_netcdf", fail)
     with pytest.raises(MillvibError, match=r"^cannot write '.*broken\.nc': No space left"):
         write_dataset(ds, target)
     assert list(tmp_path.iterdir()) == []

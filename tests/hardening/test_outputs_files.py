@@ -223,7 +223,7 @@ def test_too_little_free_space_is_refused_before_writing(
         capsys: pytest.CaptureFixture[str]) -> None:
     target = tmp_path / name
     write_dataset(_dataset(1.0), target)
-    monkeypatch.setattr("millvib.io.shutil.disk_usage",
+    monkeypatch.setattr("millvib.io.store.shutil.disk_usage",
                         lambda _p: shutil._ntuple_diskusage(10**9, 10**9 - 4096, 4096))
     with pytest.raises(MillvibError, match=r"MiB needed but .* MiB free"):
         write_dataset(_dataset(2.0), target)
@@ -246,7 +246,7 @@ def test_enospc_while_writing_keeps_the_old_file(name: str, tmp_path: Path,
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     if name.endswith(".nc"):
-        monkeypatch.setattr("millvib.io.write_netcdf", full)
+        monkeypatch.setattr("millvib.io.netcdf.write_netcdf", full)
     else:
         monkeypatch.setattr(xr.Dataset, "to_zarr", full)
     with pytest.raises(MillvibError, match=rf"^cannot write {str(target)!r}: No space left"):

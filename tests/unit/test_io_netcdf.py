@@ -16,7 +16,8 @@ import pytest
 import xarray as xr
 from xarray.conventions import encode_dataset_coordinates
 
-from millvib.io import _plain_variables, result_to_dataset, write_dataset, write_netcdf
+from millvib.io import result_to_dataset, write_dataset, write_netcdf
+from millvib.io.netcdf import _plain_variables
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.simulate import simulate
 from millvib.sweep import Axis, make_spec, run_sweep

@@ -183,9 +183,9 @@ def _runup(signal: Path, rec: Any, speed_column: str | None, tacho_column: str |
         write_dataset(ds, out_file)
     if plot is not None:
         from millvib.io import save_figure
-        from millvib.plotting.runup import plot_runup
+        from millvib.plotting.dataset import figure_of_dataset
 
-        save_figure(plot_runup(ds), plot)
+        save_figure(figure_of_dataset(ds), plot)
     d = result.to_dict()
     if json:
         emit_json(d)

@@ -297,11 +297,13 @@ def plot_file(
         "--plot", help="Figure to write (.png, .pdf, .svg).")] = None,
     out_alias: Annotated[Path | None, typer.Option(
         "--out", hidden=True, help="Same as --plot (the earlier spelling).")] = None,
-    max_frequency: Annotated[float, typer.Option(
-        "--max-frequency", help="Upper end of spectra [Hz] (runs).")] = 1000.0,
+    max_frequency: Annotated[float | None, typer.Option(
+        "--max-frequency", help="Upper end of spectra [Hz] (runs: default 1000; analyses: "
+        "default their own).")] = None,
     json: JsonOption = False,
 ) -> None:
-    """Draw the figure of a saved run or sweep (run, waterfall, indicators or design)."""
+    """Draw the figure of any file millvib writes: a run, a sweep (waterfall, indicators,
+    design), a run-up, an analysis, a run-up analysis, an identification or a calibration."""
     if plot is not None and out_alias is not None:
         raise MillvibError("give the figure once: --plot (or its earlier spelling --out)")
     figure, flag = (plot, "--plot") if out_alias is None else (out_alias, "--out")
@@ -310,12 +312,15 @@ def plot_file(
                            "(see 'millvib plot --help')")
     positive_finite(max_frequency, "--max-frequency", "Hz")
     from millvib.io import read_dataset, save_figure
-    from millvib.plotting.dataset import dataset_kind, figure_of_dataset
+    from millvib.plotting.dataset import RUN_MAX_FREQUENCY_HZ, dataset_kind, figure_of_dataset
 
     check_writable(figure, flag, figure=True, inputs={"the result file": file})
     ds = read_dataset(file)
     try:
-        kind = dataset_kind(ds)
+        try:
+            kind = dataset_kind(ds)
+        except MillvibError as exc:
+            raise MillvibError(f"{str(file)!r}: {exc}") from None
         try:
             fig = figure_of_dataset(ds, max_frequency_hz=max_frequency)
         except KeyError as exc:
@@ -325,7 +330,9 @@ def plot_file(
         ds.close()
     save_figure(fig, figure)
     if json:
+        shown = (max_frequency if max_frequency is not None or kind == "analysis"
+                 else RUN_MAX_FREQUENCY_HZ)
         emit_json({"file": str(file), "kind": kind, "figure": str(figure),
-                   "max_frequency_hz": max_frequency})
+                   "max_frequency_hz": shown})
         return
     out.print(f"wrote {figure}", markup=False)

@@ -21,14 +21,8 @@ MIN_BUDGET, MAX_BUDGET = 2, 10_000
 
 
 def calibration_summary(res: CalibrationResult) -> dict[str, object]:
-    """The calibration part of the JSON summary."""
-    best = res.best
-    return {"profile": res.profile.name, "candidates": len(res.stages),
-            "candidates_by_stage": res.stage_counts(),
-            "wall_s": res.wall_s, "misfit_default": float(res.misfit[0]),
-            "misfit_best": float(res.misfit[best]),
-            "best": {u.key: float(v) for u, v in zip(res.unknowns, res.values[best],
-                                                      strict=True)}}
+    """The calibration part of the JSON summary (:meth:`CalibrationResult.to_dict`)."""
+    return res.to_dict()
 
 
 @app.command()

@@ -249,11 +249,11 @@ def save_plot(fig: Figure, plot: Path | None) -> None:
 def report_written(ds: xr.Dataset, out_file: Path, plot: Path | None, elapsed: float,
            json: bool) -> None:
     if json:
-        from millvib.sweep import summarise
+        from millvib.sweep import SweepResult
 
         emit_json({"path": str(out_file), "format": "zarr" if out_file.suffix.lower()
                    == ".zarr" else "netcdf", "plot": None if plot is None else str(plot),
-                   "wall_s": elapsed, **summarise(ds)})
+                   "wall_s": elapsed, **SweepResult(ds).to_dict()})
         return
     n = int(ds["x2_p2p"].size)
     out.print(f"wrote {out_file}: {n} runs, {ds.attrs['backend']} backend, "

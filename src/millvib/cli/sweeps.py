@@ -87,10 +87,9 @@ def waterfall(
                           limits)
     lines = reference_lines(params)
     if plot is not None:
-        from millvib.plotting.waterfall import plot_waterfall
+        from millvib.sweep import SweepResult
 
-        save_plot(plot_waterfall(ds, lines["slopes_hz_per_rpm"],
-                                  lines["natural_frequencies_hz"]), plot)
+        save_plot(SweepResult(ds).plot(), plot)
     report_written(ds, out_file, plot, elapsed, json)
     if json:
         return
@@ -171,9 +170,9 @@ def indicators(
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     if plot is not None:
-        from millvib.plotting.indicators import plot_indicators
+        from millvib.sweep import SweepResult
 
-        save_plot(plot_indicators(ds), plot)
+        save_plot(SweepResult(ds).plot(), plot)
     report_written(ds, out_file, plot, elapsed, json)
     if json:
         return
@@ -237,9 +236,9 @@ def design(
     ds, elapsed = execute(spec, out_file, plot, scheduler, scheduler_file, workers, chunk_size,
                           limits)
     if plot is not None:
-        from millvib.plotting.design import plot_design
+        from millvib.sweep import SweepResult
 
-        save_plot(plot_design(ds), plot)
+        save_plot(SweepResult(ds).plot(), plot)
     report_written(ds, out_file, plot, elapsed, json)
     if json:
         return

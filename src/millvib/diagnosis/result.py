@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,8 @@ from millvib.diagnosis.verdict import GRADE_RULE, ComponentVerdict, Grade
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
+
+    from millvib.plotting.diagnosis import AnalysisFigure
 
 Array = NDArray[np.float64]
 
@@ -67,6 +69,8 @@ class AnalysisResult:
     speed_source: str = "stated"
     #: Separation of the periodic part before the envelope: "cepstral" or "none".
     separation: str = "cepstral"
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = "analysis"
 
     @property
     def duration_s(self) -> float:
@@ -132,7 +136,7 @@ class AnalysisResult:
         """Spectra, envelope spectrum, kurtogram, every line and the parameters."""
         import xarray as xr
 
-        from millvib.io import SCHEMA_VERSION
+        from millvib.io import KIND_ATTR, SCHEMA_VERSION
         from millvib.version import __version__
 
         f, a = self.spectrum
@@ -172,7 +176,7 @@ class AnalysisResult:
         summary = self.to_dict()
         ds.attrs.update({
             "millvib_schema_version": SCHEMA_VERSION, "millvib_version": __version__,
-            "kind": "analysis", "source": self.source,
+            "kind": "analysis", KIND_ATTR: self.kind, "source": self.source,
             "speed_rpm": self.speed_rpm, "fs_hz": self.fs_hz, "duration_s": self.duration_s,
             "quantity": self.quantity, "band_hz": np.array(self.band_hz),
             "band_source": self.band_source, "detected": ",".join(self.detected),
@@ -189,11 +193,29 @@ class AnalysisResult:
         })
         return ds
 
+    def figure_data(self) -> AnalysisFigure:
+        """What :meth:`plot` draws, as the plotting module takes it."""
+        from millvib.plotting.diagnosis import AnalysisFigure, KurtogramImage
+
+        kurtogram = None
+        kg = self.kurtogram
+        if kg is not None:
+            kf, img = kg.image()
+            kurtogram = KurtogramImage(img, tuple(kg.levels),
+                                       np.linspace(0, kg.fs_hz / 2, kf.size + 1),
+                                       kg.best.level, kg.best.lo_hz, kg.best.width_hz,
+                                       kg.best.kurtosis)
+        return AnalysisFigure(
+            self.source, self.speed_rpm, self.speed_source, self.speed_rpm_estimated,
+            self.fs_hz, self.duration_s, self.quantity, self.units, self.detected,
+            self.signal, self.spectrum, self.envelope, self.band_hz, self.lines,
+            frozenset((g.line, k) for g in self.grades for k in g.excluded), kurtogram)
+
     def plot(self, path: str | None = None, max_frequency_hz: float | None = None) -> Figure:
         """Signal, spectrum, envelope spectrum with the fault lines labelled, kurtogram."""
         from millvib.plotting.diagnosis import plot_analysis
 
-        fig = plot_analysis(self, max_frequency_hz=max_frequency_hz)
+        fig = plot_analysis(self.figure_data(), max_frequency_hz=max_frequency_hz)
         if path is not None:
             from millvib.io import save_figure
 

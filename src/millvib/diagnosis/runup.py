@@ -34,7 +34,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import scipy.integrate
@@ -53,6 +53,7 @@ from millvib.parameters import BearingGeometry
 
 if TYPE_CHECKING:
     import xarray as xr
+    from matplotlib.figure import Figure
 
 Array = NDArray[np.float64]
 
@@ -270,6 +271,8 @@ class RunupAnalysis:
     revolutions: float
     #: (spectrum, line name, harmonic) -> the shaft order it cannot be told from.
     shaft_orders: dict[tuple[str, str, int], int] = dataclasses.field(default_factory=dict)
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = "runup_analysis"
 
     @property
     def units(self) -> str:
@@ -320,6 +323,17 @@ class RunupAnalysis:
             d["shaft_order"] = self.shaft_orders.get((f.spectrum, f.name, f.harmonic))
         return d
 
+    def plot(self, path: str | None = None) -> Figure:
+        """The run-up figures of the file (:func:`millvib.plotting.runup.plot_runup`)."""
+        from millvib.plotting.runup import plot_runup
+
+        fig = plot_runup(self.to_xarray())
+        if path is not None:
+            from millvib.io import save_figure
+
+            save_figure(fig, path)
+        return fig
+
     def to_xarray(self) -> xr.Dataset:
         """Time series, speed, spectrogram over (time, frequency) with the speed as a
         coordinate, order spectra and tracks; variable names as in a simulated run-up file,
@@ -361,8 +375,9 @@ class RunupAnalysis:
             "track_speed_rpm": ("track_time", tr.speed_rpm, {"units": "r/min"}),
         }
         attrs: dict[str, Any] = {
-            "millvib_kind": "runup_analysis", "millvib_version": __version__,
-            "schema_version": SCHEMA_VERSION, "source": self.source, "fs_hz": self.fs_hz,
+            "millvib_kind": self.kind, "millvib_version": __version__,
+            "schema_version": SCHEMA_VERSION, "millvib_schema_version": SCHEMA_VERSION,
+            "source": self.source, "fs_hz": self.fs_hz,
             "quantity": self.quantity, "band_hz": np.asarray(self.band_hz),
             "band_source": self.band_source, "fault.label": "measured run-up",
             "amplitude_label": f"{self.quantity} amplitude [{u}]",

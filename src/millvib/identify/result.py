@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -76,6 +76,9 @@ class IdentifyResult:
                           for k, v in self.estimate.items())
         return f"IdentifyResult({parts}; misfit {self.misfit:.3g}, {self.evaluations} runs)"
 
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = "identification"
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``millvib identify --json``."""
         return {
@@ -113,6 +116,7 @@ class IdentifyResult:
         import xarray as xr
 
         from millvib import __version__
+        from millvib.io import KIND_ATTR, SCHEMA_VERSION
 
         data: dict[str, Any] = {
             k: ("candidate", self.candidates[:, i], {"long_name": k})
@@ -131,7 +135,8 @@ class IdentifyResult:
             "candidate": np.arange(self.candidates.shape[0]),
             "feature": np.array(self.feature_names, dtype=object)})
         ds.attrs.update({
-            "millvib_version": __version__, "kind": "identification",
+            "millvib_schema_version": SCHEMA_VERSION, "millvib_version": __version__,
+            "kind": "identification", KIND_ATTR: self.kind,
             "summary_json": json.dumps(self.to_dict(), default=float),
             "parameters_json": json.dumps(self.base_parameters, default=float),
         })

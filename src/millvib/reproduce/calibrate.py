@@ -23,6 +23,7 @@ from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import scipy.optimize
@@ -30,7 +31,15 @@ import xarray as xr
 from scipy.stats import qmc
 
 from millvib.integrate.plan import NUMERICS_REVISION
-from millvib.io import check_output_path, provenance_attrs, read_dataset, write_dataset
+from millvib.io import (
+    KIND_ATTR,
+    SCHEMA_VERSION,
+    check_output_path,
+    provenance_attrs,
+    read_dataset,
+    save_figure,
+    write_dataset,
+)
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
 from millvib.reproduce.calib_space import (
@@ -42,6 +51,9 @@ from millvib.reproduce.calib_space import (
 )
 from millvib.reproduce.report import Claim
 from millvib.reproduce.verdicts import Context
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Forward-difference step of the polish in unit-cube coordinates.
 JAC_STEP = 0.02
@@ -81,6 +93,40 @@ class CalibrationResult:
     line: tuple[int, ...] = ()
     default_claims: list[Claim] = field(default_factory=list)
     best_claims: list[Claim] = field(default_factory=list)
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = "calibration"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The calibration part of ``millvib reproduce --calibrate --json``."""
+        best = self.best
+        return {"profile": self.profile.name, "candidates": len(self.stages),
+                "candidates_by_stage": self.stage_counts(),
+                "wall_s": self.wall_s, "misfit_default": float(self.misfit[0]),
+                "misfit_best": float(self.misfit[best]),
+                "best": {u.key: float(v) for u, v in zip(self.unknowns, self.values[best],
+                                                          strict=True)}}
+
+    def to_xarray(self) -> xr.Dataset:
+        """Every candidate: the unknowns' values, the claims' amplitudes, f1 and f2, the
+        misfit (the variables of the calibration's store)."""
+        return xr.Dataset(
+            {"value": (("candidate", "unknown"), self.values),
+             "model": (("candidate", "claim"), self.model, {"units": "m"}),
+             "natural_hz": (("candidate", "mode"), self.natural_hz, {"units": "Hz"}),
+             "misfit": (("candidate",), self.misfit)},
+            coords={"unknown": [u.key for u in self.unknowns], "claim": list(self.keys),
+                    "mode": ["f1", "f2"]},
+            attrs={"millvib_schema_version": SCHEMA_VERSION, KIND_ATTR: self.kind,
+                   "profile": self.profile.name, "stages": ",".join(self.stages)})
+
+    def plot(self, path: str | None = None) -> Figure:
+        """The misfit of every candidate and each unknown against it."""
+        from millvib.plotting.calibration import plot_calibration
+
+        fig = plot_calibration(self.to_xarray())
+        if path is not None:
+            save_figure(fig, path)
+        return fig
 
     @property
     def best(self) -> int:

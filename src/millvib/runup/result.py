@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +50,8 @@ class RunupResult:
     states: Array  #: (n_steps + 1, 6), columns ``STATE_LABELS`` [m, m/s]
     bearing_force: Array  #: F_b at each sample [N]
     elapsed_s: float = float("nan")  #: wall time of the integration [s]
+    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
+    kind: ClassVar[str] = KIND
 
     def __repr__(self) -> str:
         return (f"RunupResult({self.params.fault.label}, {self.profile.describe()}, "
@@ -138,6 +140,10 @@ class RunupResult:
 
             save_figure(fig, path)
         return fig
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``millvib runup --json`` (:meth:`summary`)."""
+        return self.summary()
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers (the JSON of ``millvib runup``)."""

@@ -20,6 +20,8 @@ Modules, one job each:
   execute, assemble, write.
 * :mod:`~millvib.sweep.assemble` -- the result Dataset, the reference lines of a waterfall,
   :func:`largest_near` and the JSON-ready :func:`summarise`.
+* :mod:`~millvib.sweep.result` -- :class:`SweepResult`, the Dataset with the protocol of
+  every result (``kind``, ``to_xarray()``, ``to_dict()``, ``plot()``).
 
 Parsing of ``START:STOP:STEP`` text belongs to the command line
 (:mod:`millvib.cli.ranges`). Files are written through :mod:`millvib.files`.
@@ -44,6 +46,7 @@ from millvib.sweep.plan import (
     estimate_work,
     plan_sweep,
 )
+from millvib.sweep.result import SweepResult
 from millvib.sweep.run import run_sweep, run_to_file
 from millvib.sweep.spec import (
     AXES,
@@ -85,6 +88,7 @@ __all__ = [
     "SweepInterrupted",
     "SweepPlan",
     "SweepProgress",
+    "SweepResult",
     "SweepSpec",
     "SweepValueError",
     "WorkEstimate",

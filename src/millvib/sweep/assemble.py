@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from millvib.errors import MillvibError
-from millvib.io import JSON_KEYS, PER_RUN_SCALARS
+from millvib.io import JSON_KEYS, KIND_ATTR, PER_RUN_SCALARS
+from millvib.io.kinds import sweep_file_kind
 from millvib.parameters import CompoundFault, Parameters
 from millvib.simulate import PointResult
 from millvib.sweep.spec import AXES
@@ -113,6 +114,7 @@ def assemble(plan: SweepPlan, results: Sequence[PointResult]) -> xr.Dataset:
         "title": f"millvib {spec.kind} sweep over {', '.join(dims)}: vertical vibration of a "
                  "four-high strip mill with a compound work-roll bearing fault",
         "sweep_kind": spec.kind,
+        KIND_ATTR: sweep_file_kind(spec.kind, ds["amplitude"].dims),
         "sweep_dims": " ".join(dims),
         "sweep_spec_json": spec.to_json(),
         "sweep_digest": spec.digest,

@@ -10,7 +10,8 @@ then checked (:func:`check_samples`: finite, one channel, enough of them; a dead
 refused), scaled (``scale``, then ``units``) and checked again for overflow.
 
 Modules: :mod:`.core` (the checks), :mod:`.units`, :mod:`.text`, :mod:`.wav`, :mod:`.mat`,
-:mod:`.arrays` (``.npy``), :mod:`.datasets` (NetCDF, zarr).
+:mod:`.arrays` (``.npy``), :mod:`.datasets` (NetCDF, zarr), :mod:`.formats` (the one table
+of formats: suffix -> reader).
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from millvib.diagnosis.readers.arrays import NPY_SUFFIXES, read_npy
 from millvib.diagnosis.readers.core import (
     MAX_SAMPLES,
     MIN_SAMPLES,
@@ -32,27 +32,22 @@ from millvib.diagnosis.readers.core import (
     Array,
     Recording,
     check_fs,
-    check_fs_agrees,
     check_live,
     check_max_samples,
     check_samples,
     check_scaled,
     fs_from_time,
 )
-from millvib.diagnosis.readers.datasets import RESULT_SUFFIXES, read_result
-from millvib.diagnosis.readers.mat import MAT_SUFFIXES, read_mat
+from millvib.diagnosis.readers.formats import READERS, Request
 from millvib.diagnosis.readers.text import (
-    TEXT_SUFFIXES,
     check_channel_format,
-    read_text,
     read_text_column,
 )
 from millvib.diagnosis.readers.units import UNITS, check_quantity, resolve_units
-from millvib.diagnosis.readers.wav import WAV_SUFFIXES, read_wav
 from millvib.errors import MillvibError
 
-#: Suffixes of every input format.
-ALL_SUFFIXES = TEXT_SUFFIXES + WAV_SUFFIXES + MAT_SUFFIXES + RESULT_SUFFIXES + NPY_SUFFIXES
+#: Suffixes of every input format (the keys of :data:`.formats.READERS`, in its order).
+ALL_SUFFIXES = tuple(READERS)
 #: How the readers name their arguments: the command line's flags ...
 CLI_NAMES = {"fs": "--fs", "column": "--column", "scale": "--scale", "units": "--units",
              "quantity": "--quantity", "max_samples": "--max-samples"}
@@ -150,27 +145,10 @@ def read_recording(path: str | os.PathLike[str], column: str | None = None,
                            f"{', '.join(ALL_SUFFIXES)}")
     if suffix != ".zarr" and not p.exists():
         raise MillvibError(f"file {str(p)!r} does not exist")
-    if suffix in TEXT_SUFFIXES:
-        rec = read_text(p, column, fs_hz, skip_columns, limit, nm)
-    elif suffix in WAV_SUFFIXES:
-        rec, hdr = read_wav(p, column, limit, nm)
-        check_fs_agrees(fs_hz, rec.fs_hz, nm["fs"], f"the WAV header of {p}")
-        if hdr.integer and s is None and units is None:
-            raise _counts(p, f"{hdr.bits}-bit integer counts", nm)
-    elif suffix in MAT_SUFFIXES:
-        rec, integer = read_mat(p, column, fs_hz, limit, nm)
-        if integer and s is None and units is None:
-            raise _counts(p, f"integer counts in variable {rec.column!r}", nm)
-    elif suffix in RESULT_SUFFIXES:
-        rec = read_result(p, column, fs_hz, skip_columns, limit, nm)
-        if units is not None and rec.parameters is not None:
-            raise MillvibError(f"{nm['units']} = {units!r}: {p} is a millvib result file and "
-                               f"carries its own units ({QUANTITIES.get(rec.quantity or '', '?')}"
-                               f"); leave {nm['units']} out")
-    else:
-        rec, integer = read_npy(p, column, fs_hz, limit, nm)
-        if integer and s is None and units is None:
-            raise _counts(p, "integer counts", nm)
+    request = Request(p, column, fs_hz, skip_columns, limit, nm, units)
+    rec, counts = READERS[suffix].read(request)
+    if counts and s is None and units is None:
+        raise _counts(p, counts, nm)
     raw = check_samples(rec.values, rec.source)
     return _scaled(rec, raw, s, units, quantity, nm)
 

@@ -47,6 +47,31 @@ def test_json(rec_file: Path, tmp_path: Path) -> None:
 
     with xr.open_dataset(out) as ds:
         assert ds.sizes["candidate"] == d["evaluations"]
+    _drawn_and_read(out, tmp_path)
+
+
+def _drawn_and_read(out: Path, tmp_path: Path) -> None:
+    """The file names its kind, 'millvib plot' draws it, and a file as written before the
+    kind attribute (neither millvib_kind nor millvib_schema_version) is read as one."""
+    import shutil
+
+    import h5netcdf
+
+    from millvib.io import read_dataset
+
+    assert read_dataset(out).attrs["millvib_kind"] == "identification"
+    fig = tmp_path / "cands.png"
+    p = subprocess.run([MILLVIB, "plot", str(out), "--plot", str(fig), "--json"],
+                       capture_output=True, text=True, timeout=300, check=False)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["kind"] == "identification"
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    old = tmp_path / "old.nc"
+    shutil.copy(out, old)
+    with h5netcdf.File(old, "r+") as fh:
+        del fh.attrs["millvib_kind"]
+        del fh.attrs["millvib_schema_version"]
+    assert read_dataset(old).attrs["millvib_kind"] == "identification"
 
 
 @pytest.mark.parametrize(("args", "text"), [

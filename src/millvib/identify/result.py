@@ -115,8 +115,8 @@ class IdentifyResult:
         recording and of the best fit."""
         import xarray as xr
 
-        from millvib import __version__
         from millvib.io import KIND_ATTR, SCHEMA_VERSION
+        from millvib.version import __version__
 
         data: dict[str, Any] = {
             k: ("candidate", self.candidates[:, i], {"long_name": k})

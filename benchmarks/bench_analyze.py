@@ -61,9 +61,9 @@ def main() -> None:
     args = ap.parse_args()
 
     import millvib
+    from millvib.analysis.envelope import envelope_spectrum
+    from millvib.analysis.kurtogram import kurtogram
     from millvib.analysis.spectrum import amplitude_spectrum
-    from millvib.diagnosis.envelope import envelope_spectrum
-    from millvib.diagnosis.kurtogram import kurtogram
 
     x = recording(args.seconds)
     print(f"load average at start: {os.getloadavg()[0]:.2f}; {x.size} samples "

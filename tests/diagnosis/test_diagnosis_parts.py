@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from millvib.diagnosis import envelope, kurtogram, lines, severity, verdict
+from millvib.analysis import envelope, kurtogram
+from millvib.diagnosis import lines, severity, verdict
 
 FS = 25600.0
 

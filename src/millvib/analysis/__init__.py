@@ -4,7 +4,9 @@ Modules: ``spectrum`` (amplitude spectra, and a line's amplitude between bins),
 ``indicators`` (peak, RMS, crest factor, kurtosis), ``peaks`` (peak picking and labelling
 with fault lines), ``resonance`` (resonance-risk speeds) and ``orders`` (short-time
 spectrum over speed, resampling to the shaft angle, order spectrum and order tracking of a
-run-up). The names below load on first use, so that importing one module
+run-up), ``kurtogram`` (the fast kurtogram: spectral kurtosis over the 1/3-binary band tree)
+and ``envelope`` (band-pass filter and the squared envelope spectrum). The names below load
+on first use, so that importing one module
 (``millvib.analysis.resonance`` for ``millvib frequencies``) does not import scipy.stats.
 """
 

@@ -5,9 +5,9 @@ Modules:
 - ``readers`` (and ``signals``, which re-exports them): reading recordings (CSV/TSV, WAV,
   MATLAB ``.mat``, NetCDF/zarr, ``.npy``), their units, size limit and the checks on their
   samples, time base and sampling rate.
-- ``kurtogram``: the fast kurtogram (spectral kurtosis over the 1/3-binary band tree) that
-  chooses the demodulation band.
-- ``envelope``: band-pass filter and the squared envelope spectrum.
+- the fast kurtogram that chooses the demodulation band and the squared envelope spectrum
+  are signal analysis on arrays: :mod:`millvib.analysis.kurtogram`,
+  :mod:`millvib.analysis.envelope`.
 - ``lines``: the search for fault-line harmonics and sidebands with their SNR.
 - ``verdict``: the detection rule and its noise-calibrated threshold.
 - ``severity``: RMS velocity in 10-1000 Hz and the ISO 10816-3 zones (a guide).

@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from millvib.analysis import envelope as env
 from millvib.analysis.indicators import indicators
+from millvib.analysis.kurtogram import kurtogram
 from millvib.analysis.peaks import NEAR_NATURAL_RELATIVE
 from millvib.analysis.resonance import resonance_speeds
 from millvib.analysis.spectrum import amplitude_spectrum
 from millvib.bearing.kinematics import characteristic_frequencies
-from millvib.diagnosis import envelope as env
-from millvib.diagnosis.kurtogram import kurtogram
 from millvib.diagnosis.lines import (
     corrected,
     line_frequencies,

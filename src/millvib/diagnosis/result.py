@@ -11,9 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.analysis.indicators import Indicators
+from millvib.analysis.kurtogram import Kurtogram
 from millvib.analysis.spectrum import PEAK_AMPLITUDE_METHOD
 from millvib.bearing.kinematics import CharacteristicFrequencies
-from millvib.diagnosis.kurtogram import Kurtogram
 from millvib.diagnosis.lines import LineResult
 from millvib.diagnosis.severity import Severity
 from millvib.diagnosis.verdict import GRADE_RULE, ComponentVerdict, Grade

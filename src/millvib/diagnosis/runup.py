@@ -41,11 +41,11 @@ import numpy as np
 import scipy.integrate
 from numpy.typing import ArrayLike, NDArray
 
+from millvib.analysis import envelope as env
 from millvib.analysis import orders as od
+from millvib.analysis.kurtogram import kurtogram
 from millvib.analysis.spectrum import PEAK_AMPLITUDE_METHOD, peak_amplitude
 from millvib.bearing.kinematics import characteristic_frequencies
-from millvib.diagnosis import envelope as env
-from millvib.diagnosis.kurtogram import kurtogram
 from millvib.diagnosis.lines import LineResult, search_sidebands, search_window
 from millvib.diagnosis.settings import AnalysisSettings, settings_from
 from millvib.diagnosis.signals import QUANTITIES, check_fs, check_samples

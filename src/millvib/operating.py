@@ -42,21 +42,25 @@ def operating_point(params: Parameters) -> structure.OperatingPoint:
     return _operating_point(params)
 
 
-def natural_frequencies(params: Parameters) -> Array:
+def natural_frequencies(params: Parameters,
+                        op: structure.OperatingPoint | None = None) -> Array:
     """Undamped natural frequencies of the mill with the bearing linearised at the operating
     point [Hz]. Without horizontal preload the paper formulation's bearing has no mean
     stiffness, so these are Table 1's 122.7, 388.2 and 687.8 Hz; a horizontal preload y0 puts
     a static load and a bearing spring on the work roll (y0 = 0.01 mm: 124.5, 392.6, 695.1
-    Hz); the consistent formulation adds a bearing spring in any case."""
-    return operating_point(params).modal.natural_frequencies_hz.copy()
+    Hz); the consistent formulation adds a bearing spring in any case. ``op``: the operating
+    point of ``params`` when the caller has it already."""
+    op = operating_point(params) if op is None else op
+    return op.modal.natural_frequencies_hz.copy()
 
 
-def settling_time(params: Parameters) -> float:
+def settling_time(params: Parameters, op: structure.OperatingPoint | None = None) -> float:
     """Settling time of the operating point [s]: ``DEFAULT_SETTLE_S`` (0.3 s) without a
     static load; with one (eq. (20) applies it as a step at t = 0) the time the slowest mode
     at the operating point takes to decay to ``SETTLE_DECAY`` (13.8 of its decay times
-    1/(zeta*omega)), and at least 0.3 s."""
-    op = operating_point(params)
+    1/(zeta*omega)), and at least 0.3 s. ``op``: the operating point of ``params`` when the
+    caller has it already."""
+    op = operating_point(params) if op is None else op
     if not op.static_load:
         return DEFAULT_SETTLE_S
     tau = op.modal.slowest_decay_s

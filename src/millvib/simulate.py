@@ -6,13 +6,14 @@ through it (or through its batched twin in :mod:`millvib.sweep`).
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time as _time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,13 +22,14 @@ from millvib import limits
 from millvib.analysis import Indicators, Peak, amplitude_spectrum, fault_lines, indicators
 from millvib.analysis import labelled_peaks as _labelled_peaks
 from millvib.bearing import kinematics
-from millvib.errors import IntegrationError, MillvibError, ResolutionWarning
+from millvib.errors import MillvibError, ResolutionWarning, is_real
 from millvib.errors import require_count as _require_count
 from millvib.errors import require_frequency as _require_frequency
 from millvib.errors import require_type as _require
-from millvib.integrate import rk4
+from millvib.integrate.engines import engine, integrate_reference
 from millvib.integrate.plan import RK4_STABILITY, RunPlan, event_times, plan_run, run_warnings
 from millvib.mill import model
+from millvib.mill.structure import OperatingPoint
 from millvib.operating import (
     DEFAULT_SETTLE_S,
     SETTLE_DECAY,
@@ -38,6 +40,9 @@ from millvib.operating import (
 )
 from millvib.parameters import Parameters, SolverSettings
 from millvib.parameters import require_params as _require_params
+from millvib.runup.profile import SpeedProfile
+from millvib.runup.result import KIND as RUNUP_KIND
+from millvib.runup.result import RunupViews
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -56,44 +61,32 @@ SPECTRUM_MAX_HZ = 5000.0
 __all__ = [
     "DEFAULT_SETTLE_S", "RK4_STABILITY", "SETTLE_DECAY", "PointResult", "ResolutionWarning",
     "RunPlan",
-    "SimulationResult", "check_run", "event_times", "natural_frequencies", "operating_point",
-    "plan_run", "plan_runs", "run_many", "run_warnings", "settling_time", "simulate",
-    "slowest_fault_line",
+    "SimulationResult", "SpeedProfile", "check_run", "check_runup", "event_times",
+    "integrate_reference", "natural_frequencies", "operating_point",
+    "plan_run", "plan_runs", "plan_runup", "run_many", "run_up", "run_warnings",
+    "settling_time", "simulate", "slowest_fault_line",
     "summarise_window",
 ]
 
 
-def _force_chunked(t: Array, u: Array, c: model.ModelConstants, chunk: int = 20000) -> Array:
-    out = np.empty_like(t)
-    for i in range(0, t.size, chunk):
-        out[i : i + chunk] = model.bearing_force_at(t[i : i + chunk], u[i : i + chunk], c)
-    return out
-
-
-def integrate_reference(
-    c: model.ModelConstants, plan: RunPlan, progress: Callable[[int], None] | None = None
-) -> tuple[Array, Array]:
-    """Reference path: readable RK4 on the numpy right-hand side. Returns the states
-    (n_steps + 1, 6) and the bearing force at each sample."""
-    if plan.boundaries is None:
-        states = rk4.integrate(
-            lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
-            progress=progress,
-        )
-    else:
-        states = rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6), plan,
-                                  progress=progress)
-    t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
-    force = _force_chunked(t, states[:, 1] - states[:, 2], c)
-    return states, force
+Speed = float | SpeedProfile
 
 
 def simulate(
     params: Parameters | None = None,
     settings: SolverSettings | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    speed: Speed | None = None,
 ) -> SimulationResult:
     """Simulate the mill from rest and return the whole run.
+
+    ``speed`` is the roll speed [r/min]: a number (a constant speed: ``params`` at that
+    speed), a :class:`~millvib.runup.SpeedProfile` (a run-up or coast-down: the fault, mill
+    and bearing of ``params`` along the profile, over the profile's duration with nothing
+    discarded; see :func:`plan_runup`), or None (``params.operation.speed_rpm``). One result
+    type either way; a run along a profile has the run-up views (``speed_rpm``, ``track``,
+    ``order_analysis``, ...), and its summary, Dataset and figures are those of a run-up.
 
     ``progress(done_steps, total_steps)`` is called now and then during integration.
     """
@@ -104,43 +97,132 @@ def simulate(
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got "
                         f"{type(progress).__name__}")
-    plan = check_run(params, settings)
+    if isinstance(speed, SpeedProfile):
+        plan = check_runup(params, speed, settings)
+        return _run(params, settings, plan, (), speed, progress)
+    if speed is not None:
+        if not is_real(speed):
+            raise TypeError(f"speed: expected a roll speed [r/min] (a number) or a "
+                            f"millvib.runup.SpeedProfile, got {type(speed).__name__}")
+        params = params.with_speed(float(speed))
+    op = operating_point(params)
+    plan = check_run(params, settings, op)
     notes = []
     for category, text in run_warnings(params, plan):
         notes.append(text)
         if category is not ResolutionWarning:  # plan_run warned already
             warnings.warn(text, category, stacklevel=2)
-    c = model.prepare(params)
-    start = _time.perf_counter()
-    cb = None if progress is None else (lambda k: progress(k, plan.n_steps))
-    if settings.backend == "reference":
-        states, force = integrate_reference(c, plan, cb)
-    else:
-        from millvib.integrate import kernels
+    return _run(params, settings, plan, tuple(notes), None, progress, op)
 
-        states, force = kernels.integrate_one(c, plan)
+
+def _run(params: Parameters, settings: SolverSettings, plan: RunPlan, notes: tuple[str, ...],
+         profile: SpeedProfile | None, progress: Callable[[int, int], None] | None,
+         op: OperatingPoint | None = None) -> SimulationResult:
+    """Integrate a planned run with the engine of ``settings.backend`` (looked up once) and
+    wrap it: the model constants are derived here once, at the profile's first speed for a
+    run-up, and handed to the engine and the result."""
+    integrator = engine(settings.backend, "settings.backend")
+    schedule = None
+    if profile is None:
+        c = model.prepare(params)
+    else:
+        c = model.prepare(params.with_speed(float(profile.speed_rpm[0])))
+        schedule = profile.schedule(params.bearing)
+    cb = None if progress is None else (lambda k: progress(k, plan.n_steps))
+    start = _time.perf_counter()
+    try:
+        states, force = integrator.integrate_one(c, plan, schedule, cb)
+    except MemoryError:
+        if profile is None:
+            raise
+        raise MillvibError(f"the run-up ({plan.n_steps:.3g} steps of {plan.dt_s:.3g} s) does "
+                           "not fit in memory; give a shorter profile, a lower top speed or a "
+                           "larger settings.dt_s (settings.max_memory_mb is the limit checked "
+                           "before starting)") from None
     elapsed = _time.perf_counter() - start
     if progress is not None:
         progress(plan.n_steps, plan.n_steps)
     return SimulationResult(params=params, settings=settings, plan=plan, states=states,
-                            bearing_force=force, elapsed_s=elapsed, warnings=tuple(notes))
+                            bearing_force=force, elapsed_s=elapsed, warnings=notes,
+                            profile=profile, constants=c, operating=op)
 
 
-def check_run(params: Parameters, settings: SolverSettings) -> RunPlan:
+def run_up(params: Parameters | None, profile: SpeedProfile,
+           settings: SolverSettings | None = None,
+           progress: Callable[[float, float], None] | None = None) -> SimulationResult:
+    """``simulate(params, settings, speed=profile)``, with ``progress(simulated_s, total_s)``
+    in seconds of simulated time."""
+    params = Parameters() if params is None else params
+    settings = SolverSettings() if settings is None else settings
+    _require(params, Parameters, "params", "a millvib.Parameters (or None)")
+    _require(profile, SpeedProfile, "profile", "a millvib.runup.SpeedProfile (e.g. "
+                 "SpeedProfile.ramp(100.0, 2300.0, ramp_s=30.0))")
+    _require(settings, SolverSettings, "settings", "a millvib.SolverSettings (or None)")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable progress(simulated_s, total_s), got "
+                        f"{type(progress).__name__}")
+    plan = check_runup(params, profile, settings)
+    seconds = None if progress is None else (
+        lambda k, n: progress(k * plan.dt_s, plan.duration_s))
+    return _run(params, settings, plan, (), profile, seconds)
+
+
+def check_run(params: Parameters, settings: SolverSettings,
+              op: OperatingPoint | None = None) -> RunPlan:
     """Plan a run and refuse it if it is beyond the work or memory limits of ``settings``
     (``max_steps``, ``max_memory_mb``; see :mod:`millvib.limits`). ``millvib config check``
-    and :func:`simulate` both go through it."""
-    plan = plan_run(params, settings)
+    and :func:`simulate` both go through it. ``op``: the operating point of ``params`` when
+    the caller has it."""
+    plan = plan_run(params, settings, op=op)
     limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
                      settings.max_memory_mb)
     return plan
 
 
+def plan_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettings) -> RunPlan:
+    """The time grid of a run along ``profile``: the resolution rule of :func:`plan_run` at
+    the profile's highest speed (the shortest pit passages), over the whole profile with no
+    settling part: samples t_k = k*dt for k = 0..n_steps, n_steps*dt = the profile's duration
+    (or a user dt_s, with n_steps = round(duration/dt_s)); ``settings.duration_s`` and
+    ``settings.settle_s`` are ignored. A varying speed keeps a fixed step (the largest the
+    rule allows, ``plan_run(..., fixed_step=True)``): the event times of the constant-speed
+    stepping are not in closed form there. A constant-speed profile gets the event-aligned
+    steps of a steady run, so it is a steady run with ``settle_s = 0``. The roll and cage
+    angles are the integrals of the profile's speeds (eqs. 4, 22, 23;
+    :class:`millvib.mill.model.SpeedSchedule`)."""
+    top = params.with_speed(profile.max_rpm)
+    flat = dataclasses.replace(settings, duration_s=profile.duration_s, settle_s=0.0)
+    constant = bool(np.all(np.asarray(profile.speed_rpm) == profile.max_rpm))
+    return plan_run(top, flat, fixed_step=not constant)
+
+
+#: What a refused run-up advises by default (the Python arguments of :func:`run_up`).
+RUNUP_ADVICE = ("give a shorter profile (its duration), a lower top speed or a larger "
+                "settings.dt_s, or raise")
+
+
+def check_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettings,
+                advice: str = RUNUP_ADVICE) -> RunPlan:
+    """Plan a run-up and refuse it, before anything is integrated, beyond the run limits of
+    ``settings`` (``max_steps``, ``max_memory_mb``, as for a steady run; the memory counted
+    with :data:`millvib.limits.RUNUP_BYTES_PER_SAMPLE`, the run-up's analyses included).
+    ``advice`` names what to change (ending in "raise")."""
+    plan = plan_runup(params, profile, settings)
+    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+                     settings.max_memory_mb, advice=advice,
+                     bytes_per_sample=limits.RUNUP_BYTES_PER_SAMPLE, what_run="the run-up")
+    return plan
+
+
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
+class SimulationResult(RunupViews):
     """A whole run: states at t_k = k*dt from rest, bearing force, and derived views.
 
     Spectra and statistics always use the steady window (the settling part is dropped).
+    A run along a speed profile (``profile`` set: a run-up) has no settling part; its
+    summary, Dataset, figure and repr are those of a run-up, and it has the run-up views of
+    :class:`millvib.runup.result.RunupViews` (speed, roll angle, spectrogram, order analysis,
+    tracked lines).
     """
 
     params: Parameters
@@ -150,8 +232,17 @@ class SimulationResult:
     bearing_force: Array  #: F_b at each sample [N]
     elapsed_s: float = float("nan")  #: wall time of the integration [s]
     warnings: tuple[str, ...] = ()  #: why the result may not mean what it seems (see summary)
-    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
-    kind: ClassVar[str] = "run"
+    profile: SpeedProfile | None = None  #: the speed profile of a run-up; None: constant speed
+    #: the model constants the run integrated (derived once per run; None: from ``params``)
+    constants: model.ModelConstants | None = field(default=None, repr=False)
+    #: the operating point of a constant-speed run (derived once per run; None: from params)
+    operating: OperatingPoint | None = field(default=None, repr=False)
+
+    @property
+    def kind(self) -> str:
+        """The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`): ``run``, or
+        ``runup`` along a speed profile."""
+        return "run" if self.profile is None else RUNUP_KIND
 
     @property
     def time(self) -> Array:
@@ -165,7 +256,7 @@ class SimulationResult:
     @cached_property
     def accelerations(self) -> Array:
         """(x1'', x2'', x3'') at each sample from eq. (25), shape (3, n) [m/s^2]."""
-        c = model.prepare(self.params)
+        c = model.prepare(self.params) if self.constants is None else self.constants
         a = model.accelerations(self.states[:, :3].T, self.states[:, 3:].T,
                                 self.bearing_force, c)
         return np.vstack(a)
@@ -196,7 +287,7 @@ class SimulationResult:
     @cached_property
     def natural_frequencies_hz(self) -> Array:
         """Natural frequencies at the run's operating point [Hz]."""
-        return natural_frequencies(self.params)
+        return natural_frequencies(self.params, self.operating)
 
     @cached_property
     def noise_floor_m(self) -> float:
@@ -205,7 +296,7 @@ class SimulationResult:
         x2 - x3 deflection the roller loads at the preload would give if they all acted
         together (g the static compliance between work roll and chock; default: 3e-5 m, so
         the floor is 3e-14 m). Zero without a preload."""
-        op = operating_point(self.params)
+        op = operating_point(self.params) if self.operating is None else self.operating
         return NOISE_FLOOR_RELATIVE * op.compliance_m_per_n * op.load_scale_n
 
     @property
@@ -248,8 +339,11 @@ class SimulationResult:
     def summary(self, peaks: int = 10) -> dict[str, Any]:
         """The run's headline numbers (the JSON of ``millvib simulate``). ``vibration`` is
         false when the steady x2 peak-to-peak is at or below ``noise_floor_m`` (then
-        ``peaks`` is empty); ``warnings`` holds the text of every warning of the run."""
+        ``peaks`` is empty); ``warnings`` holds the text of every warning of the run. A
+        run-up's summary is the JSON of ``millvib runup`` (``peaks`` unused)."""
         peaks = _require_count(peaks, "peaks")
+        if self.profile is not None:
+            return self.runup_summary()
         vibration = self.vibration
         return {
             "speed_rpm": self.params.operation.speed_rpm,
@@ -277,21 +371,34 @@ class SimulationResult:
                 "a2_rms_m_s2": a.rms, "a2_crest": a.crest, "a2_kurtosis": a.kurtosis}
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``millvib simulate --json`` (:meth:`summary` with its defaults)."""
+        """The JSON of ``millvib simulate --json`` (:meth:`summary` with its defaults); of
+        ``millvib runup --json`` along a speed profile."""
         return self.summary()
 
-    def to_xarray(self) -> xr.Dataset:
-        """The whole run as an xarray Dataset (see :mod:`millvib.io`)."""
+    def to_xarray(self, **analysis: float) -> xr.Dataset:
+        """The whole run as an xarray Dataset (see :mod:`millvib.io`); a run-up's is
+        :meth:`runup_dataset` (``analysis``: its ``window_s``, ``max_frequency_hz``,
+        ``max_order``)."""
+        if self.profile is not None:
+            return self.runup_dataset(**analysis)
+        if analysis:
+            raise TypeError(f"to_xarray: {', '.join(analysis)} apply to a run-up only")
         from millvib.io import result_to_dataset
 
         return result_to_dataset(self)
 
     def plot(self, path: str | None = None, max_frequency_hz: float = 1000.0) -> Figure:
-        """Fig. 5 pair: work-roll displacement against time and its labelled spectrum."""
-        from millvib.plotting.run import plot_run
-
+        """Fig. 5 pair: work-roll displacement against time and its labelled spectrum; for a
+        run-up its figures: speed-frequency map, order spectra, tracked lines."""
         _require_frequency(max_frequency_hz, "max_frequency_hz", optional=False)
-        fig = plot_run(self.to_xarray(), self.peaks(8), max_frequency_hz=max_frequency_hz)
+        if self.profile is not None:
+            from millvib.plotting.runup import plot_runup
+
+            fig = plot_runup(self.to_xarray())
+        else:
+            from millvib.plotting.run import plot_run
+
+            fig = plot_run(self.to_xarray(), self.peaks(8), max_frequency_hz=max_frequency_hz)
         if path is not None:
             from millvib.io import save_figure
 
@@ -300,6 +407,10 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         """One line: the run and its headline numbers (not the arrays)."""
+        if self.profile is not None:
+            return (f"<SimulationResult {self.params.fault.label or 'custom'} along "
+                    f"{self.profile.describe()}: {self.plan.n_steps} steps of "
+                    f"{self.plan.dt_s:.3g} s, {self.settings.backend} backend>")
         d = self.displacement()
         return (f"<SimulationResult {self.params.fault.label or 'custom'} at "
                 f"{self.params.operation.speed_rpm:g} r/min: {self.plan.n_steps} steps of "
@@ -413,21 +524,5 @@ def run_many(
             on_result(i, result)
         return result
 
-    if settings.backend == "fast":
-        from millvib.integrate import kernels
-
-        return kernels.map_batch([model.prepare(p) for p in points], plans, reduce,
-                                 threads=threads, cancel=cancel)
-    out: list[PointResult] = []
-    for p, plan in zip(points, plans, strict=True):
-        c = model.prepare(p)
-        try:
-            states, force = integrate_reference(c, plan)
-        except IntegrationError as exc:
-            exc.run_index = len(out)  # as the fast batch names it
-            raise
-        window = slice(plan.n_settle, plan.n_settle + plan.n_window)
-        _, a2, _ = model.accelerations(states[window, :3].T, states[window, 3:].T,
-                                       force[window], c)
-        out.append(reduce(len(out), states[window, 1], a2))
-    return out
+    return engine(settings.backend, "settings.backend").map_batch(
+        [model.prepare(p) for p in points], plans, reduce, threads=threads, cancel=cancel)

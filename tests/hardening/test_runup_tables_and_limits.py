@@ -25,8 +25,8 @@ from millvib.identify.uncertainty import assess
 from millvib.limits import RUNUP_BYTES_PER_SAMPLE
 from millvib.reproduce.calib_space import QUICK_CALIBRATION
 from millvib.reproduce.calibrate import calibrate
-from millvib.runup import SpeedProfile, plan_runup, run_up
-from millvib.runup.engine import check_runup
+from millvib.runup import SpeedProfile
+from millvib.simulate import check_runup, plan_runup, run_up
 from millvib.sweep import connect_dask
 from progress_lines import error_lines
 
@@ -134,12 +134,14 @@ def test_simulate_limits_name_its_flags(capsys: pytest.CaptureFixture[str]) -> N
 
 def test_memory_error_names_the_commands_flags(monkeypatch: pytest.MonkeyPatch,
                                                capsys: pytest.CaptureFixture[str]) -> None:
-    import millvib.runup as runup_pkg
+    import importlib
+
+    simulate_module = importlib.import_module("millvib.simulate")  # the module
 
     def no_memory(*args: object, **kwargs: object) -> None:
         raise MemoryError
 
-    monkeypatch.setattr(runup_pkg, "run_up", no_memory)
+    monkeypatch.setattr(simulate_module, "simulate", no_memory)
     assert main(["runup", "--from-rpm", "100", "--to-rpm", "200", "--ramp-s", "1"]) == 2
     err = error_lines(capsys.readouterr().err)
     assert len(err) == 1 and "--ramp-s" in err[0] and "--duration" not in err[0], err

@@ -319,7 +319,8 @@ def test_the_reference_batch_names_the_run_that_diverged(
     """run_many on the reference backend reports a divergence with the run's place in the
     batch, as the fast batch does, so a sweep can name the point without running it again."""
     simulate_module = importlib.import_module("millvib.simulate")  # the module, not the function
-    real = simulate_module.integrate_reference
+    engines_module = importlib.import_module("millvib.integrate.engines")
+    real = engines_module.integrate_reference
     seen: list[float] = []
 
     def third_diverges(c, plan, progress=None):  # type: ignore[no-untyped-def]
@@ -328,7 +329,7 @@ def test_the_reference_batch_names_the_run_that_diverged(
             raise IntegrationError("integration diverged at t = 0.01 s (state [nan])")
         return real(c, plan, progress)
 
-    monkeypatch.setattr(simulate_module, "integrate_reference", third_diverges)
+    monkeypatch.setattr(engines_module, "integrate_reference", third_diverges)
     points = [Parameters().with_speed(s) for s in SPEEDS]
     with pytest.raises(IntegrationError) as info:
         simulate_module.run_many(points, TINY, 300.0)

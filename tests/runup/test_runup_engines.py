@@ -13,8 +13,8 @@ from millvib.bearing import faults, kinematics
 from millvib.integrate import kernels
 from millvib.mill import model
 from millvib.parameters import CompoundFault, Formulation, Operation, Parameters, SolverSettings
-from millvib.runup import SpeedProfile, plan_runup, run_up
-from millvib.simulate import simulate
+from millvib.runup import SpeedProfile
+from millvib.simulate import plan_runup, run_up, simulate
 
 REL = 1e-9
 
@@ -36,7 +36,7 @@ def test_constant_speed_ramp_equals_simulate_bit_for_bit(backend: str, speed_rpm
                                             backend=backend))
         plan = steady.plan
         profile = SpeedProfile.constant(speed_rpm, plan.duration_s)
-        ramp = run_up(p, profile, SolverSettings(dt_s=dt_s, backend=backend))
+        ramp = simulate(p, SolverSettings(dt_s=dt_s, backend=backend), speed=profile)
         assert (ramp.plan.dt_s, ramp.plan.n_steps) == (plan.dt_s, plan.n_steps)
         assert ramp.plan.integration_steps == plan.integration_steps
         assert np.array_equal(ramp.states, steady.states)
@@ -54,8 +54,8 @@ def test_fast_follows_reference_on_a_ramp(formulation: Formulation) -> None:
     roll = sched.angles(np.array([0.0, 0.02]))[0]
     start = math.radians(200.0)
     assert start + roll[0] < faults.LOAD_ZONE[0] and start + roll[1] > faults.LOAD_ZONE[1]
-    ref = run_up(p, profile, SolverSettings(backend="reference"))
-    fast = run_up(p, profile, SolverSettings(backend="fast"))
+    ref = simulate(p, SolverSettings(backend="reference"), speed=profile)
+    fast = simulate(p, SolverSettings(backend="fast"), speed=profile)
     assert fast.states.shape == ref.states.shape
     scale = np.max(np.abs(ref.states), axis=0)
     assert np.all(scale > 0.0)
@@ -91,7 +91,7 @@ def test_force_along_a_schedule_matches_reference_at_pit_and_zone_edges() -> Non
 def test_chunked_fast_run_equals_one_call() -> None:
     p = params("de3", 400.0)
     profile = SpeedProfile.ramp(400.0, 900.0, 0.03)
-    whole = run_up(p, profile)
+    whole = simulate(p, speed=profile)
     seen: list[float] = []
     chunked = run_up(p, profile, progress=lambda done, total: seen.append(done))
     assert np.array_equal(whole.states, chunked.states)

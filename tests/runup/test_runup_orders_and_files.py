@@ -13,7 +13,8 @@ import pytest
 from millvib.errors import MillvibError
 from millvib.io import read_dataset, write_dataset
 from millvib.parameters import BearingGeometry, CompoundFault, Parameters
-from millvib.runup import SpeedProfile, analysis, run_up
+from millvib.runup import SpeedProfile, analysis
+from millvib.simulate import simulate
 
 BEARING = BearingGeometry()
 
@@ -33,8 +34,8 @@ def peak_near(orders: np.ndarray, amp: np.ndarray, target: float, half: float = 
 def ramp_result():
     # an outer pit alone (2 mm), 150 to 600 r/min in 4 s: BPFO = 19.73 f_axis
     fault = CompoundFault(outer_width_mm=2.0, inner_axial_mm=0.0, label="outer")
-    return run_up(Parameters(fault=fault),
-                  SpeedProfile.ramp(150.0, 600.0, 4.0, hold_before_s=0.3))
+    return simulate(Parameters(fault=fault),
+                    speed=SpeedProfile.ramp(150.0, 600.0, 4.0, hold_before_s=0.3))
 
 
 def test_bpfo_order_is_the_same_in_both_halves(ramp_result) -> None:

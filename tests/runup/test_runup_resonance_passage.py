@@ -24,8 +24,8 @@ from millvib.integrate import kernels
 from millvib.mill import model
 from millvib.mill.structure import modal_analysis
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
-from millvib.runup import SpeedProfile, analysis, run_up
-from millvib.simulate import plan_run
+from millvib.runup import SpeedProfile, analysis
+from millvib.simulate import plan_run, simulate
 
 BASE = Parameters(fault=CompoundFault.preset("de3"))
 MODES = modal_analysis(BASE.mill)
@@ -65,14 +65,14 @@ def ramp_angle(t: np.ndarray, lo: float, hi: float, ramp_s: float) -> np.ndarray
 
 def test_slow_and_fast_passage_of_the_bpfi_f1_resonance() -> None:
     steady = steady_peak()
-    slow = run_up(BASE, SpeedProfile.ramp(315.0, 346.0, 20.0, hold_before_s=HOLD))
+    slow = simulate(BASE, speed=SpeedProfile.ramp(315.0, 346.0, 20.0, hold_before_s=HOLD))
     s_track = slow.track("BPFI", step_revolutions=0.1)
     i = int(np.argmax(s_track.amplitude))
     assert abs(s_track.amplitude[i] / steady - 1.0) < 0.15, (s_track.amplitude[i], steady)
     assert abs(s_track.speed_rpm[i] / CROSSING - 1.0) < 0.01
 
     lo, hi, ramp_s = 250.0, 420.0, 2.0
-    fast = run_up(BASE, SpeedProfile.ramp(lo, hi, ramp_s, hold_before_s=HOLD))
+    fast = simulate(BASE, speed=SpeedProfile.ramp(lo, hi, ramp_s, hold_before_s=HOLD))
     f_track = fast.track("BPFI", step_revolutions=0.1)
     j = int(np.argmax(f_track.amplitude))
     assert f_track.amplitude[j] < 0.8 * s_track.amplitude[i]  # lower

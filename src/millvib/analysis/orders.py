@@ -210,3 +210,32 @@ def track_order(sig: AngleSignal, order: float,
         speed = 60.0 / np.gradient(sig.time_s, sig.revolution)[centre]
     return Track(order=order, time_s=t_c, speed_rpm=speed, amplitude=amp,
                  revolutions=n / spr)
+
+
+@dataclass(frozen=True)
+class OrderAnalysis:
+    """The order analysis of a run-up, simulated or measured: the order spectrum of the whole
+    angle-domain signal and of each half of its revolutions (all on one FFT length, the power
+    of two at or above the signal's length), and chosen lines tracked over the run."""
+
+    order: Array
+    amplitude: Array  #: whole run
+    halves: tuple[Array, Array]  #: first and second half of the revolutions
+    tracks: dict[str, Track]
+    n_fft: int
+
+
+def analyse_orders(sig: AngleSignal, lines: dict[str, float], max_order: float,
+                   split_revolution: float, track_revolutions: float,
+                   speed_of_time: tuple[ArrayLike, ArrayLike] | None = None) -> OrderAnalysis:
+    """Order spectra of ``sig`` up to ``max_order``, whole and split at
+    ``split_revolution``, and each line of ``lines`` (name: order) tracked in windows of
+    ``track_revolutions`` (:func:`track_order`, tagged with ``speed_of_time``)."""
+    n_fft = int(2 ** np.ceil(np.log2(sig.x.size)))
+    order, whole = order_spectrum(sig, max_order=max_order, n_fft=n_fft)
+    _, first = order_spectrum(sig, 0.0, split_revolution, max_order, n_fft)
+    _, second = order_spectrum(sig, split_revolution, None, max_order, n_fft)
+    tracks = {name: track_order(sig, o, speed_of_time, track_revolutions)
+              for name, o in lines.items()}
+    return OrderAnalysis(order=order, amplitude=whole, halves=(first, second), tracks=tracks,
+                         n_fft=n_fft)

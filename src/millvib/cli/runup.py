@@ -81,8 +81,7 @@ def runup(
     json: JsonOption = False,
 ) -> None:
     """Simulate a run-up or coast-down from rest and report where the bearing lines peak."""
-    from millvib.runup import run_up
-    from millvib.runup.engine import check_runup
+    from millvib.simulate import check_runup, simulate
 
     profile = _profile(from_rpm, to_rpm, ramp_s, hold_before, hold_after, speed_table)
     params, settings = load(config)
@@ -100,7 +99,7 @@ def runup(
                 "or raise, in the [run] section of a --config file,")
     with one_line_warnings():
         with progress_display() as display:
-            result = run_up(params, profile, settings, progress=display.task("simulating"))
+            result = simulate(params, settings, display.task("simulating"), speed=profile)
         summary = result.summary()
         if out_file is not None or plot is not None:
             ds = result.to_xarray()

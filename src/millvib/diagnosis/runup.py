@@ -359,11 +359,12 @@ def analyze_runup(
 
     direct = od.resample_to_angle(x, t, angle, max_order)
     envelope = od.resample_to_angle(se, t, angle, max_order, direct.samples_per_rev)
-    n_fft = int(2 ** np.ceil(np.log2(direct.x.size)))
-    ax, amp = od.order_spectrum(direct, max_order=max_order, n_fft=n_fft)
-    _, first = od.order_spectrum(direct, 0.0, 0.5 * n_rev, max_order, n_fft)
-    _, second = od.order_spectrum(direct, 0.5 * n_rev, None, max_order, n_fft)
-    _, env_amp = od.order_spectrum(envelope, max_order=max_order, n_fft=n_fft)
+    timeline = (t, speed)
+    revs = min(TRACK_REVOLUTIONS, n_rev / 2)
+    shared = od.analyse_orders(direct, {n: orders[n] for n in TRACKED}, max_order, 0.5 * n_rev,
+                               revs, timeline)
+    ax, amp, (first, second), tracks = shared.order, shared.amplitude, shared.halves, shared.tracks
+    _, env_amp = od.order_spectrum(envelope, max_order=max_order, n_fft=shared.n_fft)
 
     cell = 1.0 / n_rev  # order resolution of the whole run
     resolution = direct.samples_per_rev / max(direct.x.size - 1, 1)  # natural bin [orders]
@@ -390,9 +391,6 @@ def analyze_runup(
     # the order resolution of the whole run as the bin that decides coincidences.
     verdicts = judge(found, side, list(COMPONENTS), 1.0, {"direct": cell, "envelope": cell})
 
-    timeline = (t, speed)
-    revs = min(TRACK_REVOLUTIONS, n_rev / 2)
-    tracks = {n: od.track_order(direct, orders[n], timeline, revs) for n in TRACKED}
     env_tracks = {n: od.track_order(envelope, orders[n], timeline, revs) for n in TRACKED}
     params = {"bearing": dataclasses.asdict(bearing)}
     return RunupAnalysis(

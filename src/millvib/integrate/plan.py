@@ -26,7 +26,13 @@ from millvib.errors import (
     ShortWindowWarning,
 )
 from millvib.errors import require_type as _require
-from millvib.operating import natural_frequencies, settling_time, slowest_fault_line
+from millvib.mill.structure import OperatingPoint
+from millvib.operating import (
+    natural_frequencies,
+    operating_point,
+    settling_time,
+    slowest_fault_line,
+)
 from millvib.parameters import Parameters, SolverSettings
 from millvib.parameters import require_params as _require_params
 
@@ -173,7 +179,7 @@ class RunPlan:
         return float(np.max(np.diff(self.boundaries)))
 
 
-def event_times(params: Parameters) -> dict[str, float]:
+def event_times(params: Parameters, op: OperatingPoint | None = None) -> dict[str, float]:
     """Durations of the shortest events [s]: a roller's passage over the outer pit, over
     the inner pit, and the highest natural period (with the linearised bearing)."""
     b, f = params.bearing, params.fault
@@ -189,12 +195,12 @@ def event_times(params: Parameters) -> dict[str, float]:
         out["inner pit passage"] = faults.inner_fault_angular_width(
             f.inner_circumferential_mm, b.outer_race_diameter_mm
         ) / (omega_s - omega_c)
-    out["highest natural period"] = 1.0 / float(natural_frequencies(params)[-1])
+    out["highest natural period"] = 1.0 / float(natural_frequencies(params, op)[-1])
     return out
 
 
 def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
-             fixed_step: bool = False) -> RunPlan:
+             fixed_step: bool = False, op: OperatingPoint | None = None) -> RunPlan:
     """Choose the time grid.
 
     Resolution rule: each fault passage spans at least ``steps_per_event`` steps, the highest
@@ -224,12 +230,17 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     for at most period/(2*``steps_per_period``) and (pit passage)/(2*``steps_per_event``). A user
     step coarser than the rule gives a :class:`ResolutionWarning`; one beyond the RK4
     stability limit of the stiffest mode is refused.
+
+    ``op`` is the operating point of ``params`` when the caller has derived it already (the
+    natural frequencies and the settling time are read from it).
     """
     _require_params(params)
     _require(settings, SolverSettings, "settings", "a millvib.SolverSettings")
     if isinstance(refine, bool) or not isinstance(refine, int) or refine < 1:
         raise ValueError(f"refine = {refine!r}: must be an integer >= 1")
-    events = event_times(params)
+    if op is None:
+        op = operating_point(params)
+    events = event_times(params, op)
     period = events["highest natural period"]
     per_period = FIXED_FACTOR * settings.steps_per_period  # output samples a period
     rule_steps = {  # the largest fixed step
@@ -239,7 +250,7 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     }
     rule = min(rule_steps, key=lambda k: rule_steps[k])
     dt_rule = rule_steps[rule]
-    settle = settling_time(params) if settings.settle_s is None else settings.settle_s
+    settle = settling_time(params, op) if settings.settle_s is None else settings.settle_s
     if settings.duration_s is not None:
         window = settings.duration_s - settle
         if window <= 0:

@@ -7,8 +7,10 @@ spectrum and order tracking; this module keeps the run-up package's names.
 
 from millvib.analysis.orders import (
     AngleSignal,
+    OrderAnalysis,
     Spectrogram,
     Track,
+    analyse_orders,
     line_orders,
     order_spectrum,
     resample_to_angle,
@@ -16,5 +18,6 @@ from millvib.analysis.orders import (
     track_order,
 )
 
-__all__ = ["AngleSignal", "Spectrogram", "Track", "line_orders", "order_spectrum",
+__all__ = ["AngleSignal", "OrderAnalysis", "Spectrogram", "Track", "analyse_orders",
+           "line_orders", "order_spectrum",
            "resample_to_angle", "spectrogram", "track_order"]

@@ -1,25 +1,26 @@
-"""The result of a run-up, its analyses and its Dataset."""
+"""The views of a run along a speed profile (a run-up), its order analysis and its Dataset.
+
+A run-up is a :class:`millvib.simulate.SimulationResult` of ``simulate(params, settings,
+speed=profile)``; :class:`RunupViews` gives it the views of this module.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.errors import MillvibError
-from millvib.mill import model
+from millvib.integrate.plan import RunPlan
 from millvib.parameters import Parameters, SolverSettings
 from millvib.runup import analysis
 from millvib.runup.profile import SpeedProfile
-from millvib.simulate import RunPlan, natural_frequencies
 
 if TYPE_CHECKING:
     import xarray as xr
-    from matplotlib.figure import Figure
 
 Array = NDArray[np.float64]
 
@@ -31,6 +32,8 @@ WINDOW_S = 0.5
 MAX_FREQUENCY_HZ = 1000.0
 MAX_ORDER = 60.0
 TRACK_REVOLUTIONS = 6.0
+#: Lines tracked over a run-up (stored and summarised).
+TRACKED = ("BPFO", "BPFI")
 #: How a run-up file stores its smooth series, time and speed (NetCDF; a zarr store ignores
 #: these keys and keeps its default compressor): deflate level 1 after byte shuffling. The
 #: noisy traces (x2, a2, bearing_force) are left uncompressed: deflate saves a quarter of
@@ -38,56 +41,47 @@ TRACK_REVOLUTIONS = 6.0
 SERIES_ENCODING = {"zlib": True, "complevel": 1, "shuffle": True}
 
 
-@dataclass(frozen=True, eq=False)
-class RunupResult:
-    """A whole run-up from rest: states at t_k = k*dt, the bearing force, and analyses of
-    the work-roll displacement x2."""
+class RunupViews:
+    """The views of a run along a speed profile, for :class:`millvib.simulate.SimulationResult`
+    (whose ``profile`` they need): the speed and roll angle at each sample, the bearing
+    lines' orders, the short-time spectrum, the angle-domain signal, the tracked lines, the
+    run-up summary and Dataset. Their order analysis is the one of a measured run-up
+    (:func:`millvib.analysis.orders.analyse_orders`)."""
 
     params: Parameters
     settings: SolverSettings
-    profile: SpeedProfile
     plan: RunPlan
-    states: Array  #: (n_steps + 1, 6), columns ``STATE_LABELS`` [m, m/s]
-    bearing_force: Array  #: F_b at each sample [N]
-    elapsed_s: float = float("nan")  #: wall time of the integration [s]
-    #: The kind of its file (``millvib_kind``; :data:`millvib.io.KINDS`).
-    kind: ClassVar[str] = KIND
-
-    def __repr__(self) -> str:
-        return (f"RunupResult({self.params.fault.label}, {self.profile.describe()}, "
-                f"{self.plan.n_steps} steps of {self.plan.dt_s:.3g} s, "
-                f"{self.settings.backend} backend)")
+    elapsed_s: float
 
     @property
+    def speed_profile(self) -> SpeedProfile:
+        profile: SpeedProfile | None = getattr(self, "profile", None)
+        if profile is None:
+            raise MillvibError("a run at constant speed has no speed profile; simulate with "
+                               "speed=SpeedProfile(...) for the run-up views")
+        return profile
+
+    # Given by the result class:
+    @property
     def time(self) -> Array:
-        """Sample times [s]."""
-        return np.arange(self.states.shape[0], dtype=np.float64) * self.plan.dt_s
+        raise NotImplementedError
+
+    def signal(self, name: str) -> Array:
+        raise NotImplementedError
+
+    @property
+    def natural_frequencies_hz(self) -> Array:
+        raise NotImplementedError
 
     @cached_property
     def speed_rpm(self) -> Array:
         """Roll speed at each sample [r/min]."""
-        return self.profile.speed_at(self.time)
+        return self.speed_profile.speed_at(self.time)
 
     @cached_property
     def roll_angle(self) -> Array:
         """Roll angle at each sample, the integral of omega_s [rad]."""
-        return self.profile.schedule(self.params.bearing).angles(self.time)[0]
-
-    def signal(self, name: str) -> Array:
-        """x1..x3, v1..v3, a2 (eq. 25) or bearing_force at every sample."""
-        if name in model.STATE_LABELS:
-            return self.states[:, model.STATE_LABELS.index(name)]
-        if name == "a2":
-            c = model.prepare(self.params)
-            return model.accelerations(self.states[:, :3].T, self.states[:, 3:].T,
-                                       self.bearing_force, c)[1]
-        if name == "bearing_force":
-            return self.bearing_force
-        raise MillvibError(f"signal = {name!r}: allowed x1..x3, v1..v3, a2, bearing_force")
-
-    @cached_property
-    def natural_frequencies_hz(self) -> Array:
-        return natural_frequencies(self.params)
+        return self.speed_profile.schedule(self.params.bearing).angles(self.time)[0]
 
     @property
     def orders(self) -> dict[str, float]:
@@ -118,48 +112,47 @@ class RunupResult:
         """Amplitude of a bearing line (f_axis, FTF, BPFO, BPFI, 2BSF) over the run-up."""
         if line not in self.orders:
             raise MillvibError(f"line = {line!r}: allowed {', '.join(self.orders)}")
+        profile = self.speed_profile
         return analysis.track_order(self.angle_signal(name), self.orders[line],
-                                    (self.profile.time_s, self.profile.speed_rpm),
+                                    (profile.time_s, profile.speed_rpm),
                                     revolutions=revolutions,
                                     step_revolutions=step_revolutions)
 
-    def to_xarray(self, window_s: float = WINDOW_S, max_frequency_hz: float = MAX_FREQUENCY_HZ,
-                  max_order: float = MAX_ORDER) -> xr.Dataset:
-        """The run-up as a Dataset: x2, a2, bearing_force and speed_rpm over ``time``; the x2
-        spectrogram over (stft_time, frequency) with its speed as a coordinate; the x2 order
-        spectrum of the whole run and of each half; BPFO and BPFI tracked over speed."""
-        return runup_dataset(self, window_s, max_frequency_hz, max_order)
+    def order_analysis(self, name: str = "x2", max_order: float = MAX_ORDER
+                       ) -> analysis.OrderAnalysis:
+        """The order spectra of a signal (whole run and each half of its revolutions) and
+        BPFO and BPFI tracked over the run: the analysis of a measured run-up
+        (:func:`millvib.diagnosis.runup.analyze_runup`)."""
+        sig = self.angle_signal(name, max_order)
+        profile = self.speed_profile
+        return analysis.analyse_orders(
+            sig, {line: self.orders[line] for line in TRACKED}, max_order,
+            0.5 * float(sig.revolution[-1]), self.track_revolutions,
+            (profile.time_s, profile.speed_rpm))
 
-    def plot(self, path: str | None = None) -> Figure:
-        """The run-up figures: speed-frequency map, order spectra, tracked lines."""
-        from millvib.plotting.runup import plot_runup
-
-        fig = plot_runup(self.to_xarray())
-        if path is not None:
-            from millvib.io import save_figure
-
-            save_figure(fig, path)
-        return fig
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``millvib runup --json`` (:meth:`summary`)."""
-        return self.summary()
-
-    def summary(self) -> dict[str, Any]:
+    def runup_summary(self) -> dict[str, Any]:
         """Headline numbers (the JSON of ``millvib runup``)."""
         out: dict[str, Any] = {
-            "severity": self.params.fault.label, "profile": self.profile.describe(),
+            "severity": self.params.fault.label, "profile": self.speed_profile.describe(),
             "dt_s": self.plan.dt_s, "n_steps": self.plan.n_steps,
             "duration_s": self.plan.duration_s, "backend": self.settings.backend,
             "elapsed_s": self.elapsed_s,
         }
-        for line in ("BPFO", "BPFI"):
+        for line in TRACKED:
             tr = self.track(line, revolutions=self.track_revolutions)
             i = int(np.argmax(tr.amplitude))
             out[f"{line.lower()}_peak"] = {"amplitude_m": float(tr.amplitude[i]),
                                            "speed_rpm": float(tr.speed_rpm[i]),
                                            "time_s": float(tr.time_s[i])}
         return out
+
+    def runup_dataset(self, window_s: float = WINDOW_S,
+                      max_frequency_hz: float = MAX_FREQUENCY_HZ,
+                      max_order: float = MAX_ORDER) -> xr.Dataset:
+        """The run-up as a Dataset: x2, a2, bearing_force and speed_rpm over ``time``; the x2
+        spectrogram over (stft_time, frequency) with its speed as a coordinate; the x2 order
+        spectrum of the whole run and of each half; BPFO and BPFI tracked over speed."""
+        return runup_dataset(self, window_s, max_frequency_hz, max_order)
 
 
 _SERIES = {
@@ -169,7 +162,7 @@ _SERIES = {
 }
 
 
-def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
+def runup_dataset(r: RunupViews, window_s: float, max_frequency_hz: float,
                   max_order: float) -> xr.Dataset:
     import xarray as xr
 
@@ -191,22 +184,14 @@ def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
     data["spectrogram"] = (("stft_time", "frequency"), sg.amplitude, {
         "units": "m", "long_name": "work roll displacement short-time amplitude spectrum "
         f"(Hann, {sg.window_s:.4g} s frames, single-sided peak)"})
-    sig = r.angle_signal("x2", max_order)
-    n_rev = float(sig.revolution[-1])
-    n_fft = int(2 ** np.ceil(np.log2(sig.x.size)))
-    orders, whole = analysis.order_spectrum(sig, max_order=max_order, n_fft=n_fft)
-    _, first = analysis.order_spectrum(sig, 0.0, 0.5 * n_rev, max_order, n_fft)
-    _, second = analysis.order_spectrum(sig, 0.5 * n_rev, None, max_order, n_fft)
+    od = r.order_analysis("x2", max_order)
+    orders, whole, (first, second), tracks = od.order, od.amplitude, od.halves, od.tracks
     for key, spec, what in (("order_amplitude", whole, "whole run"),
                             ("order_amplitude_first_half", first, "first half of the revolutions"),
                             ("order_amplitude_second_half", second,
                              "second half of the revolutions")):
         data[key] = ("order", spec, {"units": "m", "long_name": "work roll displacement order "
                                      f"spectrum, {what} (Hann, single-sided peak)"})
-    revs = r.track_revolutions
-    tracks = {line: analysis.track_order(sig, r.orders[line],
-                                         (r.profile.time_s, r.profile.speed_rpm), revs)
-              for line in ("BPFO", "BPFI")}
     for line, tr in tracks.items():
         data[f"track_{line.lower()}"] = ("track_time", tr.amplitude, {
             "units": "m", "long_name": f"work roll displacement at the {line} order "
@@ -228,9 +213,10 @@ def runup_dataset(r: RunupResult, window_s: float, max_frequency_hz: float,
     ds["time"].encoding.update({"dtype": "int64", "scale_factor": r.plan.dt_s,
                                 "_FillValue": None, **SERIES_ENCODING})
     attrs = provenance_attrs(r.params, r.settings)
+    profile = r.speed_profile
     attrs.update({
-        "millvib_kind": KIND, "profile_time_s": r.profile.time_s,
-        "profile_speed_rpm": r.profile.speed_rpm, "dt_s": r.plan.dt_s,
+        "millvib_kind": KIND, "profile_time_s": profile.time_s,
+        "profile_speed_rpm": profile.speed_rpm, "dt_s": r.plan.dt_s,
         "n_steps": r.plan.n_steps, "duration_s": r.plan.duration_s,
         "dt_rule_s": r.plan.dt_rule_s, "dt_rule": r.plan.rule, "elapsed_s": r.elapsed_s,
         "natural_frequencies_hz": np.asarray(r.natural_frequencies_hz),

@@ -22,7 +22,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from millvib.integrate import kernels
     from millvib.parameters import CompoundFault, Parameters, SolverSettings
-    from millvib.runup import SpeedProfile, run_up
+    from millvib.runup import SpeedProfile
     from millvib.simulate import simulate
 
     ramp_s = 3.0 if args.quick else 30.0
@@ -32,12 +32,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"millvib run-up benchmark{' (--quick)' if args.quick else ''}: de3, 100 -> 2300 "
           f"r/min in {ramp_s:g} s; {kernels.default_threads()} cores usable, load average "
           f"{load:.2f} at start")
-    run_up(params, SpeedProfile.ramp(100.0, 2300.0, 0.01))  # compile or load the kernels
+    simulate(params, speed=SpeedProfile.ramp(100.0, 2300.0, 0.01))  # compile or load the kernels
 
     t_int = float("inf")
     for _ in range(2):  # the better of two: the machine is shared
         start = time.perf_counter()
-        result = run_up(params, profile)
+        result = simulate(params, speed=profile)
         t_int = min(t_int, time.perf_counter() - start)
     start = time.perf_counter()
     ds = result.to_xarray()

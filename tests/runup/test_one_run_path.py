@@ -19,9 +19,11 @@ from millvib.simulate import SimulationResult, plan_runup, run_up, simulate
 P = Parameters(fault=CompoundFault.preset("de3"))
 
 
-@pytest.mark.parametrize("backend", ["fast", "reference"])
-def test_a_speed_number_is_the_speed_in_params(backend: str) -> None:
-    settings = SolverSettings(duration_s=0.31, settle_s=0.3, backend=backend)
+@pytest.mark.parametrize(("backend", "duration_s", "settle_s"),
+                         [("fast", 0.31, 0.3), ("reference", 0.004, 0.0)])
+def test_a_speed_number_is_the_speed_in_params(backend: str, duration_s: float,
+                                               settle_s: float) -> None:
+    settings = SolverSettings(duration_s=duration_s, settle_s=settle_s, backend=backend)
     given = simulate(P, settings, speed=1700.0)
     inside = simulate(P.with_speed(1700.0), settings)
     default = simulate(P, settings)

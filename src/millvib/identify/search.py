@@ -103,7 +103,7 @@ class Problem:
 def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None = None
                     ) -> list[Array]:
     """Feature vectors of the candidates (NaN for invalid values); one simulation each."""
-    from millvib.integrate import kernels
+    from millvib.integrate.engines import engine
     from millvib.mill import model
     from millvib.simulate import plan_run
 
@@ -118,19 +118,9 @@ def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None =
         # size (see millvib.identify.core._fit_step); such a pit's response is small
         warnings.simplefilter("ignore", ResolutionWarning)
         plans = [plan_run(p, problem.settings) for p in pts]
-    if problem.settings.backend == "fast":
-        res = kernels.map_batch(
-            [model.prepare(p) for p in pts], plans,
-            lambda i, x2, a2: problem.reduce(x2, a2, plans[i].dt_s, noise), threads=threads)
-    else:
-        from millvib.simulate import simulate
-
-        res = []
-        for p, plan in zip(pts, plans, strict=True):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ResolutionWarning)
-                run = simulate(p, problem.settings)
-            res.append(problem.reduce(run.steady("x2"), run.steady("a2"), plan.dt_s, noise))
+    res = engine(problem.settings.backend, "settings.backend").map_batch(
+        [model.prepare(p) for p in pts], plans,
+        lambda i, x2, a2: problem.reduce(x2, a2, plans[i].dt_s, noise), threads=threads)
     for i, f in zip(valid, res, strict=True):
         out[i] = f
     return out

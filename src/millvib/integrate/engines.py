@@ -70,6 +70,10 @@ class Engine(Protocol):
     """What every engine of :data:`ENGINES` offers (see the module docstring)."""
 
     name: str
+    #: whether ``map_batch`` runs its plans as one batch on a thread pool keeping only each
+    #: steady window (plans of different settings may share a batch); otherwise it runs one
+    #: whole run after the other
+    batched: bool
 
     def integrate_one(self, c: model.ModelConstants, plan: RunPlan,
                       schedule: model.SpeedSchedule | None = None,
@@ -86,6 +90,7 @@ class ReferenceEngine:
     """The readable numpy RK4, one run after the other (``threads`` and ``cancel`` unused)."""
 
     name = "reference"
+    batched = False
 
     def integrate_one(self, c: model.ModelConstants, plan: RunPlan,
                       schedule: model.SpeedSchedule | None = None,
@@ -113,6 +118,7 @@ class FastEngine:
     """The compiled kernels of :mod:`millvib.integrate.kernels`; batches on a thread pool."""
 
     name = "fast"
+    batched = True
 
     def integrate_one(self, c: model.ModelConstants, plan: RunPlan,
                       schedule: model.SpeedSchedule | None = None,

@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from millvib.errors import IntegrationError, ResolutionWarning
+from millvib.integrate.engines import engine
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce.calib_space import CalibrationProfile, fault
 from millvib.reproduce.claims import RULES, measured_amplitude
@@ -133,7 +134,7 @@ def run_specs(specs: Sequence[SweepSpec], threads: int | None = None) -> list[xr
         warnings.simplefilter("ignore", ResolutionWarning)
         plans = [plan_sweep(s) for s in specs]
     flat = [(k, i) for k, p in enumerate(plans) for i in range(p.spec.size)]
-    if all(s.settings.backend == "fast" for s in specs):
+    if all(engine(s.settings.backend, "settings.backend").batched for s in specs):
         out = run_many([plans[k].points[i] for k, i in flat], specs[0].settings,
                        [plans[k].request_max_hz for k, _ in flat], threads,
                        plans=[plans[k].plans[i] for k, i in flat])

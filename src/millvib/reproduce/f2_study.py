@@ -39,6 +39,7 @@ import xarray as xr
 
 from millvib.analysis import amplitude_spectrum, indicators
 from millvib.errors import IntegrationError, MillvibError, ResolutionWarning
+from millvib.integrate.engines import engine
 from millvib.mill import model
 from millvib.parameters import Parameters, SolverSettings
 from millvib.reproduce import calib_runs as cr
@@ -49,7 +50,7 @@ from millvib.reproduce.pipeline import Reproducer
 from millvib.reproduce.report import Claim
 from millvib.reproduce.results import Reproduction
 from millvib.reproduce.verdicts import AGREE, Context, PreloadRows
-from millvib.simulate import PointResult, integrate_reference, natural_frequencies
+from millvib.simulate import PointResult, natural_frequencies
 from millvib.sweep import SweepSpec, assemble, plan_sweep
 from millvib.sweep.run import conform
 
@@ -230,15 +231,11 @@ def signal_sweeps(specs: Mapping[str, SweepSpec], signals: Sequence[str] = SIGNA
             # as the calibration's runs: a pit below the resolved size at a high speed
             warnings.simplefilter("ignore", ResolutionWarning)
             plan = plan_sweep(spec)
+        integrator = engine(spec.settings.backend, "settings.backend")
         done: dict[str, list[PointResult]] = {s: [] for s in signals}
         for i, (p, rp) in enumerate(zip(plan.points, plan.plans, strict=True)):
             c = model.prepare(p)
-            if spec.settings.backend == "fast":
-                from millvib.integrate import kernels
-
-                states, force = kernels.integrate_one(c, rp)
-            else:
-                states, force = integrate_reference(c, rp)
+            states, force = integrator.integrate_one(c, rp)
             w = slice(rp.n_settle, rp.n_settle + rp.n_window)
             x = states[w, :3]
             _, a2, _ = model.accelerations(x.T, states[w, 3:].T, force[w], c)

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from millvib.errors import IntegrationError, MillvibError
+from millvib.integrate.engines import engine
 from millvib.parameters import Parameters, SolverSettings
 from millvib.simulate import PointResult, ResolutionWarning, RunPlan, run_many
 
@@ -338,4 +339,4 @@ def default_chunk_size(backend: str) -> int:
     """Points per chunk: 1 for the reference backend (the pool or the cluster spreads the
     points), 8 for the fast backend on dask (it parallelises inside a batch). A local fast
     sweep does not chunk (see :func:`stream_local`)."""
-    return 1 if backend == "reference" else 8
+    return 8 if engine(backend).batched else 1

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.errors import MillvibError
+from millvib.integrate.engines import engine
 from millvib.parameters import Parameters
 from millvib.simulate import ResolutionWarning, RunPlan, plan_runs
 from millvib.sweep.spec import SweepSpec, SweepValueError
@@ -104,10 +105,10 @@ def estimate_work(spec: SweepSpec, plans: tuple[RunPlan, ...], n_bins: int,
     """Points, total steps and memory [bytes] of running ``plans`` with ``concurrent`` runs
     at once (default: the cores)."""
     at_once = max(1, concurrent or os.cpu_count() or 1)
-    if spec.settings.backend == "reference":
-        per_run = [(p.n_steps + 1) * REFERENCE_BYTES_PER_STEP for p in plans]
-    else:
+    if engine(spec.settings.backend, "settings.backend").batched:  # the windows only
         per_run = [p.n_window * FAST_BYTES_PER_SAMPLE for p in plans]
+    else:  # whole runs
+        per_run = [(p.n_steps + 1) * REFERENCE_BYTES_PER_STEP for p in plans]
     running = sum(sorted(per_run, reverse=True)[:at_once])
     result = spec.size * (n_bins * 8 + SCALAR_BYTES_PER_POINT)
     return WorkEstimate(points=spec.size, total_steps=sum(p.n_steps for p in plans),

@@ -20,6 +20,7 @@ import numpy as np
 
 from millvib.errors import MillvibError
 from millvib.files import WriteError
+from millvib.integrate.engines import engine
 from millvib.simulate import PointResult
 from millvib.sweep.assemble import assemble
 from millvib.sweep.executors import (
@@ -97,7 +98,7 @@ def run_sweep(
         done = resumed
         if progress is not None:
             progress(SweepProgress(done, n, done_steps, total_steps, resumed))
-        if client is None and spec.settings.backend == "fast":
+        if client is None and engine(spec.settings.backend, "settings.backend").batched:
             # one batch over all cores, run by run (the batch orders the runs itself)
             runner = stream_local(todo, plan.points, plan.plans, spec.settings,
                                   plan.request_max_hz)

@@ -42,8 +42,11 @@ def _force_chunked(t: Array, u: Array, c: model.ModelConstants,
                    schedule: model.SpeedSchedule | None, chunk: int = FORCE_CHUNK) -> Array:
     out = np.empty_like(t)
     for i in range(0, t.size, chunk):
-        out[i : i + chunk] = model.bearing_force_at(t[i : i + chunk], u[i : i + chunk], c,
-                                                    schedule)
+        if schedule is None:
+            out[i : i + chunk] = model.bearing_force_at(t[i : i + chunk], u[i : i + chunk], c)
+        else:
+            out[i : i + chunk] = model.bearing_force_at(t[i : i + chunk], u[i : i + chunk], c,
+                                                        schedule)
     return out
 
 
@@ -54,8 +57,13 @@ def integrate_reference(
     """Reference path: readable RK4 on :func:`millvib.mill.model.rhs`, at constant speed or
     along ``schedule``. Returns the states (n_steps + 1, 6) and the bearing force at each
     sample."""
-    def f(t: float, y: Array) -> Array:
+    def steady(t: float, y: Array) -> Array:
+        return model.rhs(t, y, c)
+
+    def along(t: float, y: Array) -> Array:
         return model.rhs(t, y, c, schedule)
+
+    f = steady if schedule is None else along
 
     if plan.boundaries is None:
         states = rk4.integrate(f, np.zeros(6), plan.dt_s, plan.n_steps, progress=progress)

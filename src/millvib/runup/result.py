@@ -16,11 +16,12 @@ from millvib.bearing.kinematics import characteristic_frequencies
 from millvib.errors import MillvibError
 from millvib.integrate.plan import RunPlan
 from millvib.parameters import Parameters, SolverSettings
-from millvib.runup import analysis
 from millvib.runup.profile import SpeedProfile
 
 if TYPE_CHECKING:
     import xarray as xr
+
+    from millvib.runup import analysis
 
 Array = NDArray[np.float64]
 
@@ -86,17 +87,23 @@ class RunupViews:
     @property
     def orders(self) -> dict[str, float]:
         """Orders of the bearing lines (constant over the run-up)."""
+        from millvib.runup import analysis  # scipy.signal: on first use
+
         return analysis.line_orders(self.params.bearing)
 
     def spectrogram(self, name: str = "x2", window_s: float = WINDOW_S,
                     max_frequency_hz: float = MAX_FREQUENCY_HZ) -> analysis.Spectrogram:
         """Short-time spectrum of a signal as a speed-frequency map."""
+        from millvib.runup import analysis  # scipy.signal: on first use
+
         return analysis.spectrogram(self.signal(name), self.plan.dt_s, self.speed_rpm,
                                     window_s=window_s, max_frequency_hz=max_frequency_hz)
 
     def angle_signal(self, name: str = "x2", max_order: float = MAX_ORDER
                      ) -> analysis.AngleSignal:
         """A signal resampled at equal steps of roll angle."""
+        from millvib.runup import analysis  # scipy.signal: on first use
+
         return analysis.resample_to_angle(self.signal(name), self.time, self.roll_angle,
                                           max_order)
 
@@ -113,6 +120,8 @@ class RunupViews:
         if line not in self.orders:
             raise MillvibError(f"line = {line!r}: allowed {', '.join(self.orders)}")
         profile = self.speed_profile
+        from millvib.runup import analysis  # scipy.signal: on first use
+
         return analysis.track_order(self.angle_signal(name), self.orders[line],
                                     (profile.time_s, profile.speed_rpm),
                                     revolutions=revolutions,
@@ -125,6 +134,8 @@ class RunupViews:
         (:func:`millvib.diagnosis.runup.analyze_runup`)."""
         sig = self.angle_signal(name, max_order)
         profile = self.speed_profile
+        from millvib.runup import analysis  # scipy.signal: on first use
+
         return analysis.analyse_orders(
             sig, {line: self.orders[line] for line in TRACKED}, max_order,
             0.5 * float(sig.revolution[-1]), self.track_revolutions,

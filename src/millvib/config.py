@@ -77,12 +77,15 @@ KEY_DOCS: dict[str, dict[str, str]] = {
                     "operating-point rule (0.3 s without a static load)",
         "steps_per_event": "resolution rule: at least N steps per fault passage (a fixed "
                            "step: 2N)",
-        "steps_per_period": "resolution rule: at least N steps and 2N output samples per "
-                            "highest natural period (a fixed step: 2N steps)",
+        "steps_per_period": "resolution rule: at least N steps per highest natural period "
+                            "(a fixed step: 2N steps)",
         "min_window_s": "shortest steady window when duration_s is not given [s]",
         "min_window_revolutions": "... and at least this many roll revolutions",
         "max_steps": "refuse a run of more RK4 steps than this (work limit)",
         "max_memory_mb": "refuse a run whose stored time series needs more [MiB]",
+        "sample_rate_hz": "simulated accelerometer: output samples a second [Hz]",
+        "bandwidth_hz": "simulated accelerometer: band in which the output is faithful "
+                        "(anti-alias filtered) [Hz], < sample_rate_hz/2",
     },
 }
 

@@ -44,6 +44,10 @@ Speed = Annotated[float, Field(ge=1e-3, le=1e5, allow_inf_nan=False)]  # [r/min]
 Step = Annotated[float, Field(ge=1e-12, le=1.0, allow_inf_nan=False)]  # [s]
 Duration = Annotated[float, Field(ge=1e-4, le=1e7, allow_inf_nan=False)]  # [s]
 Settle = Annotated[float, Field(ge=0.0, le=1e7, allow_inf_nan=False)]  # [s]
+SampleRate = Annotated[float, Field(ge=1000.0, le=1e7, allow_inf_nan=False)]  # [Hz]
+Bandwidth = Annotated[float, Field(ge=10.0, le=5e6, allow_inf_nan=False)]  # [Hz]
+#: The anti-alias filter needs a transition band: bandwidth_hz <= (1 - BAND_MARGIN)*fs/2.
+BAND_MARGIN = 0.05
 
 #: Contact angle of the paper's bearing, 13 deg 8' 21" (Table 2) [deg].
 PAPER_CONTACT_ANGLE_DEG = 13.0 + 8.0 / 60.0 + 21.0 / 3600.0
@@ -386,9 +390,20 @@ class SolverSettings:
     max_steps: Annotated[int, Field(ge=1, le=MAX_STEPS_CEILING)] = DEFAULT_MAX_STEPS
     max_memory_mb: Annotated[float, Field(gt=0, le=MAX_MEMORY_MB_CEILING,
                                           allow_inf_nan=False)] = DEFAULT_MAX_MEMORY_MB
+    #: the simulated accelerometer (:mod:`millvib.integrate.accelerometer`): output samples
+    #: a second [Hz] and the band [Hz] in which the output is faithful (< sample_rate_hz/2)
+    sample_rate_hz: SampleRate = 51200.0
+    bandwidth_hz: Bandwidth = 20000.0
 
     @model_validator(mode="after")
     def _check_times(self) -> SolverSettings:
+        if self.bandwidth_hz >= 0.5 * self.sample_rate_hz * (1 - BAND_MARGIN):
+            raise ValueError(
+                f"bandwidth_hz = {self.bandwidth_hz:g}: must be below sample_rate_hz/2 "
+                f"= {0.5 * self.sample_rate_hz:g} by at least {100 * BAND_MARGIN:g} % "
+                f"(allowed: 10 .. {0.5 * self.sample_rate_hz * (1 - BAND_MARGIN):g}; "
+                f"usual: sample_rate_hz/2.56 = {self.sample_rate_hz / 2.56:g})"
+            )
         if (
             self.duration_s is not None
             and self.settle_s is not None

@@ -74,7 +74,15 @@ def integrate_reference(
     c: model.ModelConstants, plan: RunPlan, progress: Callable[[int], None] | None = None
 ) -> tuple[Array, Array]:
     """Reference path: readable RK4 on the numpy right-hand side. Returns the states
-    (n_steps + 1, 6) and the bearing force at each sample."""
+    (n_steps + 1, 6) and the bearing force at each sample (of a recorded plan: what its
+    accelerometer records of its integration)."""
+    if plan.integration is not None:
+        from millvib.integrate.accelerometer import record_run
+
+        m = plan.integration.n_steps / max(plan.n_steps, 1)
+        cb = None if progress is None else (lambda k: progress(min(plan.n_steps, int(k / m))))
+        states_i, _ = integrate_reference(c, plan.integration, cb)
+        return record_run(plan, states_i, c)
     if plan.boundaries is None:
         states = rk4.integrate(
             lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,

@@ -115,7 +115,18 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
     """Fast twin of :func:`millvib.simulate.integrate_reference`: the states (n_steps + 1, 6)
     [m, m/s] at t_k = k*dt from rest, and F_b [N] (eq. 21) at each sample, at constant speed
     or along ``schedule``. With ``progress``, the run goes in chunks of ``chunk_steps`` steps
-    and ``progress(k)`` is called after each (the result does not depend on the chunks)."""
+    and ``progress(k)`` is called after each (the result does not depend on the chunks).
+
+    A recorded plan (``plan.integration``) integrates its integration and returns what
+    its accelerometer records, at the plan's own samples."""
+    if plan.integration is not None:
+        from millvib.integrate.accelerometer import record_run
+
+        m = plan.integration.n_steps / max(plan.n_steps, 1)
+        inner_cb = None if progress is None else (lambda k: progress(min(plan.n_steps,
+                                                                         int(k / m))))
+        states_i, _ = integrate_one(c, plan.integration, schedule, inner_cb, chunk_steps)
+        return record_run(plan, states_i, c)
     states = np.empty((plan.n_steps + 1, 6))
     force = np.empty(plan.n_steps + 1)
     y = np.zeros(6)
@@ -235,6 +246,14 @@ def map_batch(
 
     def integrate(i: int) -> _T:
         plan = plans[i]
+        if plan.integration is not None:  # the accelerometer's output, as simulate's
+            from millvib.mill.model import accelerations
+
+            states, force = integrate_one(constants[i], plan)
+            win = slice(plan.n_settle, plan.n_settle + plan.n_window)
+            a2 = accelerations(states[win, :3].T, states[win, 3:].T, force[win],
+                               constants[i])[1]
+            return reduce(i, np.ascontiguousarray(states[win, 1]), np.ascontiguousarray(a2))
         x2w, a2w, y = np.empty(plan.n_window), np.empty(plan.n_window), np.zeros(6)
         if plan.boundaries is not None:
             _on_grid(packed[i], tables[i], plan, y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)

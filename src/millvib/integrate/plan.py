@@ -26,6 +26,7 @@ from millvib.errors import (
     ShortWindowWarning,
 )
 from millvib.errors import require_type as _require
+from millvib.integrate.accelerometer import MIN_OVERSAMPLE, OVERSAMPLE, Accelerometer
 from millvib.operating import natural_frequencies, settling_time, slowest_fault_line
 from millvib.parameters import Parameters, SolverSettings
 from millvib.parameters import require_params as _require_params
@@ -35,7 +36,7 @@ Array = NDArray[np.float64]
 #: Revision of the stepping rule and the integrator's arithmetic, raised whenever the same
 #: parameters and settings give different numbers; part of the digests of stored sweeps and
 #: calibrations, so that results of an earlier revision are computed again, not reused.
-NUMERICS_REVISION = 2
+NUMERICS_REVISION = 3
 #: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
 #: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
@@ -88,6 +89,12 @@ class RunPlan:
     #: samples inside a step (dense output) and the index of the step of each
     dense_samples: NDArray[np.int64] | None = field(default=None, repr=False)
     dense_steps: NDArray[np.int64] | None = field(default=None, repr=False)
+    #: the run's integration, on the accelerometer's internal grid (its samples at
+    #: t = k*h, h = dt_s/oversample; n_steps*oversample + half of them and more); None: this
+    #: plan is itself integrated, and its samples are the integrator's
+    integration: RunPlan | None = field(default=None, repr=False)
+    #: the accelerometer that records the integration (with ``integration``)
+    sensor: Accelerometer | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         grid = {"boundaries": self.boundaries, "kinds": self.kinds, "nudge": self.nudge,
@@ -107,6 +114,11 @@ class RunPlan:
             return NotImplemented
         if self._key() != other._key():
             return False
+        if (self.integration is None) != (other.integration is None) or (
+                self.sensor != other.sensor):
+            return False
+        if self.integration is not None:
+            return self.integration == other.integration
         if self.boundaries is None or other.boundaries is None:
             return self.boundaries is None and other.boundaries is None
         return all(np.array_equal(a, b) for a, b in zip(self.grid_arrays(),
@@ -139,6 +151,8 @@ class RunPlan:
     @property
     def integration_steps(self) -> int:
         """RK4 steps the run takes (n_steps with a fixed step)."""
+        if self.integration is not None:
+            return self.integration.integration_steps
         return self.n_steps if self.boundaries is None else self.boundaries.size - 1
 
     def force_evaluations(self, window_only: bool = False) -> int:
@@ -151,7 +165,12 @@ class RunPlan:
         :func:`millvib.integrate.kernels.integrate_one`); with it only the steady window's
         (:func:`millvib.integrate.kernels.map_batch`, as run_many and run_batch use it), so
         the samples outside the window cost nothing beyond the steps, and the last sample,
-        just past the window, is not evaluated at all."""
+        just past the window, is not evaluated at all.
+
+        A recorded run (``integration``) makes those of its integration, which records every
+        internal sample."""
+        if self.integration is not None:
+            return self.integration.force_evaluations()
         lo, hi = self.n_settle, self.n_settle + self.n_window
 
         def wanted(k: NDArray[np.int64]) -> NDArray[np.bool_]:  # recorded samples
@@ -168,6 +187,8 @@ class RunPlan:
     @property
     def max_step_s(self) -> float:
         """The largest integration step [s]."""
+        if self.integration is not None:
+            return self.integration.max_step_s
         if self.boundaries is None:
             return self.dt_s
         return float(np.max(np.diff(self.boundaries)))
@@ -250,32 +271,59 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     else:
         revolution = 60.0 / params.operation.speed_rpm
         window = max(settings.min_window_s, settings.min_window_revolutions * revolution)
+    fs = settings.sample_rate_hz
+    dt_out = 1.0 / fs
+    n_window = max(4, math.ceil(window * fs * (1 - 1e-12)))
+    n_settle = round(settle * fs)
+    n_out = n_settle + n_window
+    fixed = settings.dt_s is not None or fixed_step
     if settings.dt_s is not None:
-        dt = settings.dt_s
         stable = RK4_STABILITY / (2 * math.pi / period)
-        if dt > stable:
+        if settings.dt_s > stable:
             raise MillvibError(
-                f"dt_s = {dt:g}: beyond the RK4 stability limit {stable:.3g} s of the "
-                f"highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
+                f"dt_s = {settings.dt_s:g}: beyond the RK4 stability limit {stable:.3g} s of "
+                f"the highest mode; allowed: <= {dt_rule:.3g} s (resolution rule)"
             )
-        if dt > dt_rule * (1 + 1e-9):
-            warnings.warn(
-                f"dt_s = {dt:g} is coarser than the resolution rule ({dt_rule:.3g} s for the "
-                f"{rule}); results may not be converged",
-                ResolutionWarning,
-                stacklevel=2,
-            )
-        n_window = max(4, round(window / dt))
-    elif fixed_step:
-        n_window = max(4, math.ceil(window / dt_rule * (1 - 1e-12)))
-        dt = window / n_window
-    else:  # 2*steps_per_period samples in each of the whole periods that cover the window
-        n_window = max(4, per_period * math.ceil(window / period * (1 - 1e-12)))
-        dt = window / n_window
-    n_settle = round(settle / dt)
-    n_steps = n_settle + n_window
+    if fixed:  # the largest step 1/(N*fs) <= dt_s (or the rule's), N >= MIN_OVERSAMPLE
+        target = settings.dt_s if settings.dt_s is not None else dt_rule
+        oversample = max(MIN_OVERSAMPLE, math.ceil(dt_out / target * (1 - 1e-9)))
+    else:
+        oversample = OVERSAMPLE
+    sensor = Accelerometer(fs, settings.bandwidth_hz, oversample)
+    h = sensor.internal_dt_s
+    if settings.dt_s is not None and h > dt_rule * (1 + 1e-9):
+        warnings.warn(
+            f"dt_s = {settings.dt_s:g} (a step of {h:.3g} s on the accelerometer's grid) is "
+            f"coarser than the resolution rule ({dt_rule:.3g} s for the {rule}); results may "
+            "not be converged",
+            ResolutionWarning,
+            stacklevel=2,
+        )
+    if n_settle * oversample < sensor.half and n_window > 0:
+        warnings.warn(
+            f"settle_s = {n_settle * dt_out:.3g} s is shorter than the anti-alias filter's "
+            f"start-up ({sensor.settle_s:.3g} s): the first samples of the steady window "
+            "carry it; give settle_s >= " f"{sensor.settle_s:.3g}",
+            ResolutionWarning,
+            stacklevel=2,
+        )
+    n_int = n_out * oversample + sensor.half  # the filter reads that far past the end
+    inner = _integration_plan(params, settings, h, n_int, n_settle * oversample,
+                              n_window * oversample, dt_rule, rule, refine, fixed, events,
+                              period / per_period)
+    return RunPlan(dt_s=dt_out, n_steps=n_out, n_settle=n_settle, n_window=n_window,
+                   dt_rule_s=dt_rule, rule=rule, integration=inner, sensor=sensor)
+
+
+def _integration_plan(params: Parameters, settings: SolverSettings, dt: float, n_steps: int,
+                      n_settle: int, n_window: int, dt_rule: float, rule: str, refine: int,
+                      fixed: bool, events: dict[str, float], dt_period: float) -> RunPlan:
+    """The integration of a run on the accelerometer's internal grid of ``n_steps``
+    intervals of ``dt`` [s]: a fixed step dt, or event-aligned steps (``dt_period`` =
+    highest natural period/(2*steps_per_period), the former output interval: coarse steps
+    of at most 1.5 of it, a knot every 3 of it)."""
     knot_every = 1
-    if settings.dt_s is not None or fixed_step:
+    if fixed:
         if refine == 1:
             return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
                            dt_rule_s=dt_rule, rule=rule)
@@ -283,8 +331,8 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
     else:
         fine = {name: T / settings.steps_per_event for name, T in events.items()
                 if name != "highest natural period"}
-        fine["coarse"] = COARSE_SAMPLES / COARSE_STEPS * dt
-        knot_every = COARSE_SAMPLES
+        fine["coarse"] = COARSE_SAMPLES / COARSE_STEPS * dt_period
+        knot_every = max(1, math.floor(COARSE_SAMPLES * dt_period / dt * (1 + 1e-12)))
     try:  # a run the limits refuse anyway gets no boundaries (they could not be held)
         limits.check_run(n_steps, dt, n_steps * dt, settings.max_steps, settings.max_memory_mb)
     except MillvibError:

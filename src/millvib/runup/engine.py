@@ -63,6 +63,12 @@ def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, 
                         progress: Callable[[int], None] | None = None) -> tuple[Array, Array]:
     """Readable RK4 on :func:`millvib.mill.model.rhs` along ``schedule``: states
     (n_steps + 1, 6) [m, m/s] and the bearing force at each sample [N]."""
+    if plan.integration is not None:  # what the accelerometer records of the integration
+        from millvib.integrate.accelerometer import record_run
+
+        states_i, _ = integrate_reference(c, schedule, plan.integration, progress)
+        return record_run(plan, states_i, c)
+
     def f(t: float, y: Array) -> Array:
         return model.rhs(t, y, c, schedule)
 

@@ -1,0 +1,177 @@
+"""The simulated accelerometer: what a data-acquisition system records of a run.
+
+A run's output is sampled at ``sample_rate_hz`` and faithful up to ``bandwidth_hz`` (the
+[run] keys of the same names), whatever the integration does. The integrator provides the
+state on an internal grid of ``oversample`` samples per output sample (h = 1/(oversample *
+sample_rate_hz)); the recorder then
+
+1. averages every signal over the two internal intervals around each internal sample (a box
+   of width 2h centred on it): the accelerations exactly, as a_box(t_k) = (v(t_k + h) -
+   v(t_k - h))/(2h) from the velocities, so a jump of the bearing force at a pit edge enters
+   with its exact time and area whatever the grid; the displacements and velocities by
+   Simpson's rule (exact for the integrator's cubic dense output); the bearing force from
+   eq. (25) solved for F_b with those averages, so that eq. (25) holds between the recorded
+   states, force and accelerations;
+2. low-passes them with one linear-phase FIR anti-alias filter (:func:`design`, scipy's
+   ``firwin2`` with a Kaiser window): gain 1/sinc(2 f h) up to ``bandwidth_hz`` (so that
+   box and filter together pass the band with the stated ripple), at least
+   :data:`STOPBAND_DB` down from the Nyquist frequency of ``sample_rate_hz`` on;
+3. keeps every ``oversample``-th sample (decimation), at t_j = j/sample_rate_hz.
+
+The filter looks :attr:`Accelerometer.half` internal samples ahead and behind: the
+integration runs that far past the last output sample, and the run's state at rest stands
+for the times before t = 0, so only the first ``half`` internal samples (a fraction of a
+millisecond, inside the discarded settling part) carry the filter's start-up transient.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache, cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from millvib.integrate.plan import RunPlan
+    from millvib.mill.model import ModelConstants
+
+Array = NDArray[np.float64]
+
+#: Internal samples per output sample of a run with event-aligned steps [-].
+OVERSAMPLE = 8
+#: Fewest internal samples per output sample (a fixed step is at most
+#: 1/(MIN_OVERSAMPLE*sample_rate_hz)) [-].
+MIN_OVERSAMPLE = 4
+#: Stop-band attenuation of the anti-alias filter from sample_rate_hz/2 on [dB]; the
+#: pass-band ripple of a Kaiser-window design is the same fraction, 10^(-STOPBAND_DB/20).
+STOPBAND_DB = 80.0
+#: The stated pass-band ripple of box average and filter together (measured by the tests:
+#: the design gives about 2e-4) [-].
+PASSBAND_RIPPLE = 1e-3
+#: Default sample rate [Hz] and faithful band [Hz]: a common acquisition rate and its
+#: usable band, sample_rate/2.56.
+DEFAULT_SAMPLE_RATE_HZ = 51200.0
+DEFAULT_BANDWIDTH_HZ = 20000.0
+#: A recording's faithful band, when its file does not state one: fs/BAND_DIVISOR.
+BAND_DIVISOR = 2.56
+
+
+@cache
+def design(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array:
+    """Taps of the anti-alias filter at the internal rate oversample*sample_rate_hz (odd
+    length, symmetric: linear phase, delay (len - 1)/2 internal samples)."""
+    from scipy.signal import firwin2, kaiser_beta, kaiserord
+
+    fi = oversample * sample_rate_hz
+    stop = 0.5 * sample_rate_hz
+    numtaps, _ = kaiserord(STOPBAND_DB, (stop - bandwidth_hz) / (0.5 * fi))
+    numtaps += 1 - numtaps % 2  # odd: a whole-sample delay
+    f_pass = np.linspace(0.0, bandwidth_hz, 64)
+    gain_pass = 1.0 / np.sinc(2.0 * f_pass / fi)  # undo the box of width 2h
+    freq = np.concatenate((f_pass, [stop, 0.5 * fi]))
+    gain = np.concatenate((gain_pass, [0.0, 0.0]))
+    nfreqs = 1 + 2 ** math.ceil(math.log2(8 * numtaps))
+    taps = firwin2(numtaps, freq, gain, nfreqs=nfreqs,
+                   window=("kaiser", kaiser_beta(STOPBAND_DB)), fs=fi)
+    return np.asarray(taps, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Accelerometer:
+    """Sample rate [Hz], faithful band [Hz] and internal samples per output sample."""
+
+    sample_rate_hz: float
+    bandwidth_hz: float
+    oversample: int
+
+    @property
+    def internal_dt_s(self) -> float:
+        """The internal sample interval h [s]."""
+        return 1.0 / (self.oversample * self.sample_rate_hz)
+
+    @cached_property
+    def taps(self) -> Array:
+        return design(self.sample_rate_hz, self.bandwidth_hz, self.oversample)
+
+    @property
+    def half(self) -> int:
+        """Internal samples the filter (with the box) reaches either side of a sample."""
+        return (self.taps.size - 1) // 2 + 1
+
+    @property
+    def settle_s(self) -> float:
+        """The filter's start-up: output before this time [s] is not yet faithful."""
+        return self.half * self.internal_dt_s
+
+    def response(self, f_hz: Array) -> Array:
+        """Gain of box average and filter together at frequencies f [Hz] (for a signal that
+        is sampled on the internal grid)."""
+        fi = self.oversample * self.sample_rate_hz
+        n = np.arange(self.taps.size) - (self.taps.size - 1) / 2
+        w = 2.0 * np.pi * np.asarray(f_hz, dtype=np.float64)[..., None] / fi
+        h = np.abs(np.sum(self.taps * np.cos(w * n), axis=-1))
+        return h * np.abs(np.sinc(2.0 * np.asarray(f_hz, dtype=np.float64) / fi))
+
+    def filter(self, x: Array) -> Array:
+        """Filter and decimate internal-grid channels x (rows: internal samples from
+        -half .. , along axis 0) to the output samples: row j of the result is at internal
+        sample j*oversample."""
+        from scipy.signal import oaconvolve
+
+        taps = self.taps.reshape((-1,) + (1,) * (x.ndim - 1))
+        y = oaconvolve(x, taps, mode="valid", axes=0)
+        return np.ascontiguousarray(y[:: self.oversample])
+
+    def record(self, states: Array, n_out: int, masses: tuple[float, ...],
+               structure: tuple[float, ...]) -> tuple[Array, Array]:
+        """The output states (n_out, 6) and bearing force (n_out,) from the internal-grid
+        states (rows at t = k*h, k = 0 .. (n_out - 1)*oversample + half at least).
+
+        ``masses`` is m2, ``structure`` (c2, k2, k0) of eq. (25): F_b = m2*a2 + c2*(v2 -
+        v1) + k2*(x2 - x1) + k0*x2."""
+        m = self.oversample
+        need = (n_out - 1) * m + self.half + 1
+        if states.shape[0] < need:
+            raise ValueError(f"accelerometer: {states.shape[0]} internal samples, "
+                             f"{need} needed")
+        pad = self.half
+        s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
+        h = self.internal_dt_s
+        box = (s[:-2] + 4.0 * s[1:-1] + s[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
+        a2 = (s[2:, 4] - s[:-2, 4]) / (2.0 * h)  # exact mean of x2'' over the same
+        (m2,), (c2, k2, k0) = masses, structure
+        fb = m2 * a2 + c2 * (box[:, 4] - box[:, 3]) + k2 * (box[:, 1] - box[:, 0]) + k0 * box[:, 1]
+        out = self.filter(np.column_stack((box, fb)))[:n_out]
+        return np.ascontiguousarray(out[:, :6]), np.ascontiguousarray(out[:, 6])
+
+
+def record_run(plan: RunPlan, states: Array, c: ModelConstants) -> tuple[Array, Array]:
+    """The output (states, bearing force) of a recorded plan from the states of its
+    integration (rows at its samples)."""
+    sensor = plan.sensor
+    if sensor is None:
+        raise ValueError("record_run: the plan has no accelerometer")
+    return sensor.record(states, plan.n_steps + 1, (c.m2,), (c.c2, c.k2, c.k0))
+
+
+def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:
+    """A recording's faithful band [Hz]: the stated one, else sample_rate_hz/2.56."""
+    return sample_rate_hz / BAND_DIVISOR if bandwidth_hz is None else float(bandwidth_hz)
+
+
+__all__ = [
+    "BAND_DIVISOR",
+    "DEFAULT_BANDWIDTH_HZ",
+    "DEFAULT_SAMPLE_RATE_HZ",
+    "MIN_OVERSAMPLE",
+    "OVERSAMPLE",
+    "PASSBAND_RIPPLE",
+    "STOPBAND_DB",
+    "Accelerometer",
+    "band_of",
+    "design",
+    "record_run",
+]

@@ -87,7 +87,8 @@ def flat_attrs(prefix: str, obj: Any) -> dict[str, Any]:
 def provenance_attrs(params: Parameters, settings: SolverSettings) -> dict[str, Any]:
     """Attributes every result file carries: the CF global attributes (``Conventions``,
     ``title``, ``source`` with the millvib version, ``history``), schema, version, backend
-    and every parameter."""
+    and every parameter, and the simulated accelerometer's ``sample_rate_hz`` and
+    ``bandwidth_hz``."""
     attrs: dict[str, Any] = {
         "Conventions": "CF-1.10",
         "title": "millvib run: vertical vibration of a four-high strip mill with a compound "
@@ -99,6 +100,9 @@ def provenance_attrs(params: Parameters, settings: SolverSettings) -> dict[str, 
         "backend": settings.backend,
         "parameters_json": json.dumps(dataclasses.asdict(params)),
         "settings_json": json.dumps(dataclasses.asdict(settings)),
+        # the simulated accelerometer: output sample rate and faithful band [Hz]
+        "sample_rate_hz": float(settings.sample_rate_hz),
+        "bandwidth_hz": float(settings.bandwidth_hz),
     }
     attrs.update(flat_attrs("", params))
     attrs.update(flat_attrs("settings", settings))

@@ -208,8 +208,7 @@ def identify(
                      f"{sigma[0]:.2g} (log amplitude) is assumed; a longer recording gives an "
                      f"honest range")
     noise = float(np.median([ft.noise_std(x[s:s + n]) for s in starts]))
-    sim = SolverSettings(dt_s=_fit_step(params, space), min_window_s=n / rec.fs_hz,
-                         min_window_revolutions=0.0, backend="fast")
+    sim = simulation_settings(rec, _fit_step(params, space), n)
     problem = Problem(base=params, keys=space.keys, settings=sim, analysis=settings,
                       n_samples=n, levels=levels, names=names_f, noise_std=noise, seed=seed)
     work = _work_estimate(params, sim, budget)
@@ -374,6 +373,18 @@ def _speed_check(settings: ft.AnalysisSettings, x: np.ndarray, at_speed: Any
     if best_speed != settings.speed_rpm and best >= given + SPEED_SCAN_MARGIN_DB:
         return best_speed
     return None
+
+
+def simulation_settings(rec: Recording, dt_s: float, n: int) -> SolverSettings:
+    """How the candidates are simulated: a fixed step ``dt_s`` [s], a steady window of the
+    ``n`` samples of a fit window, recorded by the same accelerometer as the recording: its
+    sampling rate and its faithful band (the file's ``bandwidth_hz`` where it states one,
+    else fs/2.56, :func:`millvib.integrate.accelerometer.band_of`)."""
+    from millvib.integrate.accelerometer import band_of
+
+    return SolverSettings(dt_s=dt_s, min_window_s=n / rec.fs_hz, min_window_revolutions=0.0,
+                          backend="fast", sample_rate_hz=rec.fs_hz,
+                          bandwidth_hz=band_of(rec.fs_hz, rec.bandwidth_hz))
 
 
 def _fit_step(params: Parameters, space: Any) -> float:

@@ -38,7 +38,8 @@ class Recording:
     ``fs_source`` and ``source`` say where the sampling rate and the samples came from, for
     error messages. ``quantity`` is known from the file (result files) or from the units
     given, else None. ``speed_rpm`` [r/min] comes from the file where it carries one (a
-    simulate file, a MATLAB variable ending in ``RPM``). Result files of ``millvib simulate``
+    simulate file, a MATLAB variable ending in ``RPM``); ``bandwidth_hz`` [Hz] where it states
+    its faithful band (a millvib file). Result files of ``millvib simulate``
     also carry their parameters, and only their steady window (from ``start_s`` on) is kept.
     """
 
@@ -52,6 +53,8 @@ class Recording:
     parameters: dict[str, Any] | None = None
     start_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    #: the faithful band [Hz] the file states (a millvib file's ``bandwidth_hz``), else None
+    bandwidth_hz: float | None = None
 
 
 def check_fs(fs_hz: Any, what: str = "fs") -> float:

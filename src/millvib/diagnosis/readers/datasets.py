@@ -133,6 +133,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
             else None
         speed = float(ds.attrs["operation.speed_rpm"]) if "operation.speed_rpm" in ds.attrs \
             and kind != RUNUP_KIND else None
+        band = float(ds.attrs["bandwidth_hz"]) if "bandwidth_hz" in ds.attrs else None
     finally:
         ds.close()
     notes = (f"steady window from {start:.4g} s (the settling part of the run is left out)",) \
@@ -141,7 +142,7 @@ def read_result(path: Path, column: str | None, fs_hz: float | None, skip: tuple
     check_fs_agrees(fs_hz, fs, fs_flag, f"the time coordinate of {path}")
     return Recording(x, fs, f"{path}, variable {name!r}", name, f"time coordinate of {path}",
                      quantity=quantity, speed_rpm=speed, parameters=params, start_s=start,
-                     notes=notes)
+                     notes=notes, bandwidth_hz=band)
 
 
 def _read_foreign(path: Path, ds: Any, engine: str, column: str | None, fs_hz: float | None,

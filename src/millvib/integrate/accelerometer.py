@@ -13,7 +13,8 @@ sample_rate_hz)); the recorder then
    eq. (25) solved for F_b with those averages, so that eq. (25) holds between the recorded
    states, force and accelerations;
 2. low-passes them with one linear-phase FIR anti-alias filter (:func:`design`, scipy's
-   ``firwin2`` with a Kaiser window): gain 1/sinc(2 f h) up to ``bandwidth_hz`` (so that
+   ``firwin2`` with a Kaiser window): gain 1/sinc(2 f h) to midway between ``bandwidth_hz``
+   and sample_rate_hz/2, 0 above, the window's transition between the two (so that
    box and filter together pass the band with the stated ripple), at least
    :data:`STOPBAND_DB` down from the Nyquist frequency of ``sample_rate_hz`` on;
 3. keeps every ``oversample``-th sample (decimation), at t_j = j/sample_rate_hz.
@@ -48,9 +49,11 @@ MIN_OVERSAMPLE = 4
 #: Stop-band attenuation of the anti-alias filter from sample_rate_hz/2 on [dB]; the
 #: pass-band ripple of a Kaiser-window design is the same fraction, 10^(-STOPBAND_DB/20).
 STOPBAND_DB = 80.0
-#: The stated pass-band ripple of box average and filter together (measured by the tests:
-#: the design gives about 2e-4) [-].
-PASSBAND_RIPPLE = 1e-3
+#: The stated pass-band ripple of box average and filter together, up to bandwidth_hz
+#: (measured by the tests on closed-form sines: at most 1.1e-3, at the band edge of
+#: displacements and velocities with 4 internal samples an output sample, where Simpson's
+#: rule departs from the exact mean; 1e-4 with 8) [-].
+PASSBAND_RIPPLE = 2e-3
 #: Default sample rate [Hz] and faithful band [Hz]: a common acquisition rate and its
 #: usable band, sample_rate/2.56.
 DEFAULT_SAMPLE_RATE_HZ = 51200.0
@@ -69,9 +72,10 @@ def design(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array
     stop = 0.5 * sample_rate_hz
     numtaps, _ = kaiserord(STOPBAND_DB, (stop - bandwidth_hz) / (0.5 * fi))
     numtaps += 1 - numtaps % 2  # odd: a whole-sample delay
-    f_pass = np.linspace(0.0, bandwidth_hz, 64)
+    cutoff = 0.5 * (bandwidth_hz + stop)  # the Kaiser window's transition: centred here
+    f_pass = np.linspace(0.0, cutoff, 64)
     gain_pass = 1.0 / np.sinc(2.0 * f_pass / fi)  # undo the box of width 2h
-    freq = np.concatenate((f_pass, [stop, 0.5 * fi]))
+    freq = np.concatenate((f_pass, [cutoff, 0.5 * fi]))
     gain = np.concatenate((gain_pass, [0.0, 0.0]))
     nfreqs = 1 + 2 ** math.ceil(math.log2(8 * numtaps))
     taps = firwin2(numtaps, freq, gain, nfreqs=nfreqs,

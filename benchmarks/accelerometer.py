@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import time
 import warnings
 
@@ -28,7 +29,7 @@ def _band_rms(a: np.ndarray, dt: float, top: float, width: float = 2000.0) -> np
     f, amp = amplitude_spectrum(a, dt, None)
     edges = np.arange(0.0, top + 1e-9, width)
     return np.array([np.sqrt(np.sum(amp[(f >= lo) & (f < hi)] ** 2))
-                     for lo, hi in zip(edges[:-1], edges[1:], strict=True)])
+                     for lo, hi in itertools.pairwise(edges)])
 
 
 def _quantities(x2: np.ndarray, a2: np.ndarray) -> dict[str, float]:
@@ -39,7 +40,7 @@ def _quantities(x2: np.ndarray, a2: np.ndarray) -> dict[str, float]:
             "crest": ind.crest, "kurtosis": ind.kurtosis}
 
 
-def _old_plan(p, s):  # noqa: ANN001, ANN202 - the former plan: integrator's grid = output
+def _old_plan(p, s):
     import math
 
     from millvib.integrate import plan as pl
@@ -62,7 +63,7 @@ def _old_plan(p, s):  # noqa: ANN001, ANN202 - the former plan: integrator's gri
                       n_window=n_window, dt_rule_s=dt, rule="old", **g._asdict())
 
 
-def _window(c, plan):  # noqa: ANN001, ANN202
+def _window(c, plan):
     from millvib.integrate import kernels
 
     [(x2, a2)] = kernels.run_batch([c], [plan], threads=1)

@@ -4,6 +4,7 @@ against refinement and against a finely integrated run, the batch path, files, i
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import warnings
 
@@ -65,7 +66,7 @@ def _case(severity: str, rpm: float) -> Parameters:
     return Parameters(fault=CompoundFault.preset(severity)).with_speed(rpm)
 
 
-def _quantities(r) -> dict[str, float]:  # noqa: ANN001
+def _quantities(r) -> dict[str, float]:
     s = r.scalars()
     return {k: s[k] for k in ("x2_p2p_m", "a2_peak_m_s2", "a2_rms_m_s2", "a2_crest",
                               "a2_kurtosis")}
@@ -87,7 +88,7 @@ def _bands(a2: np.ndarray, dt: float, top: float) -> np.ndarray:
     f, amp = amplitude_spectrum(a2, dt, None)
     edges = np.arange(0.0, top + 1e-9, 2000.0)
     return np.array([np.sqrt(np.sum(amp[(f >= lo) & (f < hi)] ** 2))
-                     for lo, hi in zip(edges[:-1], edges[1:], strict=True)])
+                     for lo, hi in itertools.pairwise(edges)])
 
 
 def _band_errors(params: Parameters, settings: SolverSettings) -> np.ndarray:

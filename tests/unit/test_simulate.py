@@ -47,22 +47,27 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     params = Parameters().with_speed(1000.0)
     settings = SolverSettings(duration_s=0.045, settle_s=0.025)
     rule = event_times(params)["outer pit passage"] / 20  # fixed: 2*steps_per_event a passage
-    fixed = plan_run(params, settings, fixed_step=True)
+    recorded = plan_run(params, settings, fixed_step=True)
+    fixed = recorded.integration
+    assert fixed is not None
     assert fixed.rule == "outer pit passage" and fixed.boundaries is None
     assert fixed.dt_rule_s == pytest.approx(rule, rel=1e-12)
+    # The largest step 1/(N*sample_rate_hz) <= the rule: N = ceil(dt_out/rule) = 5.
     assert fixed.dt_s <= fixed.dt_rule_s
-    # The largest step that divides the 0.02 s window into whole steps.
-    assert fixed.n_window == math.ceil(0.02 / rule)
-    assert fixed.window_s == pytest.approx(0.02, rel=1e-12)
-    assert fixed.n_settle == round(0.025 / fixed.dt_s)
-    assert fixed.n_steps == fixed.n_settle + fixed.n_window
-    # Event-aligned default: the output interval follows the highest natural period (40
-    # samples a period: 2 * steps_per_period), the steps over a pit the rule.
-    plan = plan_run(params, settings)
-    assert plan.n_window == 40 * math.ceil(0.02 * F3_HZ)
-    assert plan.window_s == pytest.approx(0.02, rel=1e-12)
-    assert plan.n_steps == plan.n_settle + plan.n_window
+    assert fixed.dt_s == pytest.approx(1 / (51200 * math.ceil(1 / (51200 * rule))), rel=1e-15)
+    # The output grid: whole accelerometer samples, the 0.02 s window 1024 of them.
+    assert recorded.dt_s == 1 / 51200 and recorded.n_window == 1024
+    assert recorded.window_s == pytest.approx(0.02, rel=1e-12)
+    assert recorded.n_settle == 1280 and recorded.n_steps == 2304
+    assert fixed.n_steps >= recorded.n_steps * 5
+    # Event-aligned default: the steps follow the highest natural period and the pits; the
+    # internal grid is 8 samples per output sample.
+    recorded = plan_run(params, settings)
+    plan = recorded.integration
+    assert plan is not None and plan.dt_s == pytest.approx(1 / (8 * 51200), rel=1e-15)
+    assert plan.n_steps == 8 * recorded.n_steps + recorded.sensor.half
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
+    dt_period = 1 / F3_HZ / 40
     assert plan.boundaries is not None and plan.kinds is not None
     assert plan.dense_samples is not None and plan.dense_steps is not None
     # every sample is once either a boundary or inside a step (dense output)
@@ -76,8 +81,7 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     steps = np.diff(plan.boundaries)
     # two coarse steps span three output intervals of at most period / (2 * steps_per_period):
     # at most 0.75 period / steps_per_period (20)
-    assert np.all(steps > 0) and np.max(steps) <= 1.5 * plan.dt_s * (1 + 1e-9)
-    assert 1.5 * plan.dt_s <= 0.75 / F3_HZ / 20 * (1 + 1e-9)
+    assert np.all(steps > 0) and np.max(steps) <= 1.5 * dt_period * (1 + 1e-3)
     assert plan.integration_steps < fixed.n_steps * (plan.duration_s / fixed.duration_s)
 
 
@@ -87,8 +91,8 @@ def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
     phi_do/2 (mod 2 pi), worked out here by hand from the paper's geometry."""
     n = 1000.0
     params = Parameters().with_speed(n)
-    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
-    assert plan.boundaries is not None and plan.kinds is not None
+    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1)).integration
+    assert plan is not None and plan.boundaries is not None and plan.kinds is not None
     tb = plan.boundaries
     omega_s = 2 * math.pi * n / 60
     omega_c = math.pi * n / 60 * (1 - RATIO)
@@ -113,25 +117,28 @@ def test_event_times_are_step_boundaries_and_pits_get_fine_steps():
 def test_doubling_both_resolution_keys_halves_every_step(speed_rpm: float):
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
     window = dict(duration_s=0.6, settle_s=0.02)  # the inner pit reaches the load zone
-    a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20, **window))
-    b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40, **window))
+    a = plan_run(params, SolverSettings(steps_per_event=20, steps_per_period=20,
+                                        **window)).integration
+    b = plan_run(params, SolverSettings(steps_per_event=40, steps_per_period=40,
+                                        **window)).integration
+    assert a is not None and b is not None
     assert a.boundaries is not None and b.boundaries is not None
     # the step limits halve: 1.5 output intervals (<= 0.75 period / steps_per_period) off the
     # pits, and min(that, passage / steps_per_event) over each pit (events and the grading next
     # to the inner pit's edges still cut steps shorter in both plans)
     _, spans = pit_events(params, a.duration_s)
     events = event_times(params)
-    assert b.dt_s == pytest.approx(0.5 * a.dt_s, rel=1e-12)
+    assert b.dt_s == a.dt_s  # the accelerometer's internal grid does not move
     for plan, per_event in ((a, 20), (b, 40)):
         assert plan.boundaries is not None
         mid = 0.5 * (plan.boundaries[:-1] + plan.boundaries[1:])
         steps = np.diff(plan.boundaries)
         outer, inner = over_pit(mid, spans)
         assert np.count_nonzero(outer) and np.count_nonzero(inner)
-        coarse = 1.5 * plan.dt_s
-        assert coarse <= 0.75 * events["highest natural period"] / per_event * (1 + 1e-9)
+        coarse = 0.75 * events["highest natural period"] / per_event
         assert np.max(steps) <= coarse * (1 + 1e-9)
-        assert plan.max_step_s == pytest.approx(coarse, rel=1e-9)
+        # knots on the internal grid just below each 3 former output intervals
+        assert coarse * (1 - 2 * plan.dt_s / (2 * coarse)) <= plan.max_step_s
         for over, name in ((outer, "outer pit passage"), (inner, "inner pit passage")):
             limit = min(coarse, events[name] / per_event)
             assert np.max(steps[over]) <= limit * (1 + 1e-9)
@@ -145,11 +152,11 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
     default 0.3 s settling the window of 1.0 s holds 688 highest natural periods of 40
     samples: dt = 1/(40*688) s); the sample is the step boundary there, marked as an event."""
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
-    plan = plan_run(params, SolverSettings(duration_s=1.3, settle_s=0.3))
-    assert plan.dt_s == pytest.approx(1.0 / (40 * 688), rel=1e-12)
+    plan = plan_run(params, SolverSettings(duration_s=1.3, settle_s=0.3)).integration
+    assert plan is not None and plan.dt_s == 1.0 / 409600  # the accelerometer's grid
     t_entry = (1.25 * math.pi + 2 * math.pi) / (2 * math.pi * 1600.0 / 60.0)
     k = round(t_entry / plan.dt_s)
-    assert k == 1677 and abs(k * plan.dt_s - t_entry) < 1e-15
+    assert k == 24960 and abs(k * plan.dt_s - t_entry) < 1e-15
     assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
     [i] = np.flatnonzero(plan.kinds == k)
     assert plan.nudge[i]
@@ -168,8 +175,9 @@ def test_steps_are_graded_next_to_the_inner_pit_edges():
 
     n = 1000.0
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(n)
-    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
-    assert plan.boundaries is not None
+    rec = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.1))
+    plan = rec.integration
+    assert plan is not None and plan.boundaries is not None
     omega_s = 2 * math.pi * n / 60
     omega_c = math.pi * n / 60 * (1 - RATIO)
     w = omega_s - omega_c
@@ -188,7 +196,7 @@ def test_steps_are_graded_next_to_the_inner_pit_edges():
     after, before = singular_points(params, t_end)  # the planner's own points agree
     assert after[:3] == pytest.approx(entries[:3], rel=1e-12)
     assert before[:3] == pytest.approx(exits[:3], rel=1e-12)
-    h = min(1.5 * plan.dt_s, 2 * half / w / 10)
+    h = min(0.75 * event_times(params)["highest natural period"] / 20, 2 * half / w / 10)
     tb = plan.boundaries
     for t in entries[:3]:
         for frac in (0.0, 0.125, 0.25, 0.5):
@@ -201,7 +209,10 @@ def test_steps_are_graded_next_to_the_inner_pit_edges():
 def test_refine_splits_every_step_on_the_same_output_grid():
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
     settings = SolverSettings(duration_s=0.05, settle_s=0.01)
-    a, b = plan_run(params, settings), plan_run(params, settings, refine=3)
+    ra, rb = plan_run(params, settings), plan_run(params, settings, refine=3)
+    assert (ra.dt_s, ra.n_steps) == (rb.dt_s, rb.n_steps)
+    a, b = ra.integration, rb.integration
+    assert a is not None and b is not None
     assert a.boundaries is not None and b.boundaries is not None and b.kinds is not None
     assert (a.dt_s, a.n_steps) == (b.dt_s, b.n_steps)
     assert b.integration_steps == 3 * a.integration_steps
@@ -212,8 +223,8 @@ def test_refine_splits_every_step_on_the_same_output_grid():
 
 def test_a_plan_takes_its_step_boundaries_with_all_their_arrays():
     plan = plan_run(Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0),
-                    SolverSettings(duration_s=0.03, settle_s=0.01))
-    assert plan.boundaries is not None
+                    SolverSettings(duration_s=0.03, settle_s=0.01)).integration
+    assert plan is not None and plan.boundaries is not None
     with pytest.raises(ValueError, match=r"^RunPlan: nudge, dense_samples missing;"):
         dataclasses.replace(plan, nudge=None, dense_samples=None)
     assert dataclasses.replace(plan) == plan
@@ -240,8 +251,8 @@ def test_user_step_coarser_than_the_rule_warns():
     params = Parameters().with_speed(1000.0)
     with pytest.warns(ResolutionWarning, match="coarser than the resolution rule"):
         plan = plan_run(params, SolverSettings(dt_s=1e-5, duration_s=0.02, settle_s=0.01))
-    assert plan.dt_s == 1e-5
-    assert plan.n_window == 1000
+    assert plan.dt_s == 1 / 51200 and plan.n_window == 512  # the accelerometer's samples
+    assert plan.integration is not None and plan.integration.dt_s == 1 / (4 * 51200)
 
 
 def test_only_a_fixed_step_is_noted_as_coarser_than_the_rule():
@@ -250,10 +261,14 @@ def test_only_a_fixed_step_is_noted_as_coarser_than_the_rule():
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1000.0)
     settings = SolverSettings(duration_s=0.1, settle_s=0.04)
     plan = plan_run(params, settings)
-    assert plan.boundaries is not None and plan.dt_s > plan.dt_rule_s
+    assert plan.integration is not None and plan.integration.boundaries is not None
+    assert plan.dt_s > plan.dt_rule_s
     assert not any("resolution rule" in text for _, text in run_warnings(params, plan))
+    # a fixed step is at most 1/(4*sample_rate_hz): coarser than the rule only at a low rate
     with pytest.warns(ResolutionWarning):
-        fixed = plan_run(params, dataclasses.replace(settings, dt_s=plan.dt_s))
+        fixed = plan_run(params, dataclasses.replace(settings, dt_s=plan.dt_s,
+                                                     sample_rate_hz=10000.0,
+                                                     bandwidth_hz=3900.0))
     assert any(kind is ResolutionWarning for kind, _ in run_warnings(params, fixed))
 
 
@@ -280,7 +295,8 @@ def test_result_grid_and_steady_window(short_run):
     p = r.plan
     assert r.states.shape == (p.n_steps + 1, 6)
     assert r.time[0] == 0.0 and r.time[-1] == pytest.approx(p.n_steps * p.dt_s, rel=1e-15)
-    assert np.all(r.states[0] == 0.0)  # from rest
+    # from rest: the accelerometer's first sample (its filter reads the run's first 0.45 ms)
+    assert np.max(np.abs(r.states[0])) < 1e-2 * np.max(np.abs(r.states))
     assert r.steady("x2").size == p.n_window
     assert r.steady("x2").tolist() == r.state("x2")[p.n_settle : p.n_settle + p.n_window].tolist()
 
@@ -367,7 +383,7 @@ def _own_evaluations(plan: RunPlan, window_only: bool) -> int:
         tb, nudge = plan.boundaries, plan.nudge
     k = np.arange(plan.n_steps + 1)
     if window_only:
-        assert plan.n_steps == plan.n_settle + plan.n_window  # the last sample is past it
+        assert plan.n_steps >= plan.n_settle + plan.n_window  # the last sample is past it
         k = k[(k >= plan.n_settle) & (k < plan.n_settle + plan.n_window)]
     t = k * dt
     serving = tb[:-1][~nudge[:-1]]
@@ -394,8 +410,8 @@ def test_force_evaluations_count_what_the_reference_engine_calls(
 
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
     plan = plan_run(params, SolverSettings(duration_s=duration_s, settle_s=settle_s),
-                    fixed_step=fixed_step)
-    assert (plan.boundaries is None) == fixed_step
+                    fixed_step=fixed_step).integration  # the integration itself
+    assert plan is not None and (plan.boundaries is None) == fixed_step
     calls = [0]
     real = model.rhs
 

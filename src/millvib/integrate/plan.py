@@ -385,8 +385,9 @@ def run_warnings(params: Parameters, plan: RunPlan) -> list[tuple[type[MillvibWa
                     "stays at rest and the indicators are undefined; give a preload (the "
                     "default is preload_z0_mm = 0.02)"))
     # (event-aligned steps meet the rule by construction; their output interval is no step)
-    if plan.boundaries is None and plan.dt_s > plan.dt_rule_s * (1 + 1e-9):
+    grid = plan if plan.integration is None else plan.integration  # the integration's steps
+    if grid.boundaries is None and grid.dt_s > plan.dt_rule_s * (1 + 1e-9):
         out.append((ResolutionWarning,
-                    f"dt_s = {plan.dt_s:g} is coarser than the resolution rule "
+                    f"a fixed step of {grid.dt_s:.3g} s is coarser than the resolution rule "
                     f"({plan.dt_rule_s:.3g} s for the {plan.rule})"))
     return out

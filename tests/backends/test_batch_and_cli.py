@@ -42,7 +42,7 @@ def mixed_batch() -> tuple[list[model.ModelConstants], list[RunPlan]]:
 
 def test_batch_equals_single_runs_bitwise() -> None:
     constants, plans = mixed_batch()
-    assert len({p.dt_s for p in plans}) == len(plans)  # different steps and lengths
+    assert len({p.n_steps for p in plans}) == len(plans)  # different lengths
     serial = kernels.run_batch(constants, plans, threads=1)
     parallel = kernels.run_batch(constants, plans)
     for c, plan, (x2s, a2s), (x2p, a2p) in zip(constants, plans, serial, parallel, strict=True):
@@ -68,7 +68,8 @@ def test_map_batch_reduces_in_the_workers() -> None:
 
 def test_sample_force_is_the_first_stage_force() -> None:
     constants, plans = mixed_batch()
-    c, plan = constants[0], plans[0]
+    c, plan = constants[0], plans[0].integration  # the integration's own samples
+    assert plan is not None
     states, force = kernels.integrate_one(c, plan)
     t = np.arange(plan.n_steps + 1) * plan.dt_s
     assert np.array_equal(force, kernels.bearing_force(c, t, states[:, 1] - states[:, 2]))

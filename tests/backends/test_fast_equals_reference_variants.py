@@ -78,8 +78,10 @@ def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
 
     p = Parameters(fault=CompoundFault.preset("de6"),
                    operation=Operation(speed_rpm=2300.0, inner_fault_start_deg=215.0))
-    plan = plan_run(p, SolverSettings(duration_s=0.004, settle_s=0.001, dt_s=dt_s),
-                    refine=refine)
+    recorded = plan_run(p, SolverSettings(duration_s=0.004, settle_s=0.001, dt_s=dt_s),
+                        refine=refine)
+    plan = recorded.integration  # the integration; its recording is compared below
+    assert plan is not None
     if dt_s is None:
         assert plan.boundaries is not None and plan.kinds is not None
         entry = (faults.LOAD_ZONE[0] - math.radians(215.0)) / (2 * math.pi * 2300.0 / 60.0)
@@ -89,20 +91,22 @@ def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
         if refine == 1:  # coarse steps span two samples: some samples come from dense output
             assert plan.dense_samples.size > 0
     else:
-        assert plan.boundaries is None and plan.dt_s == dt_s
+        # the largest step 1/(N*sample_rate_hz) <= dt_s, N >= 4
+        assert plan.boundaries is None and plan.dt_s == 1 / (4 * 51200)
     c = model.prepare(p)
-    ref_states, ref_force = integrate_reference(c, plan)
-    fast_states, fast_force = kernels.integrate_one(c, plan)
-    scale = np.max(np.abs(ref_states), axis=0)
-    assert np.all(scale > 0.0)
-    assert np.all(np.abs(fast_states - ref_states) <= REL * scale)
-    f_scale = float(np.max(np.abs(ref_force)))
-    assert float(np.max(np.abs(fast_force - ref_force))) <= REL * f_scale
+    for run in (plan, recorded):  # the integration, and what the accelerometer records
+        ref_states, ref_force = integrate_reference(c, run)
+        fast_states, fast_force = kernels.integrate_one(c, run)
+        scale = np.max(np.abs(ref_states), axis=0)
+        assert np.all(scale > 0.0)
+        assert np.all(np.abs(fast_states - ref_states) <= REL * scale)
+        f_scale = float(np.max(np.abs(ref_force)))
+        assert float(np.max(np.abs(fast_force - ref_force))) <= REL * f_scale
 
 
 def test_event_on_a_sample_twins() -> None:
-    """The inner pit centre enters the load zone on a sample (1600 r/min: at 0.0609375 s;
-    a 0.0375 s window of 26 periods of 40 samples puts sample 1690 there): both engines
+    """The inner pit centre enters the load zone on a sample (1600 r/min: at 0.0609375 s,
+    internal sample 24960 of the accelerometer's grid of 1/409600 s): both engines
     evaluate the steps on either side of that sample on their own side of the jump, and its
     force is F_b at the sample itself."""
     from millvib.integrate import kernels
@@ -111,10 +115,11 @@ def test_event_on_a_sample_twins() -> None:
     from millvib.simulate import integrate_reference
 
     p = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
-    plan = plan_run(p, SolverSettings(duration_s=0.0625, settle_s=0.025))
+    plan = plan_run(p, SolverSettings(duration_s=0.0625, settle_s=0.025)).integration
+    assert plan is not None
     assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
-    [i] = np.flatnonzero(plan.kinds == 1690)
-    assert plan.nudge[i] and abs(1690 * plan.dt_s - 0.0609375) < 1e-15
+    [i] = np.flatnonzero(plan.kinds == 24960)
+    assert plan.nudge[i] and abs(24960 * plan.dt_s - 0.0609375) < 1e-15
     c = model.prepare(p)
     ref_states, ref_force = integrate_reference(c, plan)
     fast_states, fast_force = kernels.integrate_one(c, plan)

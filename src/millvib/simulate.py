@@ -70,6 +70,15 @@ def _force_chunked(t: Array, u: Array, c: model.ModelConstants, chunk: int = 200
     return out
 
 
+def _reference_states(c: model.ModelConstants, plan: RunPlan,
+                      progress: Callable[[int], None] | None) -> Array:
+    if plan.boundaries is None:
+        return rk4.integrate(lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s,
+                             plan.n_steps, progress=progress)
+    return rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6), plan,
+                            progress=progress)
+
+
 def integrate_reference(
     c: model.ModelConstants, plan: RunPlan, progress: Callable[[int], None] | None = None
 ) -> tuple[Array, Array]:
@@ -81,16 +90,8 @@ def integrate_reference(
 
         m = plan.integration.n_steps / max(plan.n_steps, 1)
         cb = None if progress is None else (lambda k: progress(min(plan.n_steps, int(k / m))))
-        states_i, _ = integrate_reference(c, plan.integration, cb)
-        return record_run(plan, states_i, c)
-    if plan.boundaries is None:
-        states = rk4.integrate(
-            lambda t, y: model.rhs(t, y, c), np.zeros(6), plan.dt_s, plan.n_steps,
-            progress=progress,
-        )
-    else:
-        states = rk4.integrate_on(lambda t, y: model.rhs(t, y, c), np.zeros(6), plan,
-                                  progress=progress)
+        return record_run(plan, _reference_states(c, plan.integration, cb), c)
+    states = _reference_states(c, plan, progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     force = _force_chunked(t, states[:, 1] - states[:, 2], c)
     return states, force

@@ -53,7 +53,11 @@ def test_halving_a_fixed_user_step_changes_p2p_and_rms_below_target():
     params = Parameters().with_speed(1000.0)
     coarse = simulate(params, SolverSettings(dt_s=4e-6, duration_s=0.045, settle_s=0.025))
     fine = simulate(params, SolverSettings(dt_s=2e-6, duration_s=0.045, settle_s=0.025))
-    assert coarse.plan.boundaries is None and fine.plan.n_steps == 2 * coarse.plan.n_steps
+    # the same accelerometer samples; fixed steps 1/(5*51200) and 1/(10*51200) s
+    assert coarse.plan.n_steps == fine.plan.n_steps
+    ci, fi = coarse.plan.integration, fine.plan.integration
+    assert ci is not None and fi is not None and ci.boundaries is None
+    assert fi.dt_s == pytest.approx(ci.dt_s / 2, rel=1e-12)
     p2p = [r.displacement("x2")["p2p_m"] for r in (coarse, fine)]
     rms = [r.indicators("a2").rms for r in (coarse, fine)]
     assert abs(p2p[1] / p2p[0] - 1.0) < 5e-3

@@ -19,7 +19,7 @@ from millvib.errors import IntegrationError
 from millvib.integrate import rk4
 from millvib.mill import model
 from millvib.parameters import CompoundFault, Operation, Parameters, SolverSettings
-from millvib.simulate import plan_run, simulate
+from millvib.simulate import event_times, plan_run
 
 #: Tableau entries are exact binary fractions or sixths; sums of a few products of them
 #: are exact to a few units of double rounding.
@@ -135,14 +135,31 @@ def _dop853_x2(params: Parameters, t: np.ndarray, max_step: float) -> np.ndarray
     return sol.y[1]
 
 
+def _integrated(params: Parameters, settings: SolverSettings
+                ) -> tuple[np.ndarray, np.ndarray, object]:
+    """The integration of a run itself (before the accelerometer records it): sample times
+    [s], states, and its plan."""
+    import warnings
+
+    from millvib.errors import ResolutionWarning
+    from millvib.integrate import kernels
+
+    with warnings.catch_warnings():  # (no settling part: the recording is not read here)
+        warnings.simplefilter("ignore", ResolutionWarning)
+        plan = plan_run(params, settings).integration
+    assert plan is not None
+    states, _ = kernels.integrate_one(model.prepare(params), plan)
+    return np.arange(plan.n_steps + 1) * plan.dt_s, states, plan
+
+
 def test_faulted_model_agrees_with_dop853():
     """de3 at 1000 r/min over 0.02 s, inner pit starting at 220 deg so that it enters the
     load zone (225 deg) after 0.8 ms: outer-pit passages and inner-pit contacts both occur."""
     params = Parameters(fault=CompoundFault.preset("de3"),
                         operation=Operation(speed_rpm=1000.0, inner_fault_start_deg=220.0))
-    result = simulate(params, SolverSettings(duration_s=0.02, settle_s=0.0))
-    x2 = result.state("x2")
-    reference = _dop853_x2(params, result.time, max_step=result.plan.dt_s)
+    time, states, plan = _integrated(params, SolverSettings(duration_s=0.02, settle_s=0.0))
+    x2 = states[:, 1]
+    reference = _dop853_x2(params, time, max_step=plan.max_step_s)
     error = np.max(np.abs(x2 - reference)) / np.max(np.abs(reference))
     # The bearing force is only piecewise smooth (a kink at each outer-pit centre, a jump
     # when the inner pit enters the load zone under a roller), so fixed-step RK4 is of low
@@ -158,12 +175,26 @@ def test_healthy_preloaded_model_agrees_with_dop853_at_fourth_order():
         Parameters(fault=CompoundFault.preset("healthy")),
         operation=Operation(speed_rpm=1000.0, preload_y0_mm=0.002, preload_z0_mm=0.1),
     )
-    coarse_plan = plan_run(params, SolverSettings(duration_s=0.02, settle_s=0.0))
-    h = coarse_plan.dt_s
-    coarse = simulate(params, SolverSettings(duration_s=0.02, settle_s=0.0, dt_s=h))
-    fine = simulate(params, SolverSettings(duration_s=0.02, settle_s=0.0, dt_s=h / 2))
-    assert fine.time[::2] == pytest.approx(coarse.time, rel=1e-12, abs=1e-15)
+    # the step of the former output grid (highest natural period/40), taken as the fixed step
+    # of an accelerometer of 1/(4h) samples a second (its internal grid is then h itself)
+    h = event_times(params)["highest natural period"] / 40
+    low = SolverSettings(duration_s=0.02, settle_s=0.0, sample_rate_hz=1 / (4 * h),
+                         bandwidth_hz=1 / (4 * h) / 2.56)
+    t_c, s_c, p_c = _integrated(params, dataclasses.replace(low, dt_s=h))
+    t_f, s_f, p_f = _integrated(params, dataclasses.replace(low, dt_s=h / 2))
+    assert p_c.dt_s == pytest.approx(h, rel=1e-12) and p_f.dt_s == pytest.approx(h / 2, rel=1e-12)
+    n = min(t_c.size, (t_f.size + 1) // 2)
+    t_c, s_c, t_f, s_f = t_c[:n], s_c[:n], t_f[:2 * n - 1], s_f[:2 * n - 1]
+    assert t_f[::2] == pytest.approx(t_c, rel=1e-12, abs=1e-15)
 
+    class _Run:  # the integration's samples, read as the checks below read a run
+        def __init__(self, t: np.ndarray, states: np.ndarray) -> None:
+            self.time, self._s = t, states
+
+        def state(self, name: str) -> np.ndarray:
+            return self._s[:, model.STATE_LABELS.index(name)]
+
+    coarse, fine = _Run(t_c, s_c), _Run(t_f, s_f)
     reference = _dop853_x2(params, fine.time, max_step=h / 2)
     scale = np.max(np.abs(reference))
 

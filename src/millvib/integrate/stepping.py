@@ -66,9 +66,9 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     dense_samples[j] (at its own time dense_samples[j]*dt) lies inside step dense_steps[j].
     With ``states`` of rows, the state and F_b [N] of each sample go to ``states[k]``,
     ``force[k]`` (with ``force`` of no rows: the states only, and a sample inside a step
-    costs no force evaluation); with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples first .. first
-    + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the boundary at which
-    the state is first not finite."""
+    costs no force evaluation); with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples
+    first .. first + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the
+    boundary at which the state is first not finite."""
     full = states.shape[0] > 0
     with_force = force.shape[0] > 0  # full without force: samples inside steps cost no F_b
     m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)

@@ -1,6 +1,7 @@
 """The simulated accelerometer against the former output: band agreement, refinement, cost.
 
     python benchmarks/accelerometer.py [--duration S] [--cases de3:1000,de6:2300]
+        [--sample-rate HZ --bandwidth HZ] [--fine-dt S]
 
 For each case (severity:speed): the a2 amplitude spectrum, summed (RMS) per 2 kHz band, of
 the default run against a finely integrated run (a fixed step of about 1 us, through the same
@@ -79,6 +80,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=0.5)
     ap.add_argument("--cases", default="de3:1000,de6:2300")
     ap.add_argument("--fine-dt", type=float, default=1e-6)
+    ap.add_argument("--sample-rate", type=float, default=51200.0)
+    ap.add_argument("--bandwidth", type=float, default=20000.0)
     args = ap.parse_args()
     for case in args.cases.split(","):
         sev, rpm = case.split(":")
@@ -86,7 +89,8 @@ def main() -> None:
         p = dataclasses.replace(p, operation=dataclasses.replace(p.operation,
                                                                  speed_rpm=float(rpm)))
         c = model.prepare(p)
-        s = SolverSettings(duration_s=args.duration)
+        s = SolverSettings(duration_s=args.duration, sample_rate_hz=args.sample_rate,
+                           bandwidth_hz=args.bandwidth)
         s2 = dataclasses.replace(s, steps_per_period=2 * s.steps_per_period,
                                  steps_per_event=2 * s.steps_per_event)
         with warnings.catch_warnings():

@@ -90,7 +90,8 @@ def integrate_reference(
 
         m = plan.integration.n_steps / max(plan.n_steps, 1)
         cb = None if progress is None else (lambda k: progress(min(plan.n_steps, int(k / m))))
-        return record_run(plan, _reference_states(c, plan.integration, cb), c)
+        states_i, force_i = integrate_reference(c, plan.integration, cb)
+        return record_run(plan, states_i, c, force_i)
     states = _reference_states(c, plan, progress)
     t = np.arange(plan.n_steps + 1, dtype=np.float64) * plan.dt_s
     force = _force_chunked(t, states[:, 1] - states[:, 2], c)

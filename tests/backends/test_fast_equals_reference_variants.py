@@ -106,7 +106,7 @@ def test_event_stepping_twins(refine: int, dt_s: float | None) -> None:
 
 def test_event_on_a_sample_twins() -> None:
     """The inner pit centre enters the load zone on a sample (1600 r/min: at 0.0609375 s,
-    internal sample 24960 of the accelerometer's grid of 1/409600 s): both engines
+    internal sample 12480 of the accelerometer's grid of 1/204800 s): both engines
     evaluate the steps on either side of that sample on their own side of the jump, and its
     force is F_b at the sample itself."""
     from millvib.integrate import kernels
@@ -118,8 +118,8 @@ def test_event_on_a_sample_twins() -> None:
     plan = plan_run(p, SolverSettings(duration_s=0.0625, settle_s=0.025)).integration
     assert plan is not None
     assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
-    [i] = np.flatnonzero(plan.kinds == 24960)
-    assert plan.nudge[i] and abs(24960 * plan.dt_s - 0.0609375) < 1e-15
+    [i] = np.flatnonzero(plan.kinds == 12480)
+    assert plan.nudge[i] and abs(12480 * plan.dt_s - 0.0609375) < 1e-15
     c = model.prepare(p)
     ref_states, ref_force = integrate_reference(c, plan)
     fast_states, fast_force = kernels.integrate_one(c, plan)

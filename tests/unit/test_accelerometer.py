@@ -124,7 +124,7 @@ def test_the_output_is_on_the_accelerometer_grid_and_the_window_whole_samples():
     plan = plan_run(p, s)
     assert plan.dt_s == 1.0 / 25600.0
     assert plan.n_window == math.ceil((0.36 - 0.3) * 25600 * (1 - 1e-12))
-    assert plan.integration is not None and plan.integration.dt_s * 8 == pytest.approx(
+    assert plan.integration is not None and plan.integration.dt_s * 4 == pytest.approx(
         plan.dt_s, rel=1e-15)
     r = simulate(p, s)
     assert r.states.shape == (plan.n_steps + 1, 6)

@@ -61,11 +61,11 @@ def test_resolution_rule_at_1000_rpm_is_the_outer_pit_passage():
     assert recorded.n_settle == 1280 and recorded.n_steps == 2304
     assert fixed.n_steps >= recorded.n_steps * 5
     # Event-aligned default: the steps follow the highest natural period and the pits; the
-    # internal grid is 8 samples per output sample.
+    # internal grid is 4 samples per output sample.
     recorded = plan_run(params, settings)
     plan = recorded.integration
-    assert plan is not None and plan.dt_s == pytest.approx(1 / (8 * 51200), rel=1e-15)
-    assert plan.n_steps == 8 * recorded.n_steps + recorded.sensor.half
+    assert plan is not None and plan.dt_s == pytest.approx(1 / (4 * 51200), rel=1e-15)
+    assert plan.n_steps == 4 * recorded.n_steps + recorded.sensor.half
     assert plan.duration_s == pytest.approx(plan.n_steps * plan.dt_s, rel=1e-15)
     dt_period = 1 / F3_HZ / 40
     assert plan.boundaries is not None and plan.kinds is not None
@@ -153,10 +153,10 @@ def test_an_event_on_a_sample_keeps_its_one_sided_stages():
     samples: dt = 1/(40*688) s); the sample is the step boundary there, marked as an event."""
     params = Parameters(fault=CompoundFault.preset("de3")).with_speed(1600.0)
     plan = plan_run(params, SolverSettings(duration_s=1.3, settle_s=0.3)).integration
-    assert plan is not None and plan.dt_s == 1.0 / 409600  # the accelerometer's grid
+    assert plan is not None and plan.dt_s == 1.0 / 204800  # the accelerometer's grid
     t_entry = (1.25 * math.pi + 2 * math.pi) / (2 * math.pi * 1600.0 / 60.0)
     k = round(t_entry / plan.dt_s)
-    assert k == 24960 and abs(k * plan.dt_s - t_entry) < 1e-15
+    assert k == 12480 and abs(k * plan.dt_s - t_entry) < 1e-15
     assert plan.boundaries is not None and plan.kinds is not None and plan.nudge is not None
     [i] = np.flatnonzero(plan.kinds == k)
     assert plan.nudge[i]

@@ -2,21 +2,23 @@
 
 A run's output is sampled at ``sample_rate_hz`` and faithful up to ``bandwidth_hz`` (the
 [run] keys of the same names), whatever the integration does. The integrator provides the
-state on an internal grid of ``oversample`` samples per output sample (h = 1/(oversample *
-sample_rate_hz)); the recorder then
+state and the bearing force on an internal grid of ``oversample`` samples per output sample
+(h = 1/(oversample * sample_rate_hz)); the recorder then
 
-1. averages every signal over the two internal intervals around each internal sample (a box
-   of width 2h centred on it): the accelerations exactly, as a_box(t_k) = (v(t_k + h) -
-   v(t_k - h))/(2h) from the velocities, so a jump of the bearing force at a pit edge enters
-   with its exact time and area whatever the grid; the displacements and velocities by
-   Simpson's rule (exact for the integrator's cubic dense output); the bearing force from
-   eq. (25) solved for F_b with those averages, so that eq. (25) holds between the recorded
-   states, force and accelerations;
+1. averages every signal over [t_k - h, t_k + h] around each internal sample: the
+   displacements and velocities by Simpson's rule; the work-roll acceleration a2 by
+   Simpson's rule on eq. (25) evaluated at the samples (F_b(t, u) in closed form at each
+   sample's own time), except next to a closed-form event of the force (a jump or kink at a
+   pit edge, :attr:`RunPlan.nudge`), where the exact mean (v2(t + h) - v2(t - h))/(2h) is
+   taken, so a jump enters with its exact time and area whatever the grid (a fixed step,
+   whose events are not known, takes the velocity difference everywhere: its samples are
+   the steps' own ends); the bearing force from eq. (25) solved for F_b with those means, so
+   that eq. (25) holds between the recorded states, force and accelerations;
 2. low-passes them with one linear-phase FIR anti-alias filter (:func:`design`, scipy's
    ``firwin2`` with a Kaiser window): gain 1/sinc(2 f h) to midway between ``bandwidth_hz``
-   and sample_rate_hz/2, 0 above, the window's transition between the two (so that
-   box and filter together pass the band with the stated ripple), at least
-   :data:`STOPBAND_DB` down from the Nyquist frequency of ``sample_rate_hz`` on;
+   and sample_rate_hz/2, 0 above, the window's transition between the two (so that box and
+   filter together pass the band with the stated ripple), at least :data:`STOPBAND_DB` down
+   from the Nyquist frequency of ``sample_rate_hz`` on;
 3. keeps every ``oversample``-th sample (decimation), at t_j = j/sample_rate_hz.
 
 The filter looks :attr:`Accelerometer.half` internal samples ahead and behind: the
@@ -41,8 +43,10 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 
-#: Internal samples per output sample of a run with event-aligned steps [-].
-OVERSAMPLE = 8
+#: Internal samples per output sample of a run with event-aligned steps [-] (4: measured by
+#: benchmarks/accelerometer.py, 8 buys no accuracy that matters for twice the force
+#: evaluations).
+OVERSAMPLE = 4
 #: Fewest internal samples per output sample (a fixed step is at most
 #: 1/(MIN_OVERSAMPLE*sample_rate_hz)) [-].
 MIN_OVERSAMPLE = 4
@@ -130,12 +134,17 @@ class Accelerometer:
         return np.ascontiguousarray(y[:: self.oversample])
 
     def record(self, states: Array, n_out: int, masses: tuple[float, ...],
-               structure: tuple[float, ...]) -> tuple[Array, Array]:
+               structure: tuple[float, ...], force: Array | None = None,
+               events_s: Array | None = None) -> tuple[Array, Array]:
         """The output states (n_out, 6) and bearing force (n_out,) from the internal-grid
         states (rows at t = k*h, k = 0 .. (n_out - 1)*oversample + half at least).
 
         ``masses`` is m2, ``structure`` (c2, k2, k0) of eq. (25): F_b = m2*a2 + c2*(v2 -
-        v1) + k2*(x2 - x1) + k0*x2."""
+        v1) + k2*(x2 - x1) + k0*x2. Without ``force`` the mean of a2 over [t - h, t + h] is
+        (v2(t + h) - v2(t - h))/(2h) everywhere (a fixed step: the samples are the steps'
+        ends). With ``force`` (F_b at every internal sample) it is Simpson's rule on a2 of
+        eq. (25) at the samples, except where an event of ``events_s`` [s] (a jump or kink of
+        the force) lies within h of the sample: there the velocity difference."""
         m = self.oversample
         need = (n_out - 1) * m + self.half + 1
         if states.shape[0] < need:
@@ -144,21 +153,43 @@ class Accelerometer:
         pad = self.half
         s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
         h = self.internal_dt_s
+        (m2,), (c2, k2, k0) = masses, structure
         box = (s[:-2] + 4.0 * s[1:-1] + s[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
         a2 = (s[2:, 4] - s[:-2, 4]) / (2.0 * h)  # exact mean of x2'' over the same
-        (m2,), (c2, k2, k0) = masses, structure
+        if force is not None:
+            f = np.concatenate((np.repeat(force[:1], pad), force[:need]))
+            ap = (f - c2 * (s[:, 4] - s[:, 3]) - k2 * (s[:, 1] - s[:, 0]) - k0 * s[:, 1]) / m2
+            smooth = (ap[:-2] + 4.0 * ap[1:-1] + ap[2:]) / 6.0
+            near = np.zeros(smooth.size, dtype=bool)
+            if events_s is not None and events_s.size:
+                pos = np.asarray(events_s, dtype=np.float64) / h + pad - 1  # box row units
+                for off in (-1.0, 0.0, 1.0):
+                    k = np.round(pos + off).astype(np.int64)
+                    k = k[(k >= 0) & (k < near.size)]
+                    near[k] = True
+                k = np.floor(pos).astype(np.int64)  # (the two samples around an event)
+                for off in (0, 1):
+                    kk = k + off
+                    near[kk[(kk >= 0) & (kk < near.size)]] = True
+            a2 = np.where(near, a2, smooth)
         fb = m2 * a2 + c2 * (box[:, 4] - box[:, 3]) + k2 * (box[:, 1] - box[:, 0]) + k0 * box[:, 1]
         out = self.filter(np.column_stack((box, fb)))[:n_out]
         return np.ascontiguousarray(out[:, :6]), np.ascontiguousarray(out[:, 6])
 
 
-def record_run(plan: RunPlan, states: Array, c: ModelConstants) -> tuple[Array, Array]:
+def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | None = None
+               ) -> tuple[Array, Array]:
     """The output (states, bearing force) of a recorded plan from the states of its
-    integration (rows at its samples)."""
-    sensor = plan.sensor
-    if sensor is None:
+    integration (rows at its samples) and, for event-aligned steps, F_b at them."""
+    sensor, inner = plan.sensor, plan.integration
+    if sensor is None or inner is None:
         raise ValueError("record_run: the plan has no accelerometer")
-    return sensor.record(states, plan.n_steps + 1, (c.m2,), (c.c2, c.k2, c.k0))
+    events = None
+    if inner.boundaries is not None and inner.nudge is not None:
+        events = inner.boundaries[inner.nudge]
+    else:
+        force = None  # a fixed step: the steps' own velocity differences
+    return sensor.record(states, plan.n_steps + 1, (c.m2,), (c.c2, c.k2, c.k0), force, events)
 
 
 def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:

@@ -125,16 +125,8 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
         m = plan.integration.n_steps / max(plan.n_steps, 1)
         inner_cb = None if progress is None else (lambda k: progress(min(plan.n_steps,
                                                                          int(k / m))))
-        inner = plan.integration
-        if inner.boundaries is not None:  # the recorder needs the states only
-            states_i = np.empty((inner.n_steps + 1, 6))
-            _on_grid(pack(c), schedule_table(c, schedule), inner, np.zeros(6), states_i, _NONE,
-                     0, _NONE, _NONE)
-            if inner_cb is not None:
-                inner_cb(inner.n_steps)
-        else:
-            states_i, _ = integrate_one(c, inner, schedule, inner_cb, chunk_steps)
-        return record_run(plan, states_i, c)
+        states_i, force_i = integrate_one(c, plan.integration, schedule, inner_cb, chunk_steps)
+        return record_run(plan, states_i, c, force_i)
     states = np.empty((plan.n_steps + 1, 6))
     force = np.empty(plan.n_steps + 1)
     y = np.zeros(6)

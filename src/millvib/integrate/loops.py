@@ -284,13 +284,11 @@ def advance(y: Array, kx: Array, tab_b: Array, h: float) -> bool:
 def record_sample(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
             n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
             k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
-    """Sample k: its state and F_b [N] (``full``; F_b only where ``force`` has rows), or x2
-    [m] and a2 [m/s^2] in the window."""
+    """Sample k: its state and F_b [N] (``full``), or x2 [m] and a2 [m/s^2] in the window."""
     if full:
         for m in range(6):
             states[k, m] = y[m]
-        if force.shape[0] > 0:
-            force[k] = fb
+        force[k] = fb
     elif first <= k < first + n_win:
         x2w[k - first] = y[1]
         a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3, k0, k1, k2,

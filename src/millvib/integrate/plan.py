@@ -167,13 +167,10 @@ class RunPlan:
         the samples outside the window cost nothing beyond the steps, and the last sample,
         just past the window, is not evaluated at all.
 
-        A recorded run (``integration``) makes those of its integration, whose samples
-        inside steps are read from the continuous extension without a force evaluation (the
-        accelerometer needs their states only)."""
-        if self.integration is not None:  # its samples inside steps need no force
-            inner = self.integration
-            dense = 0 if inner.dense_samples is None else int(inner.dense_samples.size)
-            return inner.force_evaluations() - dense
+        A recorded run (``integration``) makes those of its integration, which records the
+        force at every internal sample (the accelerometer evaluates a2 there)."""
+        if self.integration is not None:
+            return self.integration.force_evaluations()
         lo, hi = self.n_settle, self.n_settle + self.n_window
 
         def wanted(k: NDArray[np.int64]) -> NDArray[np.bool_]:  # recorded samples

@@ -65,12 +65,10 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     EVENT_NUDGE of the step inside it. A boundary of kind k >= 0 is sample k; sample
     dense_samples[j] (at its own time dense_samples[j]*dt) lies inside step dense_steps[j].
     With ``states`` of rows, the state and F_b [N] of each sample go to ``states[k]``,
-    ``force[k]`` (with ``force`` of no rows: the states only, and a sample inside a step
-    costs no force evaluation); with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples
-    first .. first + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the
-    boundary at which the state is first not finite."""
+    ``force[k]``; with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples first .. first
+    + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the boundary at which
+    the state is first not finite."""
     full = states.shape[0] > 0
-    with_force = force.shape[0] > 0  # full without force: samples inside steps cost no F_b
     m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)
     to_mm, y0_ca, ca, p_0, rows_ca, consistent = contact_constants(p)
     ws, touched = workspace(p)
@@ -152,14 +150,12 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
                 for s in range(n_stages):
                     acc += wd[s] * kx[s, m]
                 yi[m] = y[m] + h * acc
-            fs = 0.0
-            if not full or with_force:  # (a recording without force needs the states only)
-                if td != t_marked:
-                    n_touched = _marked(p, ws, touched, n_touched, td, oc, os_)
-                    t_marked = td
-                fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * td),
-                               math.sin(oc * td), yi[1] - yi[2], to_mm, y0_ca, ca, p_0,
-                               rows_ca, consistent)
+            if td != t_marked:
+                n_touched = _marked(p, ws, touched, n_touched, td, oc, os_)
+                t_marked = td
+            fs = force_sum(so, co, kj, qj, rj, terms, part, math.cos(oc * td),
+                           math.sin(oc * td), yi[1] - yi[2], to_mm, y0_ca, ca, p_0, rows_ca,
+                           consistent)
             record_sample(kd, yi, fs, full, states, force, first, n_win, x2w, a2w, m1, m2, m3, k0,
                           k1, k2, k3, c1, c2, c3)
         if not advance(y, kx, tab_b, h):

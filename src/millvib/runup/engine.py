@@ -66,8 +66,8 @@ def integrate_reference(c: model.ModelConstants, schedule: model.SpeedSchedule, 
     if plan.integration is not None:  # what the accelerometer records of the integration
         from millvib.integrate.accelerometer import record_run
 
-        states_i, _ = integrate_reference(c, schedule, plan.integration, progress)
-        return record_run(plan, states_i, c)
+        states_i, force_i = integrate_reference(c, schedule, plan.integration, progress)
+        return record_run(plan, states_i, c, force_i)
 
     def f(t: float, y: Array) -> Array:
         return model.rhs(t, y, c, schedule)

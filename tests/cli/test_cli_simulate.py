@@ -82,8 +82,10 @@ def test_simulate_netcdf_file(simulated):
             assert np.all(np.isfinite(var.values)), name
         assert ds["x2"].attrs["units"] == "m"
         assert ds["bearing_force"].attrs["units"] == "N"
-        # Starts from rest.
-        assert ds["x2"].values[0] == 0.0
+        # Starts from rest (the accelerometer's first sample: its filter reads the first
+        # 0.45 ms of the run, so it is not exactly the zero state).
+        x2 = ds["x2"].values
+        assert abs(x2[0]) < 1e-6 * np.max(np.abs(x2))
         attrs = ds.attrs
         assert attrs["operation.speed_rpm"] == 1000.0
         assert attrs["fault.label"] == "de3"

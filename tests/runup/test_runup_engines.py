@@ -100,9 +100,11 @@ def test_chunked_fast_run_equals_one_call() -> None:
     plan = plan_runup(p, profile, SolverSettings())
     sched = profile.schedule(p.bearing)
     marks: list[int] = []
-    states, _ = kernels.integrate_one(c, plan, sched, progress=marks.append, chunk_steps=777)
-    assert np.array_equal(states, whole.states)
-    assert marks[:2] == [777, 1554] and marks[-1] == plan.n_steps
+    inner = plan.integration  # the chunks are the integration's steps
+    assert inner is not None
+    states, _ = kernels.integrate_one(c, inner, sched, progress=marks.append, chunk_steps=777)
+    assert np.array_equal(states, kernels.integrate_one(c, inner, sched)[0])
+    assert marks[:2] == [777, 1554] and marks[-1] == inner.n_steps
 
 
 def test_schedule_angles_are_the_integrals_of_the_speeds() -> None:

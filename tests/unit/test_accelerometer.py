@@ -180,7 +180,7 @@ def test_a_short_settling_part_is_warned_about():
     from millvib.errors import ResolutionWarning
 
     with pytest.warns(ResolutionWarning, match="anti-alias filter"):
-        plan_run(_case("de3", 1000.0), SolverSettings(duration_s=0.05, settle_s=0.0))
+        plan_run(_case("de3", 1000.0), SolverSettings(duration_s=0.05, settle_s=1e-4))
     with warnings.catch_warnings():
         warnings.simplefilter("error", ResolutionWarning)
         plan_run(_case("de3", 1000.0), SolverSettings(duration_s=0.05, settle_s=0.001))

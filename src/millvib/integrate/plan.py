@@ -299,7 +299,9 @@ def plan_run(params: Parameters, settings: SolverSettings, refine: int = 1,
             ResolutionWarning,
             stacklevel=2,
         )
-    if n_settle * oversample < sensor.half and n_window > 0:
+    # (settle_s = 0 reads the record from rest on, as a run-up does: the filter sees the
+    # state at rest before t = 0, which is where the mill was)
+    if 0 < n_settle * oversample < sensor.half:
         warnings.warn(
             f"settle_s = {n_settle * dt_out:.3g} s is shorter than the anti-alias filter's "
             f"start-up ({sensor.settle_s:.3g} s): the first samples of the steady window "

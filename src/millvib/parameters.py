@@ -55,6 +55,10 @@ Speed = Annotated[float, Field(ge=1e-3, le=1e5, allow_inf_nan=False)]  # [r/min]
 Step = Annotated[float, Field(ge=1e-12, le=1.0, allow_inf_nan=False)]  # [s]
 Duration = Annotated[float, Field(ge=1e-4, le=1e7, allow_inf_nan=False)]  # [s]
 Settle = Annotated[float, Field(ge=0.0, le=1e7, allow_inf_nan=False)]  # [s]
+SampleRate = Annotated[float, Field(ge=1000.0, le=1e7, allow_inf_nan=False)]  # [Hz]
+Bandwidth = Annotated[float, Field(ge=10.0, le=5e6, allow_inf_nan=False)]  # [Hz]
+#: The anti-alias filter needs a transition band: bandwidth_hz <= (1 - BAND_MARGIN)*fs/2.
+BAND_MARGIN = 0.05
 
 
 def _declare(description: str, unit: str) -> Any:
@@ -536,8 +540,8 @@ class SolverSettings:
     steps_per_event: Annotated[int, Field(ge=1, le=10_000), _declare(
         "resolution rule: at least N steps per fault passage (a fixed step: 2N)", "1")] = 10
     steps_per_period: Annotated[int, Field(ge=4, le=100_000), _declare(
-        "resolution rule: at least N steps and 2N output samples per highest natural period "
-        "(a fixed step: 2N steps)", "1")] = 20
+        "resolution rule: at least N steps per highest natural period (a fixed step: 2N "
+        "steps)", "1")] = 20
     min_window_s: Annotated[Duration, _declare(
         "shortest steady window when duration_s is not given [s]", "s")] = 1.0
     min_window_revolutions: Annotated[float, Field(ge=0.0, le=1e6, allow_inf_nan=False),
@@ -550,9 +554,21 @@ class SolverSettings:
     max_memory_mb: Annotated[float, Field(gt=0, le=MAX_MEMORY_MB_CEILING, allow_inf_nan=False),
                              _declare("refuse a run whose stored time series needs more [MiB]",
                                       "MiB")] = DEFAULT_MAX_MEMORY_MB
+    sample_rate_hz: Annotated[SampleRate, _declare(
+        "simulated accelerometer: output samples a second [Hz]", "Hz")] = 51200.0
+    bandwidth_hz: Annotated[Bandwidth, _declare(
+        "simulated accelerometer: band in which the output is faithful (anti-alias filtered) "
+        "[Hz], < sample_rate_hz/2", "Hz")] = 20000.0
 
     @model_validator(mode="after")
     def _check_times(self) -> SolverSettings:
+        if self.bandwidth_hz >= 0.5 * self.sample_rate_hz * (1 - BAND_MARGIN):
+            raise ValueError(
+                f"bandwidth_hz = {self.bandwidth_hz:g}: must be below sample_rate_hz/2 "
+                f"= {0.5 * self.sample_rate_hz:g} by at least {100 * BAND_MARGIN:g} % "
+                f"(allowed: 10 .. {0.5 * self.sample_rate_hz * (1 - BAND_MARGIN):g}; "
+                f"usual: sample_rate_hz/2.56 = {self.sample_rate_hz / 2.56:g})"
+            )
         if (
             self.duration_s is not None
             and self.settle_s is not None

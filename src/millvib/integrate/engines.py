@@ -56,7 +56,14 @@ def integrate_reference(
 ) -> tuple[Array, Array]:
     """Reference path: readable RK4 on :func:`millvib.mill.model.rhs`, at constant speed or
     along ``schedule``. Returns the states (n_steps + 1, 6) and the bearing force at each
-    sample."""
+    sample (of a recorded plan: what its accelerometer records of its integration)."""
+    if plan.integration is not None:
+        from millvib.integrate.accelerometer import record_run
+
+        m = plan.integration.n_steps / max(plan.n_steps, 1)
+        cb = None if progress is None else (lambda k: progress(min(plan.n_steps, int(k / m))))
+        states_i, force_i = integrate_reference(c, plan.integration, cb, schedule)
+        return record_run(plan, states_i, c, force_i)
     def steady(t: float, y: Array) -> Array:
         return model.rhs(t, y, c)
 

@@ -1,0 +1,212 @@
+"""The simulated accelerometer: what a data-acquisition system records of a run.
+
+A run's output is sampled at ``sample_rate_hz`` and faithful up to ``bandwidth_hz`` (the
+[run] keys of the same names), whatever the integration does. The integrator provides the
+state and the bearing force on an internal grid of ``oversample`` samples per output sample
+(h = 1/(oversample * sample_rate_hz)); the recorder then
+
+1. averages every signal over [t_k - h, t_k + h] around each internal sample: the
+   displacements and velocities by Simpson's rule; the work-roll acceleration a2 by
+   Simpson's rule on eq. (25) evaluated at the samples (F_b(t, u) in closed form at each
+   sample's own time), except next to a closed-form event of the force (a jump or kink at a
+   pit edge, :attr:`RunPlan.nudge`), where the exact mean (v2(t + h) - v2(t - h))/(2h) is
+   taken, so a jump enters with its exact time and area whatever the grid (a fixed step,
+   whose events are not known, takes the velocity difference everywhere: its samples are
+   the steps' own ends); the bearing force from eq. (25) solved for F_b with those means, so
+   that eq. (25) holds between the recorded states, force and accelerations;
+2. low-passes them with one linear-phase FIR anti-alias filter (:func:`design`, scipy's
+   ``firwin2`` with a Kaiser window): gain 1/sinc(2 f h) to midway between ``bandwidth_hz``
+   and sample_rate_hz/2, 0 above, the window's transition between the two (so that box and
+   filter together pass the band with the stated ripple), at least :data:`STOPBAND_DB` down
+   from the Nyquist frequency of ``sample_rate_hz`` on;
+3. keeps every ``oversample``-th sample (decimation), at t_j = j/sample_rate_hz.
+
+The filter looks :attr:`Accelerometer.half` internal samples ahead and behind: the
+integration runs that far past the last output sample, and the run's state at rest stands
+for the times before t = 0, so only the first ``half`` internal samples (a fraction of a
+millisecond, inside the discarded settling part) carry the filter's start-up transient.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache, cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from millvib.integrate.plan import RunPlan
+    from millvib.mill.model import ModelConstants
+
+Array = NDArray[np.float64]
+
+#: Internal samples per output sample of a run with event-aligned steps [-] (4: measured by
+#: benchmarks/accelerometer.py, 8 buys no accuracy that matters for twice the force
+#: evaluations).
+OVERSAMPLE = 4
+#: Fewest internal samples per output sample (a fixed step is at most
+#: 1/(MIN_OVERSAMPLE*sample_rate_hz)) [-].
+MIN_OVERSAMPLE = 4
+#: Stop-band attenuation of the anti-alias filter from sample_rate_hz/2 on [dB]; the
+#: pass-band ripple of a Kaiser-window design is the same fraction, 10^(-STOPBAND_DB/20).
+STOPBAND_DB = 80.0
+#: The stated pass-band ripple of box average and filter together, up to bandwidth_hz
+#: (measured by the tests on closed-form sines: at most 1.1e-3, at the band edge of
+#: displacements and velocities with 4 internal samples an output sample, where Simpson's
+#: rule departs from the exact mean; 1e-4 with 8) [-].
+PASSBAND_RIPPLE = 2e-3
+#: Default sample rate [Hz] and faithful band [Hz]: a common acquisition rate and its
+#: usable band, sample_rate/2.56.
+DEFAULT_SAMPLE_RATE_HZ = 51200.0
+DEFAULT_BANDWIDTH_HZ = 20000.0
+#: A recording's faithful band, when its file does not state one: fs/BAND_DIVISOR.
+BAND_DIVISOR = 2.56
+
+
+@cache
+def design(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array:
+    """Taps of the anti-alias filter at the internal rate oversample*sample_rate_hz (odd
+    length, symmetric: linear phase, delay (len - 1)/2 internal samples)."""
+    from scipy.signal import firwin2, kaiser_beta, kaiserord
+
+    fi = oversample * sample_rate_hz
+    stop = 0.5 * sample_rate_hz
+    numtaps, _ = kaiserord(STOPBAND_DB, (stop - bandwidth_hz) / (0.5 * fi))
+    numtaps += 1 - numtaps % 2  # odd: a whole-sample delay
+    cutoff = 0.5 * (bandwidth_hz + stop)  # the Kaiser window's transition: centred here
+    f_pass = np.linspace(0.0, cutoff, 64)
+    gain_pass = 1.0 / np.sinc(2.0 * f_pass / fi)  # undo the box of width 2h
+    freq = np.concatenate((f_pass, [cutoff, 0.5 * fi]))
+    gain = np.concatenate((gain_pass, [0.0, 0.0]))
+    nfreqs = 1 + 2 ** math.ceil(math.log2(8 * numtaps))
+    taps = firwin2(numtaps, freq, gain, nfreqs=nfreqs,
+                   window=("kaiser", kaiser_beta(STOPBAND_DB)), fs=fi)
+    return np.asarray(taps, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Accelerometer:
+    """Sample rate [Hz], faithful band [Hz] and internal samples per output sample."""
+
+    sample_rate_hz: float
+    bandwidth_hz: float
+    oversample: int
+
+    @property
+    def internal_dt_s(self) -> float:
+        """The internal sample interval h [s]."""
+        return 1.0 / (self.oversample * self.sample_rate_hz)
+
+    @cached_property
+    def taps(self) -> Array:
+        return design(self.sample_rate_hz, self.bandwidth_hz, self.oversample)
+
+    @property
+    def half(self) -> int:
+        """Internal samples the filter (with the box) reaches either side of a sample."""
+        return (self.taps.size - 1) // 2 + 1
+
+    @property
+    def settle_s(self) -> float:
+        """The filter's start-up: output before this time [s] is not yet faithful."""
+        return self.half * self.internal_dt_s
+
+    def response(self, f_hz: Array) -> Array:
+        """Gain of box average and filter together at frequencies f [Hz] (for a signal that
+        is sampled on the internal grid)."""
+        fi = self.oversample * self.sample_rate_hz
+        n = np.arange(self.taps.size) - (self.taps.size - 1) / 2
+        w = 2.0 * np.pi * np.asarray(f_hz, dtype=np.float64)[..., None] / fi
+        h = np.abs(np.sum(self.taps * np.cos(w * n), axis=-1))
+        return h * np.abs(np.sinc(2.0 * np.asarray(f_hz, dtype=np.float64) / fi))
+
+    def filter(self, x: Array) -> Array:
+        """Filter and decimate internal-grid channels x (rows: internal samples from
+        -half .. , along axis 0) to the output samples: row j of the result is at internal
+        sample j*oversample."""
+        from scipy.signal import oaconvolve
+
+        taps = self.taps.reshape((-1,) + (1,) * (x.ndim - 1))
+        y = oaconvolve(x, taps, mode="valid", axes=0)
+        return np.ascontiguousarray(y[:: self.oversample])
+
+    def record(self, states: Array, n_out: int, masses: tuple[float, ...],
+               structure: tuple[float, ...], force: Array | None = None,
+               events_s: Array | None = None) -> tuple[Array, Array]:
+        """The output states (n_out, 6) and bearing force (n_out,) from the internal-grid
+        states (rows at t = k*h, k = 0 .. (n_out - 1)*oversample + half at least).
+
+        ``masses`` is m2, ``structure`` (c2, k2, k0) of eq. (25): F_b = m2*a2 + c2*(v2 -
+        v1) + k2*(x2 - x1) + k0*x2. Without ``force`` the mean of a2 over [t - h, t + h] is
+        (v2(t + h) - v2(t - h))/(2h) everywhere (a fixed step: the samples are the steps'
+        ends). With ``force`` (F_b at every internal sample) it is Simpson's rule on a2 of
+        eq. (25) at the samples, except where an event of ``events_s`` [s] (a jump or kink of
+        the force) lies within h of the sample: there the velocity difference."""
+        m = self.oversample
+        need = (n_out - 1) * m + self.half + 1
+        if states.shape[0] < need:
+            raise ValueError(f"accelerometer: {states.shape[0]} internal samples, "
+                             f"{need} needed")
+        pad = self.half
+        s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
+        h = self.internal_dt_s
+        (m2,), (c2, k2, k0) = masses, structure
+        box = (s[:-2] + 4.0 * s[1:-1] + s[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
+        a2 = (s[2:, 4] - s[:-2, 4]) / (2.0 * h)  # exact mean of x2'' over the same
+        if force is not None:
+            f = np.concatenate((np.repeat(force[:1], pad), force[:need]))
+            ap = (f - c2 * (s[:, 4] - s[:, 3]) - k2 * (s[:, 1] - s[:, 0]) - k0 * s[:, 1]) / m2
+            smooth = (ap[:-2] + 4.0 * ap[1:-1] + ap[2:]) / 6.0
+            near = np.zeros(smooth.size, dtype=bool)
+            if events_s is not None and events_s.size:
+                pos = np.asarray(events_s, dtype=np.float64) / h + pad - 1  # box row units
+                for off in (-1.0, 0.0, 1.0):
+                    k = np.round(pos + off).astype(np.int64)
+                    k = k[(k >= 0) & (k < near.size)]
+                    near[k] = True
+                k = np.floor(pos).astype(np.int64)  # (the two samples around an event)
+                for off in (0, 1):
+                    kk = k + off
+                    near[kk[(kk >= 0) & (kk < near.size)]] = True
+            a2 = np.where(near, a2, smooth)
+        fb = m2 * a2 + c2 * (box[:, 4] - box[:, 3]) + k2 * (box[:, 1] - box[:, 0]) + k0 * box[:, 1]
+        out = self.filter(np.column_stack((box, fb)))[:n_out]
+        return np.ascontiguousarray(out[:, :6]), np.ascontiguousarray(out[:, 6])
+
+
+def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | None = None
+               ) -> tuple[Array, Array]:
+    """The output (states, bearing force) of a recorded plan from the states of its
+    integration (rows at its samples) and, for event-aligned steps, F_b at them."""
+    sensor, inner = plan.sensor, plan.integration
+    if sensor is None or inner is None:
+        raise ValueError("record_run: the plan has no accelerometer")
+    events = None
+    if inner.boundaries is not None and inner.nudge is not None:
+        events = inner.boundaries[inner.nudge]
+    else:
+        force = None  # a fixed step: the steps' own velocity differences
+    return sensor.record(states, plan.n_steps + 1, (c.m2,), (c.c2, c.k2, c.k0), force, events)
+
+
+def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:
+    """A recording's faithful band [Hz]: the stated one, else sample_rate_hz/2.56."""
+    return sample_rate_hz / BAND_DIVISOR if bandwidth_hz is None else float(bandwidth_hz)
+
+
+__all__ = [
+    "BAND_DIVISOR",
+    "DEFAULT_BANDWIDTH_HZ",
+    "DEFAULT_SAMPLE_RATE_HZ",
+    "MIN_OVERSAMPLE",
+    "OVERSAMPLE",
+    "PASSBAND_RIPPLE",
+    "STOPBAND_DB",
+    "Accelerometer",
+    "band_of",
+    "design",
+    "record_run",
+]

@@ -148,8 +148,8 @@ def _intrinsics(quick: bool) -> None:
     from numba.core import cgutils
     from numba.extending import intrinsic
 
-    from millvib.integrate.packing import LANES
-    from millvib.integrate.scalars import _contact_law
+    from millvib._compiled.packing import LANES
+    from millvib._compiled.scalars import _contact_law
 
     def _fma_impl(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
         f64 = numba.types.float64

@@ -110,7 +110,7 @@ def test_pack_layout() -> None:
 
 
 def test_packed_layout_covers_every_constant_once() -> None:
-    from millvib.integrate import packing
+    from millvib._compiled import packing
 
     fields = [f.name for f in dataclasses.fields(model.ModelConstants)]
     names = fields + list(packing.DERIVED)

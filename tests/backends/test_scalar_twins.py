@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
+from millvib._compiled import forces, scalars
 from millvib.bearing import contact, faults
-from millvib.integrate import loops, scalars
 from millvib.mill import model, structure
 from millvib.parameters import MillStructure, Parameters
 
@@ -110,7 +110,7 @@ def test_piece_angle_and_index_twins() -> None:
     idx = sched.piece(t)
     hint = 0
     for k, tk in enumerate(t):
-        hint = loops.piece_index(table, float(tk), hint)
+        hint = forces.piece_index(table, float(tk), hint)
         assert hint == idx[k]
         row = table[hint]
         assert scalars.piece_angle(float(tk), row[0], row[1], row[2], row[3]) == roll[k]
@@ -124,7 +124,7 @@ def test_equations_of_motion_once_and_as_matrices() -> None:
     c = model.prepare(Parameters())
     M, C, K = (structure.mass_matrix(mill), structure.damping_matrix(mill),
                structure.stiffness_matrix(mill))
-    compiled = loops.eom
+    compiled = forces.eom
     for _ in range(50):
         x, v = RNG.normal(0, 1e-6, 3), RNG.normal(0, 1e-3, 3)
         fb = float(RNG.normal(0, 1e4))
@@ -148,19 +148,19 @@ def test_small_angle_cos_sin_twin() -> None:
 def test_pits_near_is_exactly_when_mark_pits_can_mark() -> None:
     """The loops skip mark_pits when pits_near is False and nothing is marked: it must then
     have marked nothing (and it does find a candidate whenever it marks a roller)."""
-    from millvib.integrate import packing
+    from millvib._compiled import packing
     from millvib.parameters import CompoundFault
 
     p = packing.pack(model.prepare(Parameters(fault=CompoundFault.preset("de6"))))
     args = (int(p[packing.P_Z]), True, p[packing.P_OUT_CENTRE], p[packing.P_OUT_HALF], True,
             p[packing.P_IN_HALF], p[packing.P_ZONE_LO], p[packing.P_ZONE_HI])
-    ws0, touched = loops.workspace(p)
+    ws0, touched = forces.workspace(p)
     near_count = marked_count = 0
     for theta, phase in zip(RNG.uniform(0, 200.0, 20000), RNG.uniform(0, 200.0, 20000),
                             strict=True):
         ws = ws0.copy()
-        n = loops.mark_pits(p, ws, touched, 0, float(theta), float(phase))
-        near = loops.pits_near(float(theta), float(phase), *args)
+        n = forces.mark_pits(p, ws, touched, 0, float(theta), float(phase))
+        near = forces.pits_near(float(theta), float(phase), *args)
         near_count += near
         marked_count += n > 0
         if not near:

@@ -13,7 +13,6 @@ from millvib.integrate.engines import ENGINES, engine, integrate_reference
 from millvib.mill import model
 from millvib.parameters import CompoundFault, Parameters, SolverSettings
 from millvib.runup import SpeedProfile
-from millvib.runup import run_up as runup_name
 from millvib.simulate import SimulationResult, plan_runup, run_up, simulate
 
 P = Parameters(fault=CompoundFault.preset("de3"))
@@ -52,7 +51,6 @@ def test_run_up_is_simulate_along_the_profile() -> None:
     profile = SpeedProfile.ramp(500.0, 900.0, 0.02)
     a = run_up(P, profile)
     b = simulate(P, speed=profile)
-    assert runup_name is run_up  # the run-up package's name for it
     assert type(a) is type(b) is SimulationResult
     assert np.array_equal(a.states, b.states) and np.array_equal(a.bearing_force,
                                                                  b.bearing_force)

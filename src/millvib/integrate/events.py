@@ -29,9 +29,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing import faults, kinematics
-from millvib.integrate.plan import EVENT, SUBSTEP
-from millvib.integrate.plan import EVENT_MERGE as MERGE
 from millvib.parameters import Parameters
+
+#: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
+#: there; EVENT a closed-form event time (a jump or kink of the force); SUBSTEP neither.
+EVENT, SUBSTEP = -1, -2
+#: Events closer than this fraction of the output interval to a sample or to each other are
+#: merged into it [-].
+EVENT_MERGE = 1e-6
+MERGE = EVENT_MERGE
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -174,7 +180,7 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     roller is over a pit whose step limit is finer than the coarse one; so are the events of
     :func:`pit_events` (only with a pit step given) and, next to the singular points of
     :func:`singular_points`, the points :data:`GRADE` of the inner pit step from them. An
-    event within :data:`~millvib.integrate.plan.EVENT_MERGE` dt of a sample moves onto it
+    event within :data:`EVENT_MERGE` dt of a sample moves onto it
     (the sample is then marked as an event). ``steps`` gives the largest step [s] while a
     roller is over the outer pit ("outer pit passage") or the inner pit ("inner pit
     passage") and elsewhere ("coarse"); every piece between boundaries is cut into equal

@@ -64,10 +64,8 @@ from typing import TypeVar
 
 import numpy as np
 
-from millvib.errors import IntegrationError, MillvibError
-from millvib.integrate.loops import forces_loop, integrate_loop
-from millvib.integrate.packing import *  # noqa: F403  (the P_* layout, re-exported)
-from millvib.integrate.packing import (
+from millvib._compiled.packing import *  # noqa: F403  (the P_* layout, re-exported)
+from millvib._compiled.packing import (
     ANGLE_ERROR_BOUND,
     DELTA_FLOOR_MM,
     LANES,
@@ -82,11 +80,12 @@ from millvib.integrate.packing import (
     Array,
     pack,
     schedule_table,
-    tableau_arrays,
 )
+from millvib._compiled.scalars import _rotate, jit, pow_10_9
+from millvib.errors import IntegrationError, MillvibError
+from millvib.integrate.loops import forces_loop, integrate_loop
 from millvib.integrate.plan import RunPlan
-from millvib.integrate.rk4 import RK4
-from millvib.integrate.scalars import _rotate, jit, pow_10_9
+from millvib.integrate.rk4 import RK4, ButcherTableau
 from millvib.integrate.stepping import grid_loop
 from millvib.mill.model import ModelConstants, SpeedSchedule
 
@@ -96,6 +95,15 @@ _T = TypeVar("_T")
 # --------------------------------------------------------------------------------------------
 # Python entry points.
 # --------------------------------------------------------------------------------------------
+def tableau_arrays(tableau: ButcherTableau) -> tuple[Array, Array, Array]:
+    """(c, A, b) of an explicit tableau as contiguous float64 arrays for the kernel."""
+    a = np.ascontiguousarray(tableau.A, dtype=np.float64)
+    if np.any(np.triu(a) != 0.0):
+        raise MillvibError("kernels: the Butcher tableau must be explicit (A strictly lower)")
+    return (np.ascontiguousarray(tableau.c, dtype=np.float64), a,
+            np.ascontiguousarray(tableau.b, dtype=np.float64))
+
+
 _TABLEAU = tableau_arrays(RK4)
 _DENSE = np.ascontiguousarray(RK4.dense, dtype=np.float64)
 _NO_STATES = np.empty((0, 6))

@@ -27,6 +27,7 @@ from millvib.errors import (
 )
 from millvib.errors import require_type as _require
 from millvib.integrate.accelerometer import MIN_OVERSAMPLE, OVERSAMPLE, Accelerometer
+from millvib.integrate.events import EVENT, SUBSTEP, event_boundaries
 from millvib.mill.structure import OperatingPoint
 from millvib.operating import (
     natural_frequencies,
@@ -45,9 +46,6 @@ Array = NDArray[np.float64]
 NUMERICS_REVISION = 3
 #: Stability limit of classical RK4 on the imaginary axis, |lambda*dt| <= 2*sqrt(2).
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
-#: Kinds of a step boundary in :attr:`RunPlan.kinds`: >= 0 the index of the output sample
-#: there; EVENT a closed-form event time (a jump or kink of the force); SUBSTEP neither.
-EVENT, SUBSTEP = -1, -2
 #: A stage on an event boundary (:attr:`RunPlan.nudge`) is evaluated this fraction of its
 #: step inside the step, so that it sees the force of the step's own side of the jump [-].
 EVENT_NUDGE = 1e-7
@@ -60,9 +58,6 @@ FIXED_FACTOR = 2
 #: intervals (2 per 3: 1.5 dt, so 4/3*steps_per_period steps a period; two steps a two-
 #: sample interval lose about 3e-4 of the a2 RMS to RK4's damping of the resonant modes).
 COARSE_SAMPLES, COARSE_STEPS = 3, 2
-#: Events closer than this fraction of the output interval to a sample or to each other are
-#: merged into it [-].
-EVENT_MERGE = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -360,8 +355,6 @@ def _integration_plan(params: Parameters, settings: SolverSettings, dt: float, n
     except MillvibError:
         return RunPlan(dt_s=dt, n_steps=n_steps, n_settle=n_settle, n_window=n_window,
                        dt_rule_s=dt_rule, rule=rule)
-    from millvib.integrate.events import event_boundaries
-
     built = event_boundaries(params, dt, n_steps, fine, refine, settings.max_steps, knot_every)
     if isinstance(built, int):  # refused with the limits' own message, on the steps it takes
         limits.check_run(built, dt, n_steps * dt, settings.max_steps, math.inf)

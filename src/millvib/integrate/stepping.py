@@ -19,25 +19,24 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from millvib.integrate.loops import (
-    advance,
+from millvib._compiled.forces import (
     contact_constants,
     eom,
     force_sum,
     mark_pits,
     pit_constants,
     pits_near,
-    record_sample,
     structure_constants,
     workspace,
 )
-from millvib.integrate.packing import (
+from millvib._compiled.packing import (
     LANES,
     P_IN_START,
     Array,
 )
+from millvib._compiled.scalars import jit
+from millvib.integrate.loops import advance, record_sample
 from millvib.integrate.plan import EVENT_NUDGE
-from millvib.integrate.scalars import jit
 
 
 @jit(inline=True)

@@ -10,25 +10,8 @@ the time grid of :func:`millvib.simulate.plan_runup` and either engine; its resu
   (resampled to the shaft angle) and a line's amplitude tracked over speed.
 - :mod:`.result`: the run-up views of a result (:class:`~millvib.runup.result.RunupViews`),
   their order analysis and the run-up's xarray Dataset.
-
-``run_up``, ``plan_runup`` and ``check_runup`` are also importable from here: the names of
-:mod:`millvib.simulate` for a run along a profile.
 """
-
-from typing import Any
 
 from millvib.runup.profile import SpeedProfile
 
-__all__ = ["SpeedProfile", "check_runup", "plan_runup", "run_up"]
-
-_RUN_PATH = ("run_up", "plan_runup", "check_runup")
-
-
-def __getattr__(name: str) -> Any:
-    """The run path's names (:mod:`millvib.simulate`), resolved on first use: the run-up
-    views sit below the run path that uses them."""
-    if name in _RUN_PATH:
-        from millvib.simulate import check_runup, plan_runup, run_up
-
-        return {"run_up": run_up, "plan_runup": plan_runup, "check_runup": check_runup}[name]
-    raise AttributeError(f"module 'millvib.runup' has no attribute {name!r}")
+__all__ = ["SpeedProfile"]

@@ -9,8 +9,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from millvib.bearing import contact, faults
-from millvib.errors import MillvibError
-from millvib.integrate.rk4 import ButcherTableau
 from millvib.mill.model import M_TO_MM, ModelConstants, SpeedSchedule
 
 Array = NDArray[np.float64]
@@ -117,17 +115,6 @@ def pack(c: ModelConstants) -> Array:
         p[P_IN_HALF] = 0.5 * faults.inner_fault_angular_width(c.inner_circumferential_mm,
                                                                c.outer_race_diameter_mm)
     return p
-
-
-def tableau_arrays(tableau: ButcherTableau) -> tuple[Array, Array, Array]:
-    """(c, A, b) of an explicit tableau as contiguous float64 arrays for the kernel."""
-    a = np.ascontiguousarray(tableau.A, dtype=np.float64)
-    if np.any(np.triu(a) != 0.0):
-        raise MillvibError("kernels: the Butcher tableau must be explicit (A strictly lower)")
-    return (np.ascontiguousarray(tableau.c, dtype=np.float64), a,
-            np.ascontiguousarray(tableau.b, dtype=np.float64))
-
-
 
 
 def schedule_table(c: ModelConstants, schedule: SpeedSchedule | None) -> Array:

@@ -19,7 +19,7 @@ from llvmlite import ir
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
-from millvib.integrate.packing import (
+from millvib._compiled.packing import (
     DELTA_FLOOR_MM,
     EIGHT_NINTHS,
     INV_TWO_PI,

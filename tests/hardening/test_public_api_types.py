@@ -15,8 +15,8 @@ import pytest
 import millvib
 from millvib import CompoundFault, Parameters, SolverSettings
 from millvib.errors import MillvibError, as_int, as_real, is_int, is_real
-from millvib.runup import SpeedProfile, run_up
-from millvib.simulate import run_many
+from millvib.runup import SpeedProfile
+from millvib.simulate import run_many, run_up
 from millvib.sweep import make_spec, run_sweep
 
 NOISE = np.random.default_rng(0).standard_normal(25600)

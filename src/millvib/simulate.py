@@ -178,9 +178,15 @@ def check_run(params: Parameters, settings: SolverSettings,
     and :func:`simulate` both go through it. ``op``: the operating point of ``params`` when
     the caller has it."""
     plan = plan_run(params, settings, op=op)
-    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
-                     settings.max_memory_mb)
+    limits.check_run(*_work(plan), plan.duration_s, settings.max_steps, settings.max_memory_mb)
     return plan
+
+
+def _work(plan: RunPlan) -> tuple[int, float]:
+    """What a run's limits count: the samples of its integration (every internal sample of
+    the accelerometer is integrated to and held) and their interval [s]."""
+    grid = plan if plan.integration is None else plan.integration
+    return grid.n_steps, grid.dt_s
 
 
 def plan_runup(params: Parameters, profile: SpeedProfile, settings: SolverSettings) -> RunPlan:
@@ -212,7 +218,7 @@ def check_runup(params: Parameters, profile: SpeedProfile, settings: SolverSetti
     with :data:`millvib.limits.RUNUP_BYTES_PER_SAMPLE`, the run-up's analyses included).
     ``advice`` names what to change (ending in "raise")."""
     plan = plan_runup(params, profile, settings)
-    limits.check_run(plan.n_steps, plan.dt_s, plan.duration_s, settings.max_steps,
+    limits.check_run(*_work(plan), plan.duration_s, settings.max_steps,
                      settings.max_memory_mb, advice=advice,
                      bytes_per_sample=limits.RUNUP_BYTES_PER_SAMPLE, what_run="the run-up")
     return plan

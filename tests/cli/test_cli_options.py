@@ -51,10 +51,10 @@ def test_verbose_prints_the_plan(millvib_cli):
                   result.stderr)
     assert m is not None, result.stderr
     # Samples x interval = the simulated time the summary reports; the steps are the JSON's
-    # (off the pits two steps span three samples, so there can be fewer steps than samples).
+    # (they follow the step rule, not the accelerometer's output samples).
     samples = int(m.group(1))
     assert samples == round(data["duration_s"] / data["dt_s"])
-    assert int(m.group(3)) == data["integration_steps"] >= 2 * samples // 3
+    assert int(m.group(3)) == data["integration_steps"] > 0
 
 
 def test_quiet_and_verbose_together_are_refused(millvib_cli):

@@ -44,7 +44,8 @@ def test_tiny_step_is_refused_with_its_estimate(monkeypatch: pytest.MonkeyPatch)
 
 
 def test_long_duration_and_high_speed_are_refused(capsys: pytest.CaptureFixture[str]) -> None:
-    dt = plan_run(Parameters(), SolverSettings()).dt_s
+    # the run integrates to every internal sample of its accelerometer (4 an output sample)
+    dt = plan_run(Parameters(), SolverSettings()).dt_s / 4
     line = _one_line(capsys, ["simulate", "--duration", "1e6"])
     assert f"{round(1e6 / dt):.3g} RK4 steps" in line and "TiB" in line
     # 1e5 r/min is inside the speed range, but its pit passages need 4.8e-8 s steps: with
@@ -55,7 +56,8 @@ def test_long_duration_and_high_speed_are_refused(capsys: pytest.CaptureFixture[
 
 def test_memory_limit_counts_the_stored_series() -> None:
     plan = plan_run(Parameters(), SolverSettings())
-    need_mb = (plan.n_steps + 1) * 88 / 2**20  # about 3.5 MiB for the default run
+    assert plan.integration is not None  # the run integrates to its accelerometer's samples
+    need_mb = (plan.integration.n_steps + 1) * 88 / 2**20  # about 26 MiB for the default run
     assert check_run(Parameters(), SolverSettings(max_memory_mb=need_mb * 1.01)) == plan
     with pytest.raises(MillvibError, match=r"allowed: max_memory_mb = "):
         check_run(Parameters(), SolverSettings(max_memory_mb=need_mb * 0.99))
@@ -65,13 +67,15 @@ def test_memory_limit_counts_the_stored_series() -> None:
 def test_limits_are_overridable_in_the_config(tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "long.toml"
-    path.write_text("[run]\nduration_s = 500.0\n")  # about 1.4e7 steps at 100 r/min
+    # 500 s at the accelerometer's 4 x 51200 internal samples a second: 1.02e8 samples
+    path.write_text("[run]\nduration_s = 500.0\n")
     line = _one_line(capsys, ["config", "check", str(path)])
     assert "RK4 steps" in line and "max_steps" in line
-    path.write_text("[run]\nduration_s = 500.0\nmax_steps = 20000000\nmax_memory_mb = 4096\n")
+    path.write_text("[run]\nduration_s = 500.0\nmax_steps = 200000000\n"
+                    "max_memory_mb = 16384\n")
     capsys.readouterr()
     assert main(["config", "check", str(path)]) == 0
-    plan = check_run(Parameters(), SolverSettings(duration_s=500.0, max_steps=20_000_000,
-                                                  max_memory_mb=4096))
+    plan = check_run(Parameters(), SolverSettings(duration_s=500.0, max_steps=200_000_000,
+                                                  max_memory_mb=16384))
     assert plan.n_steps == pytest.approx(500.0 / plan.dt_s, rel=1e-6)
     assert math.isfinite(plan.duration_s)

@@ -93,8 +93,10 @@ def test_speed_table_that_is_not_text(tmp_path: Path) -> None:
 def test_runup_beyond_the_limits_is_refused_before_integrating() -> None:
     prof = SpeedProfile.ramp(100.0, 2300.0, 600.0)
     plan = plan_runup(Parameters(), prof, SolverSettings())
-    # the estimate the message gives: steps and bytes by the documented rule
-    need = (plan.n_steps + 1) * RUNUP_BYTES_PER_SAMPLE
+    # the estimate the message gives: steps and bytes by the documented rule, on the samples
+    # the run integrates to (every internal sample of its accelerometer)
+    grid = plan if plan.integration is None else plan.integration
+    need = (grid.n_steps + 1) * RUNUP_BYTES_PER_SAMPLE
     assert plan.n_steps > SolverSettings().max_steps
     with pytest.raises(MillvibError, match=r"the run-up needs .* RK4 steps .*allowed: "
                        r"max_steps = 1e\+07; give a shorter profile"):

@@ -323,11 +323,12 @@ def test_the_reference_batch_names_the_run_that_diverged(
     real = engines_module.integrate_reference
     seen: list[float] = []
 
-    def third_diverges(c, plan, progress=None):  # type: ignore[no-untyped-def]
-        seen.append(c.omega_c_rad_s)
-        if len(seen) == 3:
-            raise IntegrationError("integration diverged at t = 0.01 s (state [nan])")
-        return real(c, plan, progress)
+    def third_diverges(c, plan, progress=None, schedule=None):  # type: ignore[no-untyped-def]
+        if plan.integration is None:  # the integration itself (a recorded run calls it once)
+            seen.append(c.omega_c_rad_s)
+            if len(seen) == 3:
+                raise IntegrationError("integration diverged at t = 0.01 s (state [nan])")
+        return real(c, plan, progress, schedule)
 
     monkeypatch.setattr(engines_module, "integrate_reference", third_diverges)
     points = [Parameters().with_speed(s) for s in SPEEDS]

@@ -204,3 +204,26 @@ def test_a_coarse_fixed_step_is_taken_whole_and_both_engines_agree() -> None:
     assert steps.max() <= 1e-4 and steps.max() > 1e-4 - h
     scale = np.abs(ref.states).max(axis=0)
     assert np.all(np.abs(fast.states - ref.states) <= 1e-9 * scale)
+
+
+@pytest.mark.parametrize(("fs", "bw"), [(51200.0, 20000.0), (25600.0, 25600.0 / 2.56),
+                                        (12000.0, 12000.0 / 2.56)])
+def test_shipped_filter_is_scipys_design(fs: float, bw: float) -> None:
+    """The taps shipped for the usual band (so that a run loads no scipy.signal) are those
+    scipy's firwin2 designs for it, to rounding."""
+    from millvib.integrate.accelerometer import design, design_taps
+
+    shipped, designed = design(fs, bw, 4), design_taps(fs, bw, 4)
+    assert shipped.size == designed.size
+    assert np.max(np.abs(shipped - designed)) <= 1e-12 * np.max(np.abs(designed))
+
+
+def test_filter_is_the_convolution_with_the_taps_decimated() -> None:
+    """The FFT convolution of :meth:`Accelerometer.filter` against numpy's direct one."""
+    sensor = Accelerometer(FS, BW, 4)
+    x = np.random.default_rng(3).standard_normal((4000, 2))
+    taps = sensor.taps
+    direct = np.stack([np.convolve(x[:, i], taps, mode="valid")[::4] for i in range(2)], 1)
+    got = sensor.filter(x)
+    assert got.shape == direct.shape
+    assert np.max(np.abs(got - direct)) <= 1e-12 * np.max(np.abs(direct))

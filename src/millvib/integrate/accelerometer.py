@@ -29,9 +29,11 @@ millisecond, inside the discarded settling part) carry the filter's start-up tra
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from functools import cache, cached_property
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -66,10 +68,42 @@ DEFAULT_BANDWIDTH_HZ = 20000.0
 BAND_DIVISOR = 2.56
 
 
+#: The designs of :func:`design_taps` for the usual bands (fs/2.56 with 4 internal samples:
+#: every default run and every recording whose band is not stated), so that a run loads no
+#: scipy.signal (a second of a command's start-up); ``tests/unit/test_accelerometer.py``
+#: checks them against scipy's design. Written by :func:`write_shipped_taps`.
+SHIPPED_TAPS = Path(__file__).with_name("anti_alias_taps.json")
+
+
+def _key(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> str:
+    """What a design depends on: the band as a fraction of the sample rate (to 12 digits;
+    every frequency of the design is a multiple of the sample rate) and the oversampling."""
+    return f"{bandwidth_hz / sample_rate_hz:.12f}/{int(oversample)}"
+
+
+@cache
+def _shipped() -> dict[str, list[float]]:
+    try:
+        data: dict[str, list[float]] = json.loads(SHIPPED_TAPS.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data
+
+
 @cache
 def design(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array:
     """Taps of the anti-alias filter at the internal rate oversample*sample_rate_hz (odd
-    length, symmetric: linear phase, delay (len - 1)/2 internal samples)."""
+    length, symmetric: linear phase, delay (len - 1)/2 internal samples): the shipped design
+    of :data:`SHIPPED_TAPS` where there is one, else :func:`design_taps`."""
+    taps = _shipped().get(_key(sample_rate_hz, bandwidth_hz, oversample))
+    if taps is not None:
+        return np.asarray(taps, dtype=np.float64)
+    return design_taps(sample_rate_hz, bandwidth_hz, oversample)
+
+
+def design_taps(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array:
+    """The filter's design by scipy.signal (``kaiserord``, ``firwin2``; see the module
+    docstring)."""
     from scipy.signal import firwin2, kaiser_beta, kaiserord
 
     fi = oversample * sample_rate_hz
@@ -85,6 +119,16 @@ def design(sample_rate_hz: float, bandwidth_hz: float, oversample: int) -> Array
     taps = firwin2(numtaps, freq, gain, nfreqs=nfreqs,
                    window=("kaiser", kaiser_beta(STOPBAND_DB)), fs=fi)
     return np.asarray(taps, dtype=np.float64)
+
+
+#: The designs shipped in :data:`SHIPPED_TAPS`: (band as a fraction of the rate, oversample).
+SHIPPED_DESIGNS = ((1.0 / BAND_DIVISOR, OVERSAMPLE),)
+
+
+def write_shipped_taps(path: Path = SHIPPED_TAPS) -> None:
+    """Write the designs of :data:`SHIPPED_DESIGNS` (floats in full precision) to ``path``."""
+    table = {_key(1.0, r, m): design_taps(1.0, r, m).tolist() for r, m in SHIPPED_DESIGNS}
+    path.write_text(json.dumps(table, indent=0) + "\n", encoding="utf-8")
 
 
 @dataclass(frozen=True)
@@ -105,9 +149,19 @@ class Accelerometer:
         return design(self.sample_rate_hz, self.bandwidth_hz, self.oversample)
 
     @property
+    def numtaps(self) -> int:
+        """The filter's length, known before it is designed: Kaiser's estimate for the
+        stop-band attenuation and the transition width (what scipy's ``kaiserord`` returns),
+        made odd. A run is sized and refused on it before any filter is designed."""
+        width = (0.5 * self.sample_rate_hz - self.bandwidth_hz) / (
+            0.5 * self.oversample * self.sample_rate_hz)
+        n = math.ceil((STOPBAND_DB - 7.95) / 2.285 / (math.pi * width) + 1)
+        return n + 1 - n % 2
+
+    @property
     def half(self) -> int:
         """Internal samples the filter (with the box) reaches either side of a sample."""
-        return (self.taps.size - 1) // 2 + 1
+        return (self.numtaps - 1) // 2 + 1
 
     @property
     def settle_s(self) -> float:
@@ -127,10 +181,13 @@ class Accelerometer:
         """Filter and decimate internal-grid channels x (rows: internal samples from
         -half .. , along axis 0) to the output samples: row j of the result is at internal
         sample j*oversample."""
-        from scipy.signal import oaconvolve
-
-        taps = self.taps.reshape((-1,) + (1,) * (x.ndim - 1))
-        y = oaconvolve(x, taps, mode="valid", axes=0)
+        taps = self.taps
+        n = x.shape[0] + taps.size - 1  # the full convolution, by FFT (numpy's pocketfft)
+        size = 1 << max(0, (n - 1).bit_length())
+        spectrum = np.fft.rfft(x, size, axis=0) * np.fft.rfft(taps, size).reshape(
+            (-1,) + (1,) * (x.ndim - 1))
+        full = np.fft.irfft(spectrum, size, axis=0)
+        y = full[taps.size - 1 : x.shape[0]]  # "valid": where the taps lie inside x
         return np.ascontiguousarray(y[:: self.oversample])
 
     def record(self, states: Array, n_out: int, masses: tuple[float, ...],

@@ -37,7 +37,6 @@ EVENT, SUBSTEP = -1, -2
 #: Events closer than this fraction of the output interval to a sample or to each other are
 #: merged into it [-].
 EVENT_MERGE = 1e-6
-MERGE = EVENT_MERGE
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -196,21 +195,21 @@ def event_boundaries(params: Parameters, dt: float, n_steps: int, steps: dict[st
     grade = np.empty(0)
     if has_events:
         ev, spans, (after, before) = _pit_events(params, t_end)
-        near, k_near = _near_sample(ev, dt, MERGE)  # on a sample: the sample serves
+        near, k_near = _near_sample(ev, dt, EVENT_MERGE)  # on a sample: the sample serves
         at_sample = k_near[near].astype(np.int64)
-        ev = _merged(ev[~near], MERGE * dt)
+        ev = _merged(ev[~near], EVENT_MERGE * dt)
         if "inner pit passage" in steps and (after.size or before.size):
             h = min(steps["coarse"], steps["inner pit passage"])
             fr = np.asarray(GRADE) * h
             g = np.concatenate(((after[:, None] + fr).ravel(), (before[:, None] - fr).ravel()))
             g = np.sort(g[(g > 0.0) & (g < t_end)])
-            g = g[~_near_sample(g, dt, MERGE)[0]]  # a sample serves
+            g = g[~_near_sample(g, dt, EVENT_MERGE)[0]]  # a sample serves
             if ev.size and g.size:  # an event serves
                 j = np.clip(np.searchsorted(ev, g), 1, ev.size) - 1
                 k = np.clip(j + 1, 0, ev.size - 1)
                 gap = np.minimum(np.abs(g - ev[j]), np.abs(g - ev[k]))
-                g = g[gap > MERGE * dt]
-            grade = _merged(g, MERGE * dt)
+                g = g[gap > EVENT_MERGE * dt]
+            grade = _merged(g, EVENT_MERGE * dt)
     else:
         ev, spans = np.empty(0), []
     if has_events:  # where the pit steps are finer than the coarse ones, no sample is a knot

@@ -219,7 +219,8 @@ def test_shipped_filter_is_scipys_design(fs: float, bw: float) -> None:
 
 
 def test_filter_is_the_convolution_with_the_taps_decimated() -> None:
-    """The FFT convolution of :meth:`Accelerometer.filter` against numpy's direct one."""
+    """The polyphase convolution of :meth:`Accelerometer.filter` against numpy's direct one,
+    and a sample's value independent of how much around it is filtered (bit for bit)."""
     sensor = Accelerometer(FS, BW, 4)
     x = np.random.default_rng(3).standard_normal((4000, 2))
     taps = sensor.taps
@@ -227,3 +228,5 @@ def test_filter_is_the_convolution_with_the_taps_decimated() -> None:
     got = sensor.filter(x)
     assert got.shape == direct.shape
     assert np.max(np.abs(got - direct)) <= 1e-12 * np.max(np.abs(direct))
+    part = sensor.filter(x[400:2400])  # output samples 100 .. of the whole
+    assert np.array_equal(part, got[100 : 100 + part.shape[0]])

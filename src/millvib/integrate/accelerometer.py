@@ -180,21 +180,41 @@ class Accelerometer:
     def filter(self, x: Array) -> Array:
         """Filter and decimate internal-grid channels x (rows: internal samples from
         -half .. , along axis 0) to the output samples: row j of the result is at internal
-        sample j*oversample."""
-        taps = self.taps
-        n = x.shape[0] + taps.size - 1  # the full convolution, by FFT (numpy's pocketfft)
-        size = 1 << max(0, (n - 1).bit_length())
-        spectrum = np.fft.rfft(x, size, axis=0) * np.fft.rfft(taps, size).reshape(
-            (-1,) + (1,) * (x.ndim - 1))
-        full = np.fft.irfft(spectrum, size, axis=0)
-        y = full[taps.size - 1 : x.shape[0]]  # "valid": where the taps lie inside x
-        return np.ascontiguousarray(y[:: self.oversample])
+        sample j*oversample, the convolution with the taps where they lie inside x ("valid").
+
+        Computed directly at the output samples only, phase by phase (the polyphase form: tap
+        t reads every oversample-th row from t on), the taps summed in one fixed order, so
+        that an output sample's value depends on the rows it is made of and not on how much
+        of the run is filtered: a sweep's steady window equals the same samples of the whole
+        run bit for bit."""
+        taps = self.taps[::-1]  # (symmetric: a convolution and a correlation are the same)
+        m, size = self.oversample, taps.size
+        n_out = (x.shape[0] - size) // m + 1
+        if n_out <= 0:
+            return np.empty((0, *x.shape[1:]))
+        xt = np.ascontiguousarray(np.moveaxis(x, 0, -1))  # (channels..., rows): contiguous rows
+        phases = [np.ascontiguousarray(xt[..., r::m]) for r in range(m)]
+        out = np.zeros((*xt.shape[:-1], n_out))
+        term = np.empty_like(out)
+        for t in range(size):
+            q, r = divmod(t, m)
+            np.multiply(phases[r][..., q : q + n_out], taps[t], out=term)
+            out += term
+        return np.ascontiguousarray(np.moveaxis(out, -1, 0))
+
+    def rows(self, start: int, n_out: int) -> tuple[int, int]:
+        """The internal samples (first, last) that output samples start .. start + n_out - 1
+        are made of (the state at rest stands for those before t = 0)."""
+        first = max(0, start * self.oversample - self.half)
+        return first, (start + n_out - 1) * self.oversample + self.half
 
     def record(self, states: Array, n_out: int, masses: tuple[float, ...],
                structure: tuple[float, ...], force: Array | None = None,
-               events_s: Array | None = None) -> tuple[Array, Array]:
-        """The output states (n_out, 6) and bearing force (n_out,) from the internal-grid
-        states (rows at t = k*h, k = 0 .. (n_out - 1)*oversample + half at least).
+               events_s: Array | None = None, start: int = 0) -> tuple[Array, Array]:
+        """The output states (n_out, 6) and bearing force (n_out,) of output samples start ..
+        start + n_out - 1 from the internal-grid states (rows at t = k*h for the internal
+        samples k of :meth:`rows`, from its first on; with ``start`` = 0 and at rest at t = 0,
+        k = 0 .. (n_out - 1)*oversample + half at least).
 
         ``masses`` is m2, ``structure`` (c2, k2, k0) of eq. (25): F_b = m2*a2 + c2*(v2 -
         v1) + k2*(x2 - x1) + k0*x2. Without ``force`` the mean of a2 over [t - h, t + h] is
@@ -202,12 +222,13 @@ class Accelerometer:
         ends). With ``force`` (F_b at every internal sample) it is Simpson's rule on a2 of
         eq. (25) at the samples, except where an event of ``events_s`` [s] (a jump or kink of
         the force) lies within h of the sample: there the velocity difference."""
-        m = self.oversample
-        need = (n_out - 1) * m + self.half + 1
+        first, last = self.rows(start, n_out)
+        need = last - first + 1
         if states.shape[0] < need:
             raise ValueError(f"accelerometer: {states.shape[0]} internal samples, "
                              f"{need} needed")
-        pad = self.half
+        lead = start * self.oversample - self.half  # the internal sample of row 0 below
+        pad = first - lead  # rows before t = 0: the state at rest
         s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
         h = self.internal_dt_s
         (m2,), (c2, k2, k0) = masses, structure
@@ -219,7 +240,7 @@ class Accelerometer:
             smooth = (ap[:-2] + 4.0 * ap[1:-1] + ap[2:]) / 6.0
             near = np.zeros(smooth.size, dtype=bool)
             if events_s is not None and events_s.size:
-                pos = np.asarray(events_s, dtype=np.float64) / h + pad - 1  # box row units
+                pos = np.asarray(events_s, dtype=np.float64) / h - lead - 1  # box row units
                 for off in (-1.0, 0.0, 1.0):
                     k = np.round(pos + off).astype(np.int64)
                     k = k[(k >= 0) & (k < near.size)]
@@ -234,10 +255,12 @@ class Accelerometer:
         return np.ascontiguousarray(out[:, :6]), np.ascontiguousarray(out[:, 6])
 
 
-def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | None = None
-               ) -> tuple[Array, Array]:
+def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | None = None,
+               window: bool = False) -> tuple[Array, Array]:
     """The output (states, bearing force) of a recorded plan from the states of its
-    integration (rows at its samples) and, for event-aligned steps, F_b at them."""
+    integration (rows at its samples) and, for event-aligned steps, F_b at them; with
+    ``window``, of the steady window only, from the rows :meth:`RunPlan.recorded_rows` of the
+    integration."""
     sensor, inner = plan.sensor, plan.integration
     if sensor is None or inner is None:
         raise ValueError("record_run: the plan has no accelerometer")
@@ -246,7 +269,8 @@ def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | N
         events = inner.boundaries[inner.nudge]
     else:
         force = None  # a fixed step: the steps' own velocity differences
-    return sensor.record(states, plan.n_steps + 1, (c.m2,), (c.c2, c.k2, c.k0), force, events)
+    start, n_out = (plan.n_settle, plan.n_window) if window else (0, plan.n_steps + 1)
+    return sensor.record(states, n_out, (c.m2,), (c.c2, c.k2, c.k0), force, events, start)
 
 
 def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:

@@ -83,11 +83,12 @@ from millvib._compiled.packing import (
 )
 from millvib._compiled.scalars import _rotate, jit, pow_10_9
 from millvib.errors import IntegrationError, MillvibError
+from millvib.integrate.accelerometer import record_run
 from millvib.integrate.loops import forces_loop, integrate_loop
 from millvib.integrate.plan import RunPlan
 from millvib.integrate.rk4 import RK4, ButcherTableau
 from millvib.integrate.stepping import grid_loop
-from millvib.mill.model import ModelConstants, SpeedSchedule
+from millvib.mill.model import ModelConstants, SpeedSchedule, accelerations
 
 _T = TypeVar("_T")
 
@@ -128,8 +129,6 @@ def integrate_one(c: ModelConstants, plan: RunPlan, schedule: SpeedSchedule | No
     A recorded plan (``plan.integration``) integrates its integration and returns what
     its accelerometer records, at the plan's own samples."""
     if plan.integration is not None:
-        from millvib.integrate.accelerometer import record_run
-
         m = plan.integration.n_steps / max(plan.n_steps, 1)
         inner_cb = None if progress is None else (lambda k: progress(min(plan.n_steps,
                                                                          int(k / m))))
@@ -173,6 +172,25 @@ def _on_grid(p: Array, table: Array, plan: RunPlan, y: Array, states: Array, for
         raise IntegrationError(
             f"integration diverged at t = {tb[status]:.6g} s (state "
             f"{y.tolist()}); try a smaller dt_s")
+
+
+def _recorded_window(p: Array, table: Array, c: ModelConstants, plan: RunPlan
+                     ) -> tuple[Array, Array]:
+    """The accelerometer's output (states, F_b) over the steady window of a recorded plan,
+    integrating from rest but keeping only the internal samples the window is made of."""
+    inner = plan.integration
+    assert inner is not None
+    first, last = plan.recorded_rows()
+    states, force = np.empty((last - first + 1, 6)), np.empty(last - first + 1)
+    y = np.zeros(6)
+    if inner.boundaries is not None:
+        _on_grid(p, table, inner, y, states, force, first, _NONE, _NONE)
+    else:
+        status = integrate_loop(p, table, *_TABLEAU, inner.dt_s, 0, last, y, states, force,
+                                first, _NONE, _NONE)
+        if status >= 0:
+            raise _diverged(status, inner.dt_s, y)
+    return record_run(plan, states, c, force, window=True)
 
 
 def bearing_force(c: ModelConstants, t: Array, u_m: Array,
@@ -255,13 +273,9 @@ def map_batch(
     def integrate(i: int) -> _T:
         plan = plans[i]
         if plan.integration is not None:  # the accelerometer's output, as simulate's
-            from millvib.mill.model import accelerations
-
-            states, force = integrate_one(constants[i], plan)
-            win = slice(plan.n_settle, plan.n_settle + plan.n_window)
-            a2 = accelerations(states[win, :3].T, states[win, 3:].T, force[win],
-                               constants[i])[1]
-            return reduce(i, np.ascontiguousarray(states[win, 1]), np.ascontiguousarray(a2))
+            states, force = _recorded_window(packed[i], tables[i], constants[i], plan)
+            a2 = accelerations(states[:, :3].T, states[:, 3:].T, force, constants[i])[1]
+            return reduce(i, np.ascontiguousarray(states[:, 1]), np.ascontiguousarray(a2))
         x2w, a2w, y = np.empty(plan.n_window), np.empty(plan.n_window), np.zeros(6)
         if plan.boundaries is not None:
             _on_grid(packed[i], tables[i], plan, y, _NO_STATES, _NONE, plan.n_settle, x2w, a2w)

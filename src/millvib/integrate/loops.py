@@ -79,11 +79,13 @@ def advance(y: Array, kx: Array, tab_b: Array, h: float) -> bool:
 def record_sample(k: int, y: Array, fb: float, full: bool, states: Array, force: Array, first: int,
             n_win: int, x2w: Array, a2w: Array, m1: float, m2: float, m3: float, k0: float,
             k1: float, k2: float, k3: float, c1: float, c2: float, c3: float) -> None:
-    """Sample k: its state and F_b [N] (``full``), or x2 [m] and a2 [m/s^2] in the window."""
+    """Sample k: its state and F_b [N] to row k - first of ``states``, ``force`` (``full``;
+    the rows first .. first + len(states) - 1), or x2 [m] and a2 [m/s^2] in the window."""
     if full:
-        for m in range(6):
-            states[k, m] = y[m]
-        force[k] = fb
+        if first <= k < first + states.shape[0]:
+            for m in range(6):
+                states[k - first, m] = y[m]
+            force[k - first] = fb
     elif first <= k < first + n_win:
         x2w[k - first] = y[1]
         a2w[k - first] = eom(y[0], y[1], y[2], y[3], y[4], y[5], fb, m1, m2, m3, k0, k1, k2,
@@ -99,10 +101,11 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
     ``k_start`` to sample ``n_steps``, step ``dt`` [s]; samples at t_k = k*dt; F_b at a sample
     is that of the step's first stage (for the last sample evaluated once more).
 
-    With ``states`` of n_steps + 1 rows: samples k_start..n_steps to ``states`` [m, m/s] and
-    F_b [N] to ``force``. With ``states`` of no rows: x2 [m] and a2 [m/s^2] (eq. 25) of samples
-    first .. first + x2w.size - 1 to ``x2w``, ``a2w``. ``y`` receives the final state. Returns
-    -1, or the index of the first sample that is not finite.
+    With ``states`` of rows: samples first .. first + len(states) - 1 (of those the loop
+    reaches) to ``states`` [m, m/s] and F_b [N] to ``force``, row k - first. With ``states``
+    of no rows: x2 [m] and a2 [m/s^2] (eq. 25) of samples first .. first + x2w.size - 1 to
+    ``x2w``, ``a2w``. ``y`` receives the final state. Returns -1, or the index of the first
+    sample that is not finite.
     """
     full = states.shape[0] > 0
     m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)
@@ -125,7 +128,7 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
         rot_s[i] = math.sin(oc * (tab_c[i] * dt))
     kx = np.zeros((n_stages, 6))  # stage derivatives
     yi = np.zeros(6)  # stage state
-    n_win = x2w.size
+    n_win = states.shape[0] if full else x2w.size  # the samples recorded: first .. + n_win
     status = -1
     done = False
     ct0 = st0 = ct = st = 0.0
@@ -145,7 +148,7 @@ def integrate_loop(p: Array, sched: Array, tab_c: Array, tab_a: Array, tab_b: Ar
             a_k = sched[hint, S_AC]
             w_k = sched[hint, S_WC] + a_k * (t - t_h)
             t_next = sched[hint + 1, S_T] if hint + 1 < n_pieces else math.inf
-        if not full and k == n_steps and not first <= k < first + n_win:
+        if k == n_steps and not first <= k < first + n_win:
             break  # the last sample is not needed
         for i in range(n_stages):
             ti = t + tab_c[i] * dt

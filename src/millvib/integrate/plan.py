@@ -169,17 +169,34 @@ class RunPlan:
         just past the window, is not evaluated at all.
 
         A recorded run (``integration``) makes those of its integration, which records the
-        force at every internal sample (the accelerometer evaluates a2 there)."""
+        force at every internal sample the accelerometer reads (it evaluates a2 there): with
+        ``window_only`` those of :meth:`recorded_rows`, the integration ending at the last."""
         if self.integration is not None:
-            return self.integration.force_evaluations()
-        lo, hi = self.n_settle, self.n_settle + self.n_window
+            if not window_only:
+                return self.integration.force_evaluations()
+            first, last = self.recorded_rows()
+            return self.integration._evaluations(first, last + 1, last)
+        if window_only:
+            return self._evaluations(self.n_settle, self.n_settle + self.n_window,
+                                     self.n_steps)
+        return self._evaluations(0, self.n_steps + 1, self.n_steps)
+
+    def recorded_rows(self) -> tuple[int, int]:
+        """The samples (first, last) of the integration that the steady window's output
+        samples are made of (a recorded plan)."""
+        if self.sensor is None:
+            raise ValueError("a plan without an accelerometer records its own samples")
+        return self.sensor.rows(self.n_settle, self.n_window)
+
+    def _evaluations(self, lo: int, hi: int, end: int) -> int:
+        """Force evaluations of the loops recording samples lo .. hi - 1 of an integrated plan;
+        a fixed step stops at sample ``end``."""
 
         def wanted(k: NDArray[np.int64]) -> NDArray[np.bool_]:  # recorded samples
-            return (k >= lo) & (k < hi) if window_only else k >= 0
+            return (k >= lo) & (k < hi)
 
-        last = np.array([self.n_steps], dtype=np.int64)
         if self.boundaries is None:
-            return 4 * self.n_steps + int(np.count_nonzero(wanted(last)))
+            return 4 * end + int(np.count_nonzero(wanted(np.array([end], dtype=np.int64))))
         _, kinds, nudge, _, samples = self.grid_arrays()
         on_event = nudge[:-1] & wanted(kinds[:-1])
         return (4 * self.integration_steps + int(np.count_nonzero(wanted(samples)))

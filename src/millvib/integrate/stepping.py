@@ -63,10 +63,10 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     the stages of a step starting or ending on a boundary with ``nudge`` are evaluated
     EVENT_NUDGE of the step inside it. A boundary of kind k >= 0 is sample k; sample
     dense_samples[j] (at its own time dense_samples[j]*dt) lies inside step dense_steps[j].
-    With ``states`` of rows, the state and F_b [N] of each sample go to ``states[k]``,
-    ``force[k]``; with ``states`` of no rows, x2 [m] and a2 [m/s^2] of samples first .. first
-    + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1, or the index of the boundary at which
-    the state is first not finite."""
+    With ``states`` of rows, the state and F_b [N] of samples first .. first + len(states)
+    - 1 go to ``states[k - first]``, ``force[k - first]``; with ``states`` of no rows, x2 [m]
+    and a2 [m/s^2] of samples first .. first + x2w.size - 1 go to ``x2w``, ``a2w``. Returns -1,
+    or the index of the boundary at which the state is first not finite."""
     full = states.shape[0] > 0
     m1, m2, m3, k0, k1, k2, k3, c1, c2, c3 = structure_constants(p)
     to_mm, y0_ca, ca, p_0, rows_ca, consistent = contact_constants(p)
@@ -82,7 +82,7 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
     kx = np.zeros((n_stages, 6))
     yi = np.zeros(6)
     wd = np.zeros(n_stages)
-    n_win = x2w.size
+    n_win = states.shape[0] if full else x2w.size  # the samples recorded: first .. + n_win
     n_b = tb.size
     n_ds = dense_samples.size
     j_d = 0
@@ -91,7 +91,7 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
         t = tb[i]
         kind = kinds[i]
         last = i == n_b - 1
-        wanted = kind >= 0 and (full or first <= kind < first + n_win)
+        wanted = kind >= 0 and first <= kind < first + n_win
         if last and not wanted:
             break
         h = 0.0 if last else tb[i + 1] - t
@@ -135,7 +135,7 @@ def grid_loop(p: Array, oc: float, os_: float, tab_c: Array, tab_a: Array, tab_b
         while j_d < n_ds and dense_steps[j_d] == i:  # ---- samples inside the step
             kd = dense_samples[j_d]
             j_d += 1
-            if not (full or first <= kd < first + n_win):
+            if not first <= kd < first + n_win:
                 continue
             td = float(kd) * dt
             theta = (td - t) / h

@@ -13,26 +13,22 @@ window length, demodulation band, harmonics, slip). The features are
   compares as "at most L" and not by the digits of the noise;
 * ``ln rms`` and ``ln kurtosis`` of the signal (the indicators).
 
-What the comparison leaves out: a recording's line amplitude is the largest bin of its search
-window with the noise in it, a candidate's is noiseless. A line well above the floor is lifted
-(in amplitude^2) by the noise power of one bin; a buried line shows the largest of the window's
-noise bins, 0.1-0.25 above ln L in the test recordings, where a candidate without the line
-sits at ln L, so the fit leans towards lines just below the detection level. On the test
-recordings this moves the sizes by about 2 % or less between 0.5 % and 15 % noise (1.5 mm and
-100 mm^2 at 200 r/min: outer width 1.2 %, 1.7 %, -0.6 % high, inner area 2.7 %, 2.4 %, 4.4 %),
-inside the ranges. The outer width's excess of 0-4 % on the verification grid is, where
-checked (that case, and 3 mm / 300 mm^2 at 300 r/min: 0.5 % high), there at 0.5 % noise too,
-so it does not come from the noise (those recordings run on a finer step, with another
-settling time and inner-pit phase, than the candidates).
+A candidate is compared as the recording's sensor would record it: its simulated window
+gets one draw of white noise at the recording's level (:func:`noise_std`, estimated from the
+median of the recording's spectrum) before it is analysed. The draw is the same for every
+candidate (one seed: common random numbers), so the misfit stays a continuous function of the
+parameters and no candidate is favoured by its own draw; the residuals' scale already counts
+a candidate as one window with its own noise, compared with the mean of the recording's
+windows (:func:`millvib.identify.uncertainty.feature_noise`). A noiseless candidate would not
+compare like the recording: a recording's line amplitude is the largest bin of its search
+window with the noise in it, so a buried line shows the largest of the window's noise bins,
+0.1-0.25 above ln L, where a noiseless candidate without the line sits at ln L, and a
+noise-only recording is then fitted better by noise-sized lines (a 0.16 mm outer pit, on the
+tests' white noise) than by no pit.
 
 The misfit (:meth:`millvib.identify.search.Evaluator.residuals`) fits the envelope lines'
 pattern but not their common level, which depends on the unknown gain of sensor and DAQ in
 the demodulation band.
-
-A simulated candidate is noiseless; its indicators are those it would have with the
-recording's noise (:func:`noise_std`, estimated from the median of the recording's spectrum)
-added, in closed form (:func:`feature_vector`), so no single noise draw biases the fit and
-the misfit stays a smooth function of the parameters.
 """
 
 from __future__ import annotations
@@ -128,14 +124,11 @@ def detection_levels(result: AnalysisResult) -> Array:
 
 
 def feature_vector(result: AnalysisResult, levels: Array,
-                   names: Sequence[str] | None = None, noise_std: float = 0.0) -> Array:
+                   names: Sequence[str] | None = None) -> Array:
     """The features of one analysed window (module docstring); ``levels`` are the detection
     levels of the recording (:func:`detection_levels`). When ``names`` is given the line
     features must come out in that order (they do for windows of equal length, fs and
-    settings), else a ValueError. ``noise_std`` > 0 (a noiseless candidate) gives the
-    indicators the signal would have with independent Gaussian noise of that std added:
-    rms^2 + s^2 and (K rms^4 + 6 rms^2 s^2 + 3 s^4) / (rms^2 + s^2)^2 (Pearson kurtosis of
-    a sum of independent parts)."""
+    settings), else a ValueError."""
     rows = _rows(result)
     if names is not None and tuple(r[0] for r in rows) != tuple(names[:len(rows)]):
         raise ValueError("feature_vector: the window's lines differ from the recording's "
@@ -145,13 +138,8 @@ def feature_vector(result: AnalysisResult, levels: Array,
     a = np.array([r[1] for r in rows])
     lines = 0.5 * np.log(a * a + levels * levels)
     ind = result.indicators
-    rms = float(ind.rms)
     kurt = float(ind.kurtosis) if math.isfinite(ind.kurtosis) and ind.kurtosis > 0 else 3.0
-    if noise_std > 0:
-        s2, n2 = rms * rms, noise_std * noise_std
-        kurt = (kurt * s2 * s2 + 6.0 * s2 * n2 + 3.0 * n2 * n2) / (s2 + n2) ** 2
-        rms = math.sqrt(s2 + n2)
-    rms = max(rms, 1e-300)
+    rms = max(float(ind.rms), 1e-300)
     return np.concatenate([lines, [math.log(rms), math.log(kurt)]])
 
 

@@ -80,10 +80,8 @@ def phase_features(ev: Evaluator, best: int, count: int) -> np.ndarray | None:
     for j in range(1, count + 1):
         shift = rev * ((j * 0.6180339887498949) % 1.0)
         st = dataclasses.replace(pr.settings, settle_s=settle + shift)
-        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j,
-                                                add_noise=True),
-                            [ev.thetas[best]],
-                            ev.threads)[0]
+        f = evaluate_points(dataclasses.replace(pr, settings=st, seed=pr.seed + j),
+                            [ev.thetas[best]], ev.threads)[0]
         ev.units.append(ev.units[best])
         ev.thetas.append(ev.thetas[best])
         ev.feats.append(f)

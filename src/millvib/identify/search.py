@@ -61,6 +61,8 @@ NEAR_SEPARATION = 0.1
 EVALS_PER_START = 8
 #: Candidates per dask task.
 DASK_CHUNK = 8
+#: The spawn key of the candidates' noise draws (:meth:`Problem.noise`).
+NOISE_STREAM = 0x6D696C6C
 
 
 @dataclass(frozen=True)
@@ -75,9 +77,7 @@ class Problem:
     levels: Array  #: detection levels of the recording's line features
     names: tuple[str, ...]  #: feature names
     noise_std: float  #: recording noise level [unit]
-    seed: int = 0
-    #: add a noise draw (seed) to the window instead of the closed-form indicators
-    add_noise: bool = False
+    seed: int = 0  #: seeds the noise draw added to every candidate's window
 
     def params_of(self, theta: Array) -> Parameters | None:
         """Parameters of one candidate, or None where the values do not make a valid
@@ -88,16 +88,18 @@ class Problem:
             return None
 
     def noise(self) -> Array:
-        return np.random.default_rng(self.seed).standard_normal(self.n_samples)
+        """The noise draw of unit std added (times ``noise_std``) to every candidate's
+        window: one per ``seed``, from a stream of its own (a seed sequence with a spawn key
+        of millvib's), so that it is never a plain ``default_rng(seed)`` stream a recording's
+        noise may have come from."""
+        seq = np.random.SeedSequence(self.seed, spawn_key=(NOISE_STREAM,))
+        return np.random.default_rng(seq).standard_normal(self.n_samples)
 
     def reduce(self, x2: Array, a2: Array, dt_s: float, noise: Array) -> Array:
         q = ft.quantity_of(x2, a2, dt_s, self.analysis.quantity)
         x = ft.to_recording_rate(q, dt_s, self.analysis.fs_hz, self.n_samples)
-        if self.add_noise:
-            x = x + self.noise_std * noise
-            return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names)
-        return ft.feature_vector(self.analysis.analyse(x), self.levels, self.names,
-                                 self.noise_std)
+        return ft.feature_vector(self.analysis.analyse(x + self.noise_std * noise),
+                                 self.levels, self.names)
 
 
 def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None = None

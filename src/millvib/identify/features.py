@@ -13,13 +13,15 @@ window length, demodulation band, harmonics, slip). The features are
   compares as "at most L" and not by the digits of the noise;
 * ``ln rms`` and ``ln kurtosis`` of the signal (the indicators).
 
-A candidate is compared as the recording's sensor would record it: its simulated window
-gets one draw of white noise at the recording's level (:func:`noise_std`, estimated from the
-median of the recording's spectrum) before it is analysed. The draw is the same for every
-candidate (one seed: common random numbers), so the misfit stays a continuous function of the
-parameters and no candidate is favoured by its own draw; the residuals' scale already counts
-a candidate as one window with its own noise, compared with the mean of the recording's
-windows (:func:`millvib.identify.uncertainty.feature_noise`). A noiseless candidate would not
+A candidate is compared as the recording's sensor would record it: its simulated window is
+analysed with white noise at the recording's level added (:func:`noise_std`, estimated from
+the median of the recording's spectrum), once for each of a few draws
+(:data:`millvib.identify.search.NOISE_DRAWS`), and its features are the mean over the draws.
+The draws are the same for every candidate (one seed: common random numbers), so the misfit
+stays a continuous function of the parameters and no candidate is favoured by its own draw;
+the residuals' scale counts a candidate as one window with its own noise, compared with the
+mean of the recording's windows (:func:`millvib.identify.uncertainty.feature_noise`), an
+upper limit for the mean over the draws. A noiseless candidate would not
 compare like the recording: a recording's line amplitude is the largest bin of its search
 window with the noise in it, so a buried line shows the largest of the window's noise bins,
 0.1-0.25 above ln L, where a noiseless candidate without the line sits at ln L, and a

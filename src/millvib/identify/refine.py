@@ -117,6 +117,6 @@ def analyse_best(problem: Problem, theta: np.ndarray) -> Any:
     def reduce(_: int, x2: np.ndarray, a2: np.ndarray) -> Any:
         q = ft.quantity_of(x2, a2, plan.dt_s, problem.analysis.quantity)
         x = ft.to_recording_rate(q, plan.dt_s, problem.analysis.fs_hz, problem.n_samples)
-        return problem.analysis.analyse(x + problem.noise_std * noise)
+        return problem.analysis.analyse(x + problem.noise_std * noise[0])
 
     return kernels.map_batch([model.prepare(p)], [plan], reduce, threads=1)[0]

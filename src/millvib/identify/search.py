@@ -63,6 +63,10 @@ EVALS_PER_START = 8
 DASK_CHUNK = 8
 #: The spawn key of the candidates' noise draws (:meth:`Problem.noise`).
 NOISE_STREAM = 0x6D696C6C
+#: Noise draws a candidate's features are averaged over: their own noise then has 1/4 of
+#: the variance of one window's (each draw costs one analysis, about 5 % of a candidate's
+#: simulation at the tests' 25.6 kHz).
+NOISE_DRAWS = 4
 
 
 @dataclass(frozen=True)
@@ -88,18 +92,21 @@ class Problem:
             return None
 
     def noise(self) -> Array:
-        """The noise draw of unit std added (times ``noise_std``) to every candidate's
-        window: one per ``seed``, from a stream of its own (a seed sequence with a spawn key
-        of millvib's), so that it is never a plain ``default_rng(seed)`` stream a recording's
-        noise may have come from."""
+        """The :data:`NOISE_DRAWS` noise draws of unit std (rows) added (times
+        ``noise_std``) to every candidate's window: the same for every candidate of one
+        ``seed``, from a stream of their own (a seed sequence with a spawn key of millvib's),
+        so that they are never a plain ``default_rng(seed)`` stream a recording's noise may
+        have come from."""
         seq = np.random.SeedSequence(self.seed, spawn_key=(NOISE_STREAM,))
-        return np.random.default_rng(seq).standard_normal(self.n_samples)
+        return np.random.default_rng(seq).standard_normal((NOISE_DRAWS, self.n_samples))
 
     def reduce(self, x2: Array, a2: Array, dt_s: float, noise: Array) -> Array:
+        """The candidate's features: the mean of those of its window with each noise draw
+        added (:mod:`millvib.identify.features`)."""
         q = ft.quantity_of(x2, a2, dt_s, self.analysis.quantity)
         x = ft.to_recording_rate(q, dt_s, self.analysis.fs_hz, self.n_samples)
-        return ft.feature_vector(self.analysis.analyse(x + self.noise_std * noise),
-                                 self.levels, self.names)
+        return np.mean([ft.feature_vector(self.analysis.analyse(x + self.noise_std * row),
+                                          self.levels, self.names) for row in noise], axis=0)
 
 
 def evaluate_points(problem: Problem, thetas: list[Array], threads: int | None = None

@@ -245,6 +245,10 @@ def map_batch(
     a2 [m/s^2] (eq. 25 with F_b at the sample) to ``reduce(i, x2, a2)``, in the worker thread
     that ran it; return the reductions in input order.
 
+    A recorded plan (``plan.integration``) keeps only the internal samples its window is
+    made of (:meth:`RunPlan.recorded_rows`) and records them through its accelerometer: the
+    same numbers as that window of :func:`integrate_one`'s whole record, bit for bit.
+
     The runs go to ``threads`` worker threads (default :func:`default_threads`), longest
     first; the kernel releases the GIL, and so do numpy and scipy.fft on large arrays, so a
     reduction overlaps the other runs. Only the windows of the runs in progress are held.

@@ -20,13 +20,12 @@ the median of the recording's spectrum), once for each of a few draws
 The draws are the same for every candidate (one seed: common random numbers), so the misfit
 stays a continuous function of the parameters and no candidate is favoured by its own draw;
 the residuals' scale counts a candidate as one window with its own noise, compared with the
-mean of the recording's windows (:func:`millvib.identify.uncertainty.feature_noise`), an
-upper limit for the mean over the draws. A noiseless candidate would not
-compare like the recording: a recording's line amplitude is the largest bin of its search
-window with the noise in it, so a buried line shows the largest of the window's noise bins,
-0.1-0.25 above ln L, where a noiseless candidate without the line sits at ln L, and a
-noise-only recording is then fitted better by noise-sized lines (a 0.16 mm outer pit, on the
-tests' white noise) than by no pit.
+mean of the recording's windows (:func:`millvib.identify.uncertainty.feature_noise`). A
+noiseless candidate would not compare like the recording: a recording's line amplitude is
+the largest bin of its search window with the noise in it, so a buried line shows the
+largest of the window's noise bins, 0.1-0.25 above ln L, where a noiseless candidate without
+the line sits at ln L, and a noise-only recording is then fitted better by noise-sized lines
+(a 0.16 mm outer pit, on the tests' white noise) than by no pit.
 
 The misfit (:meth:`millvib.identify.search.Evaluator.residuals`) fits the envelope lines'
 pattern but not their common level, which depends on the unknown gain of sensor and DAQ in

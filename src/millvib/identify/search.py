@@ -63,10 +63,11 @@ EVALS_PER_START = 8
 DASK_CHUNK = 8
 #: The spawn key of the candidates' noise draws (:meth:`Problem.noise`).
 NOISE_STREAM = 0x6D696C6C
-#: Noise draws a candidate's features are averaged over: their own noise then has 1/4 of
-#: the variance of one window's (each draw costs one analysis, about 5 % of a candidate's
-#: simulation at the tests' 25.6 kHz).
-NOISE_DRAWS = 4
+#: Noise draws a candidate's features are averaged over. Each costs one analysis, and the
+#: analyses hold the interpreter while the other runs of a batch integrate: four draws more
+#: than doubled the time of the 9-case verification grid (over 24 min against 11.6), so a
+#: candidate carries one draw, as the residuals' scale assumes.
+NOISE_DRAWS = 1
 
 
 @dataclass(frozen=True)

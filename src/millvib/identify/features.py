@@ -15,8 +15,8 @@ window length, demodulation band, harmonics, slip). The features are
 
 A candidate is compared as the recording's sensor would record it: its simulated window is
 analysed with white noise at the recording's level added (:func:`noise_std`, estimated from
-the median of the recording's spectrum), once for each of a few draws
-(:data:`millvib.identify.search.NOISE_DRAWS`), and its features are the mean over the draws.
+the median of the recording's spectrum), once for each of the
+:data:`millvib.identify.search.NOISE_DRAWS` draws (one), its features the mean over them.
 The draws are the same for every candidate (one seed: common random numbers), so the misfit
 stays a continuous function of the parameters and no candidate is favoured by its own draw;
 the residuals' scale counts a candidate as one window with its own noise, compared with the

@@ -230,3 +230,22 @@ def test_filter_is_the_convolution_with_the_taps_decimated() -> None:
     assert np.max(np.abs(got - direct)) <= 1e-12 * np.max(np.abs(direct))
     part = sensor.filter(x[400:2400])  # output samples 100 .. of the whole
     assert np.array_equal(part, got[100 : 100 + part.shape[0]])
+
+
+def test_recording_some_columns_gives_those_columns_of_the_whole_record() -> None:
+    """The batch path records x1, x2, v1, v2 and F_b only: those samples are the same, bit for
+    bit, as when every column is recorded; the columns left out are NaN, never a number."""
+    from millvib.integrate.accelerometer import A2_STATES
+
+    sensor = Accelerometer(FS, BW, 4)
+    rng = np.random.default_rng(5)
+    n_out = 300
+    n_int = (n_out - 1) * 4 + sensor.half + 1
+    states, force = rng.standard_normal((n_int, 6)), rng.standard_normal(n_int)
+    events = np.array([50.3, 611.5]) * sensor.internal_dt_s
+    args = (states, n_out, (3.0,), (0.5, 2.0, 7.0), force, events)
+    whole, fb = sensor.record(*args)
+    part, fb_part = sensor.record(*args, columns=A2_STATES)
+    assert np.array_equal(fb_part, fb)
+    assert np.array_equal(part[:, list(A2_STATES)], whole[:, list(A2_STATES)])
+    assert np.all(np.isnan(part[:, [2, 5]])) and np.all(np.isfinite(whole))

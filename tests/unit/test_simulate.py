@@ -368,13 +368,14 @@ def test_consistent_result_reports_the_modes_with_the_bearing_spring():
     assert result.natural_frequencies_hz == pytest.approx(expected, rel=1e-6)
 
 
-def _own_evaluations(plan: RunPlan, window_only: bool) -> int:
+def _own_evaluations(plan: RunPlan, window_only: bool,
+                     rows: tuple[int, int] | None = None) -> int:
     """Recorded samples that need a force evaluation of their own, from the step boundaries'
     times, their nudge and the sample times k*dt alone: a sample at (within 1e-9 dt) a
     boundary that starts a step without a nudge is served by that step's first stage; any
     other (inside a step, on a nudged boundary, the final boundary) is not. The compiled batch
     path records the steady window only: the samples outside it, and the last one just past
-    it, cost nothing."""
+    it, cost nothing. ``rows``: only the samples first .. last are recorded."""
     dt = plan.dt_s
     if plan.boundaries is None:  # a fixed step: every sample is a boundary, none nudged
         tb, nudge = np.arange(plan.n_steps + 1) * dt, np.zeros(plan.n_steps + 1, dtype=bool)
@@ -385,6 +386,8 @@ def _own_evaluations(plan: RunPlan, window_only: bool) -> int:
     if window_only:
         assert plan.n_steps >= plan.n_settle + plan.n_window  # the last sample is past it
         k = k[(k >= plan.n_settle) & (k < plan.n_settle + plan.n_window)]
+    if rows is not None:
+        k = k[(k >= rows[0]) & (k <= rows[1])]
     t = k * dt
     serving = tb[:-1][~nudge[:-1]]
     j = np.searchsorted(serving, t)
@@ -435,3 +438,33 @@ def test_force_evaluations_count_what_the_reference_engine_calls(
             assert np.any(k_event < plan.n_settle) and np.any(k_event >= plan.n_settle)
     assert plan.force_evaluations() == calls[0] + whole
     assert plan.force_evaluations(window_only=True) == calls[0] + window
+
+
+@pytest.mark.parametrize(("speed_rpm", "fixed_step"), [(1000.0, False), (1600.0, False),
+                                                       (1000.0, True)])
+def test_a_recorded_window_counts_the_steps_and_its_internal_samples(
+        speed_rpm: float, fixed_step: bool) -> None:
+    """What the batch path evaluates for a run through the accelerometer: the steps of its
+    integration (all of them on event boundaries; a fixed step stops at the last internal
+    sample the window reads) and the internal samples from ``half`` before the window's first
+    output sample to ``half`` after its last that no step's first stage serves (counted from
+    the boundaries' and samples' times, :func:`_own_evaluations`)."""
+    params = Parameters(fault=CompoundFault.preset("de3")).with_speed(speed_rpm)
+    plan = plan_run(params, SolverSettings(duration_s=0.2, settle_s=0.05),
+                    fixed_step=fixed_step)
+    inner, sensor = plan.integration, plan.sensor
+    assert inner is not None and sensor is not None
+    first, last = plan.recorded_rows()
+    m = sensor.oversample
+    assert (first, last) == (plan.n_settle * m - sensor.half,
+                             (plan.n_settle + plan.n_window - 1) * m + sensor.half)
+    assert last < inner.n_steps  # the integration goes on past what the window reads
+    own = _own_evaluations(inner, False, (first, last))
+    if fixed_step:
+        assert own == 0  # every internal sample is a step's start, but the last
+        steps = last  # the loop stops there, and evaluates that sample once more
+        assert plan.force_evaluations(window_only=True) == 4 * steps + 1
+    else:
+        assert own > (last - first) // 2  # most internal samples lie inside the steps
+        assert plan.force_evaluations(window_only=True) == 4 * inner.integration_steps + own
+    assert plan.force_evaluations(window_only=True) < plan.force_evaluations()

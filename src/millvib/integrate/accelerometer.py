@@ -66,6 +66,10 @@ DEFAULT_SAMPLE_RATE_HZ = 51200.0
 DEFAULT_BANDWIDTH_HZ = 20000.0
 #: A recording's faithful band, when its file does not state one: fs/BAND_DIVISOR.
 BAND_DIVISOR = 2.56
+#: State columns (x1, x2, x3, v1, v2, v3): all of them, and those that eq. (25) solved for
+#: F_b needs (x1, x2, v1, v2; with F_b, all that x2 and a2 need).
+ALL_STATES = (0, 1, 2, 3, 4, 5)
+A2_STATES = (0, 1, 3, 4)
 
 
 #: The designs of :func:`design_taps` for the usual bands (fs/2.56 with 4 internal samples:
@@ -179,28 +183,31 @@ class Accelerometer:
 
     def filter(self, x: Array) -> Array:
         """Filter and decimate internal-grid channels x (rows: internal samples from
-        -half .. , along axis 0) to the output samples: row j of the result is at internal
-        sample j*oversample, the convolution with the taps where they lie inside x ("valid").
+        -half .. , along axis 0; 2-d: one column a channel) to the output samples: row j of
+        the result is at internal sample j*oversample, the convolution with the taps where
+        they lie inside x ("valid").
 
         Computed directly at the output samples only, phase by phase (the polyphase form: tap
-        t reads every oversample-th row from t on), the taps summed in one fixed order, so
-        that an output sample's value depends on the rows it is made of and not on how much
-        of the run is filtered: a sweep's steady window equals the same samples of the whole
-        run bit for bit."""
-        taps = self.taps[::-1]  # (symmetric: a convolution and a correlation are the same)
+        t reads every oversample-th row from t on; compiled,
+        :func:`millvib._compiled.fir.polyphase_decimate`), the taps summed in one fixed
+        order, so that an output sample's value depends on the rows it is made of and not on
+        how much of the run is filtered: a sweep's steady window equals the same samples of
+        the whole run bit for bit."""
+        from millvib._compiled.fir import polyphase_decimate  # (numba: loaded when a run is)
+
+        taps = np.ascontiguousarray(self.taps[::-1])  # (symmetric: convolution = correlation)
         m, size = self.oversample, taps.size
         n_out = (x.shape[0] - size) // m + 1
         if n_out <= 0:
             return np.empty((0, *x.shape[1:]))
-        xt = np.ascontiguousarray(np.moveaxis(x, 0, -1))  # (channels..., rows): contiguous rows
-        phases = [np.ascontiguousarray(xt[..., r::m]) for r in range(m)]
-        out = np.zeros((*xt.shape[:-1], n_out))
-        term = np.empty_like(out)
-        for t in range(size):
-            q, r = divmod(t, m)
-            np.multiply(phases[r][..., q : q + n_out], taps[t], out=term)
-            out += term
-        return np.ascontiguousarray(np.moveaxis(out, -1, 0))
+        rows = -(-x.shape[0] // m) * m
+        padded = np.zeros((rows, x.shape[1]))
+        padded[: x.shape[0]] = x
+        # phases[r, c, i] = x[i*m + r, c]: each phase of each channel contiguous
+        phases = np.ascontiguousarray(padded.reshape(rows // m, m, x.shape[1]).transpose(1, 2, 0))
+        out = np.empty((x.shape[1], n_out))
+        polyphase_decimate(phases, taps, n_out, out)
+        return np.ascontiguousarray(out.T)
 
     def rows(self, start: int, n_out: int) -> tuple[int, int]:
         """The internal samples (first, last) that output samples start .. start + n_out - 1
@@ -210,7 +217,8 @@ class Accelerometer:
 
     def record(self, states: Array, n_out: int, masses: tuple[float, ...],
                structure: tuple[float, ...], force: Array | None = None,
-               events_s: Array | None = None, start: int = 0) -> tuple[Array, Array]:
+               events_s: Array | None = None, start: int = 0,
+               columns: tuple[int, ...] = ALL_STATES) -> tuple[Array, Array]:
         """The output states (n_out, 6) and bearing force (n_out,) of output samples start ..
         start + n_out - 1 from the internal-grid states (rows at t = k*h for the internal
         samples k of :meth:`rows`, from its first on; with ``start`` = 0 and at rest at t = 0,
@@ -221,7 +229,12 @@ class Accelerometer:
         (v2(t + h) - v2(t - h))/(2h) everywhere (a fixed step: the samples are the steps'
         ends). With ``force`` (F_b at every internal sample) it is Simpson's rule on a2 of
         eq. (25) at the samples, except where an event of ``events_s`` [s] (a jump or kink of
-        the force) lies within h of the sample: there the velocity difference."""
+        the force) lies within h of the sample: there the velocity difference.
+
+        ``columns``: the state columns recorded (the others are NaN in the output); the
+        bearing force needs x1, x2, v1 and v2 (:data:`A2_STATES`, all that x2 and a2 need).
+        Each channel is filtered on its own, so a column's samples do not depend on which
+        others are recorded."""
         first, last = self.rows(start, n_out)
         need = last - first + 1
         if states.shape[0] < need:
@@ -232,7 +245,11 @@ class Accelerometer:
         s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
         h = self.internal_dt_s
         (m2,), (c2, k2, k0) = masses, structure
-        box = (s[:-2] + 4.0 * s[1:-1] + s[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
+        used = sorted(set(columns) | set(A2_STATES))
+        col = {c: k for k, c in enumerate(used)}
+        sub = s[:, used]
+        box = (sub[:-2] + 4.0 * sub[1:-1] + sub[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
+        x1, x2, v1, v2 = (box[:, col[c]] for c in A2_STATES)
         a2 = (s[2:, 4] - s[:-2, 4]) / (2.0 * h)  # exact mean of x2'' over the same
         if force is not None:
             f = np.concatenate((np.repeat(force[:1], pad), force[:need]))
@@ -250,17 +267,20 @@ class Accelerometer:
                     kk = k + off
                     near[kk[(kk >= 0) & (kk < near.size)]] = True
             a2 = np.where(near, a2, smooth)
-        fb = m2 * a2 + c2 * (box[:, 4] - box[:, 3]) + k2 * (box[:, 1] - box[:, 0]) + k0 * box[:, 1]
-        out = self.filter(np.column_stack((box, fb)))[:n_out]
-        return np.ascontiguousarray(out[:, :6]), np.ascontiguousarray(out[:, 6])
+        fb = m2 * a2 + c2 * (v2 - v1) + k2 * (x2 - x1) + k0 * x2
+        out = self.filter(np.column_stack((box[:, [col[c] for c in columns]], fb)))[:n_out]
+        recorded = np.full((out.shape[0], 6), np.nan)
+        recorded[:, list(columns)] = out[:, : len(columns)]
+        return recorded, np.ascontiguousarray(out[:, -1])
 
 
 def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | None = None,
-               window: bool = False) -> tuple[Array, Array]:
+               window: bool = False, columns: tuple[int, ...] = ALL_STATES
+               ) -> tuple[Array, Array]:
     """The output (states, bearing force) of a recorded plan from the states of its
     integration (rows at its samples) and, for event-aligned steps, F_b at them; with
     ``window``, of the steady window only, from the rows :meth:`RunPlan.recorded_rows` of the
-    integration."""
+    integration; ``columns``: the state columns recorded (:meth:`Accelerometer.record`)."""
     sensor, inner = plan.sensor, plan.integration
     if sensor is None or inner is None:
         raise ValueError("record_run: the plan has no accelerometer")
@@ -270,7 +290,8 @@ def record_run(plan: RunPlan, states: Array, c: ModelConstants, force: Array | N
     else:
         force = None  # a fixed step: the steps' own velocity differences
     start, n_out = (plan.n_settle, plan.n_window) if window else (0, plan.n_steps + 1)
-    return sensor.record(states, n_out, (c.m2,), (c.c2, c.k2, c.k0), force, events, start)
+    return sensor.record(states, n_out, (c.m2,), (c.c2, c.k2, c.k0), force, events, start,
+                         columns)
 
 
 def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:
@@ -279,6 +300,8 @@ def band_of(sample_rate_hz: float, bandwidth_hz: float | None) -> float:
 
 
 __all__ = [
+    "A2_STATES",
+    "ALL_STATES",
     "BAND_DIVISOR",
     "DEFAULT_BANDWIDTH_HZ",
     "DEFAULT_SAMPLE_RATE_HZ",

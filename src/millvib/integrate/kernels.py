@@ -83,7 +83,7 @@ from millvib._compiled.packing import (
 )
 from millvib._compiled.scalars import _rotate, jit, pow_10_9
 from millvib.errors import IntegrationError, MillvibError
-from millvib.integrate.accelerometer import record_run
+from millvib.integrate.accelerometer import A2_STATES, record_run
 from millvib.integrate.loops import forces_loop, integrate_loop
 from millvib.integrate.plan import RunPlan
 from millvib.integrate.rk4 import RK4, ButcherTableau
@@ -177,7 +177,8 @@ def _on_grid(p: Array, table: Array, plan: RunPlan, y: Array, states: Array, for
 def _recorded_window(p: Array, table: Array, c: ModelConstants, plan: RunPlan
                      ) -> tuple[Array, Array]:
     """The accelerometer's output (states, F_b) over the steady window of a recorded plan,
-    integrating from rest but keeping only the internal samples the window is made of."""
+    integrating from rest but keeping only the internal samples the window is made of, and
+    recording only what x2 and a2 need (x3 and v3 are NaN)."""
     inner = plan.integration
     assert inner is not None
     first, last = plan.recorded_rows()
@@ -190,7 +191,7 @@ def _recorded_window(p: Array, table: Array, c: ModelConstants, plan: RunPlan
                                 first, _NONE, _NONE)
         if status >= 0:
             raise _diverged(status, inner.dt_s, y)
-    return record_run(plan, states, c, force, window=True)
+    return record_run(plan, states, c, force, window=True, columns=A2_STATES)
 
 
 def bearing_force(c: ModelConstants, t: Array, u_m: Array,

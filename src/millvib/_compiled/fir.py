@@ -26,9 +26,9 @@ BLOCK = 256
 
 @jit()
 def polyphase_decimate(phases: Array, taps: Array, n_out: int, out: Array) -> None:
-    """``out[c, j] = sum_t taps[t] * x_c[j*m + t]`` for j < n_out, the sum in the order
+    """``out[j, c] = sum_t taps[t] * x_c[j*m + t]`` for j < n_out, the sum in the order
     t = 0 .. len(taps) - 1, from ``phases`` (m, channels, L): phases[r, c, i] = x_c[i*m + r]
-    (m = the oversampling); ``out`` is (channels, >= n_out)."""
+    (m = the oversampling); ``out`` is (>= n_out, channels)."""
     m, n_ch = phases.shape[0], phases.shape[1]
     size = taps.size
     acc = np.empty(BLOCK)
@@ -46,7 +46,7 @@ def polyphase_decimate(phases: Array, taps: Array, n_out: int, out: Array) -> No
                 for jj in range(nb):
                     acc[jj] += seg[jj] * w
             for jj in range(nb):
-                out[ch, j0 + jj] = acc[jj]
+                out[j0 + jj, ch] = acc[jj]
 
 
 __all__ = ["BLOCK", "polyphase_decimate"]

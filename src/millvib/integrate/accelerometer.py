@@ -200,14 +200,14 @@ class Accelerometer:
         n_out = (x.shape[0] - size) // m + 1
         if n_out <= 0:
             return np.empty((0, *x.shape[1:]))
-        rows = -(-x.shape[0] // m) * m
-        padded = np.zeros((rows, x.shape[1]))
-        padded[: x.shape[0]] = x
         # phases[r, c, i] = x[i*m + r, c]: each phase of each channel contiguous
-        phases = np.ascontiguousarray(padded.reshape(rows // m, m, x.shape[1]).transpose(1, 2, 0))
-        out = np.empty((x.shape[1], n_out))
+        phases = np.zeros((m, x.shape[1], -(-x.shape[0] // m)))
+        for r in range(m):
+            phase = x[r::m]
+            phases[r, :, : phase.shape[0]] = phase.T
+        out = np.empty((n_out, x.shape[1]))
         polyphase_decimate(phases, taps, n_out, out)
-        return np.ascontiguousarray(out.T)
+        return out
 
     def rows(self, start: int, n_out: int) -> tuple[int, int]:
         """The internal samples (first, last) that output samples start .. start + n_out - 1
@@ -242,18 +242,17 @@ class Accelerometer:
                              f"{need} needed")
         lead = start * self.oversample - self.half  # the internal sample of row 0 below
         pad = first - lead  # rows before t = 0: the state at rest
-        s = np.concatenate((np.repeat(states[:1], pad, axis=0), states[:need]), axis=0)
+        used = sorted(set(columns) | set(A2_STATES))  # the columns read, one copy of them
+        col = {c: k for k, c in enumerate(used)}
+        s = np.concatenate((np.repeat(states[:1, used], pad, axis=0), states[:need, used]))
         h = self.internal_dt_s
         (m2,), (c2, k2, k0) = masses, structure
-        used = sorted(set(columns) | set(A2_STATES))
-        col = {c: k for k, c in enumerate(used)}
-        sub = s[:, used]
-        box = (sub[:-2] + 4.0 * sub[1:-1] + sub[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
-        x1, x2, v1, v2 = (box[:, col[c]] for c in A2_STATES)
-        a2 = (s[2:, 4] - s[:-2, 4]) / (2.0 * h)  # exact mean of x2'' over the same
+        box = (s[:-2] + 4.0 * s[1:-1] + s[2:]) / 6.0  # Simpson: mean over [t - h, t + h]
+        i1, i2, j1, j2 = (col[c] for c in A2_STATES)  # x1, x2, v1, v2
+        a2 = (s[2:, j2] - s[:-2, j2]) / (2.0 * h)  # exact mean of x2'' over the same
         if force is not None:
             f = np.concatenate((np.repeat(force[:1], pad), force[:need]))
-            ap = (f - c2 * (s[:, 4] - s[:, 3]) - k2 * (s[:, 1] - s[:, 0]) - k0 * s[:, 1]) / m2
+            ap = (f - c2 * (s[:, j2] - s[:, j1]) - k2 * (s[:, i2] - s[:, i1]) - k0 * s[:, i2]) / m2
             smooth = (ap[:-2] + 4.0 * ap[1:-1] + ap[2:]) / 6.0
             near = np.zeros(smooth.size, dtype=bool)
             if events_s is not None and events_s.size:
@@ -267,7 +266,8 @@ class Accelerometer:
                     kk = k + off
                     near[kk[(kk >= 0) & (kk < near.size)]] = True
             a2 = np.where(near, a2, smooth)
-        fb = m2 * a2 + c2 * (v2 - v1) + k2 * (x2 - x1) + k0 * x2
+        fb = (m2 * a2 + c2 * (box[:, j2] - box[:, j1]) + k2 * (box[:, i2] - box[:, i1])
+              + k0 * box[:, i2])
         out = self.filter(np.column_stack((box[:, [col[c] for c in columns]], fb)))[:n_out]
         recorded = np.full((out.shape[0], 6), np.nan)
         recorded[:, list(columns)] = out[:, : len(columns)]
